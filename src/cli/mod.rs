@@ -1,0 +1,37 @@
+//! Command-line interface: one file per subcommand.
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "tornado-guard",
+    version,
+    about = "Tornado overturning guard for railway operation"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the physical model version.
+    ModelVersion,
+}
+
+/// Run a parsed command line; errors are printed and mapped to exit code 1.
+pub fn run(cli: Cli) -> ExitCode {
+    let result: anyhow::Result<()> = match cli.command {
+        Command::ModelVersion => {
+            println!("{}", crate::physics::MODEL_VERSION);
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
