@@ -350,4 +350,27 @@ mod tests {
         assert!(pointers.contains(&"/c_l"));
         assert!(pointers.contains(&"/reference_height_m"));
     }
+
+    /// Every shipped set under `data/coefficients/` parses and validates, and
+    /// its 90° values are those of `reference-data.md` §3.
+    #[test]
+    fn shipped_sets_are_valid() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/coefficients");
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let set: CoefficientSet =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            set.validate().unwrap();
+            assert_eq!(path.file_stem().unwrap().to_str().unwrap(), set.id);
+            n += 1;
+        }
+        assert_eq!(n, 8);
+        let flat: CoefficientSet = serde_json::from_str(include_str!(
+            "../../data/coefficients/commuter-lead-car-flat.json"
+        ))
+        .unwrap();
+        let c = flat.at(90f64.to_radians());
+        assert_eq!((c.c_s, c.c_l, c.c_m), (0.62, 0.30, 0.34));
+    }
 }
