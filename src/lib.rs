@@ -3,5 +3,17 @@
 //! The pipeline, visible in the layout: radar track → encounter geometry →
 //! wind field → aerodynamic loads → vehicle response → criterion → decision →
 //! storage and API.
+//!
+//! - [`physics`]: pure, synchronous, no I/O.
+//! - [`store`]: the `Store` trait with SQLite and PostgreSQL implementations.
+//! - [`api`]: the HTTP API (axum), problem+json errors, auth, OpenAPI.
+//! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
+//! - [`cli`]: the `tornado-guard` command.
+pub mod access;
+pub mod api;
 pub mod cli;
+pub mod config;
 pub mod physics;
+pub mod server;
+pub mod store;
+pub mod telemetry;

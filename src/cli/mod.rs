@@ -2,6 +2,11 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod migrate;
+mod openapi;
+mod serve;
+mod token;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "tornado-guard",
@@ -15,6 +20,14 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the HTTP service (applies migrations at start).
+    Serve(serve::ServeArgs),
+    /// Apply the database migrations and report the schema state.
+    Migrate(crate::config::DatabaseArgs),
+    /// Create, list and revoke API tokens.
+    Token(token::TokenArgs),
+    /// Print the OpenAPI document (the committed `openapi/openapi.json`).
+    Openapi,
     /// Print the physical model version.
     ModelVersion,
 }
@@ -22,6 +35,10 @@ pub enum Command {
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
 pub fn run(cli: Cli) -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
+        Command::Serve(args) => serve::run(args),
+        Command::Migrate(args) => migrate::run(args),
+        Command::Token(args) => token::run(args),
+        Command::Openapi => openapi::run(),
         Command::ModelVersion => {
             println!("{}", crate::physics::MODEL_VERSION);
             Ok(())
@@ -34,4 +51,11 @@ pub fn run(cli: Cli) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// A multi-threaded tokio runtime for the commands that talk to a database.
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?)
 }

@@ -1,0 +1,232 @@
+//! RFC 9457 problem details (`application/problem+json`) for every error the
+//! service returns.
+//!
+//! Handlers return [`ApiError`]; the [`crate::api::middleware::problem_details`]
+//! middleware turns any other error response (axum's own rejections, the body
+//! limit, the timeout) into a problem too, and stamps each problem with the
+//! request id.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// The media type of problem details.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// One offending field of a request body, query or path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct FieldProblem {
+    /// JSON pointer (RFC 6901) to the field in the request body, or
+    /// `/query/NAME`, `/path/NAME` for query and path parameters.
+    pub pointer: String,
+    /// What is wrong with it.
+    pub detail: String,
+}
+
+/// An RFC 9457 problem details object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Problem {
+    /// A URI reference naming the problem type.
+    #[serde(rename = "type")]
+    pub problem_type: String,
+    /// Short, human-readable summary of the problem type.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// Explanation specific to this occurrence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    /// The request id (`x-request-id`) of the request that failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub request_id: Option<String>,
+    /// Each offending field, for validation problems.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldProblem>,
+}
+
+/// An error a handler returns; rendered as problem+json.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiError {
+    pub status: StatusCode,
+    pub kind: &'static str,
+    pub title: &'static str,
+    pub detail: Option<String>,
+    pub errors: Vec<FieldProblem>,
+}
+
+impl ApiError {
+    fn new(status: StatusCode, kind: &'static str, title: &'static str) -> Self {
+        Self {
+            status,
+            kind,
+            title,
+            detail: None,
+            errors: Vec::new(),
+        }
+    }
+
+    /// Attach a detail sentence.
+    pub fn with_detail(mut self, detail: impl Into<String>) -> Self {
+        self.detail = Some(detail.into());
+        self
+    }
+
+    /// 400: the body is not well-formed JSON (or a parameter cannot be parsed).
+    pub fn bad_request(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::BAD_REQUEST, "bad-request", "Bad request").with_detail(detail)
+    }
+
+    /// 422: the request is well-formed but names invalid values.
+    pub fn validation(errors: Vec<FieldProblem>) -> Self {
+        let mut e = Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "validation",
+            "The request has invalid fields",
+        );
+        e.detail = Some(format!("{} invalid field(s)", errors.len()));
+        e.errors = errors;
+        e
+    }
+
+    /// 401: no or unknown bearer token.
+    pub fn unauthorized(detail: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::UNAUTHORIZED,
+            "unauthorized",
+            "Authentication required",
+        )
+        .with_detail(detail)
+    }
+
+    /// 403: the token's role may not do this.
+    pub fn forbidden(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::FORBIDDEN, "forbidden", "Forbidden").with_detail(detail)
+    }
+
+    /// 404: no such resource.
+    pub fn not_found(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, "not-found", "Not found").with_detail(detail)
+    }
+
+    /// 409: the request conflicts with the stored state.
+    pub fn conflict(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::CONFLICT, "conflict", "Conflict").with_detail(detail)
+    }
+
+    /// 503: a dependency (the database) is unavailable; nothing was stored.
+    pub fn unavailable(detail: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "unavailable",
+            "Service unavailable",
+        )
+        .with_detail(detail)
+    }
+
+    /// 500: an internal error. The cause is logged, never sent to the client.
+    pub fn internal(cause: &dyn std::fmt::Display) -> Self {
+        tracing::error!(error = %cause, "internal error");
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "Internal server error",
+        )
+        .with_detail("the error was logged; quote the request id when reporting it")
+    }
+
+    /// The problem body for this error.
+    pub fn to_problem(&self) -> Problem {
+        Problem {
+            problem_type: problem_type_uri(self.kind),
+            title: self.title.to_string(),
+            status: self.status.as_u16(),
+            detail: self.detail.clone(),
+            request_id: None,
+            errors: self.errors.clone(),
+        }
+    }
+}
+
+/// The `type` URI of a problem kind.
+pub fn problem_type_uri(kind: &str) -> String {
+    format!("https://tornado-guard.invalid/problems/{kind}")
+}
+
+/// The problem for an error status that no handler described (axum's own
+/// rejections, the body limit, the timeout, 404 and 405).
+pub fn problem_for_status(status: StatusCode, detail: Option<String>) -> Problem {
+    let (kind, title) = match status {
+        StatusCode::BAD_REQUEST => ("bad-request", "Bad request"),
+        StatusCode::UNAUTHORIZED => ("unauthorized", "Authentication required"),
+        StatusCode::FORBIDDEN => ("forbidden", "Forbidden"),
+        StatusCode::NOT_FOUND => ("not-found", "Not found"),
+        StatusCode::METHOD_NOT_ALLOWED => ("method-not-allowed", "Method not allowed"),
+        StatusCode::REQUEST_TIMEOUT => ("timeout", "The request took too long"),
+        StatusCode::PAYLOAD_TOO_LARGE => ("payload-too-large", "The request body is too large"),
+        StatusCode::UNSUPPORTED_MEDIA_TYPE => (
+            "unsupported-media-type",
+            "The request body must be application/json",
+        ),
+        StatusCode::UNPROCESSABLE_ENTITY => ("validation", "The request has invalid fields"),
+        s if s.is_server_error() => ("internal", "Internal server error"),
+        _ => ("error", "Request failed"),
+    };
+    Problem {
+        problem_type: problem_type_uri(kind),
+        title: title.to_string(),
+        status: status.as_u16(),
+        detail,
+        request_id: None,
+        errors: Vec::new(),
+    }
+}
+
+/// Render a problem as a response with the problem+json media type.
+pub fn problem_response(problem: &Problem) -> Response {
+    let status = StatusCode::from_u16(problem.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+    let body = serde_json::to_vec(problem).unwrap_or_default();
+    let mut response = (status, body).into_response();
+    response
+        .headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+    response
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let mut response = problem_response(&self.to_problem());
+        if self.status == StatusCode::UNAUTHORIZED {
+            response.headers_mut().insert(
+                header::WWW_AUTHENTICATE,
+                HeaderValue::from_static("Bearer realm=\"tornado-guard\""),
+            );
+        }
+        response
+    }
+}
+
+impl From<crate::store::StoreError> for ApiError {
+    fn from(e: crate::store::StoreError) -> Self {
+        match e {
+            crate::store::StoreError::Unavailable(cause) => {
+                tracing::error!(error = %cause, "database unavailable");
+                ApiError::unavailable("the database is unavailable; nothing was stored, retry")
+            }
+            crate::store::StoreError::Conflict(detail) => ApiError::conflict(detail),
+            crate::store::StoreError::Internal(cause) => ApiError::internal(&cause),
+        }
+    }
+}
+
+/// Convert physics validation errors (pointers relative to the body) into
+/// field problems.
+pub fn field_problems(errors: Vec<crate::physics::coefficients::FieldError>) -> Vec<FieldProblem> {
+    errors
+        .into_iter()
+        .map(|e| FieldProblem {
+            pointer: e.pointer,
+            detail: e.message,
+        })
+        .collect()
+}

@@ -1,0 +1,14 @@
+//! What every handler can reach.
+
+use crate::api::metrics::HttpMetrics;
+use crate::config::ServiceConfig;
+use crate::store::Store;
+use std::sync::Arc;
+
+/// Shared application state; cheap to clone.
+#[derive(Clone)]
+pub struct AppState {
+    pub store: Arc<dyn Store>,
+    pub metrics: Arc<HttpMetrics>,
+    pub config: Arc<ServiceConfig>,
+}

@@ -1,0 +1,134 @@
+//! Who the caller is, and the token list for administrators.
+
+use crate::access::Role;
+use crate::api::auth::Caller;
+use crate::api::extract::ApiJson;
+use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::state::AppState;
+use crate::store::{TokenRecord, new_token};
+use axum::Json;
+use axum::extract::State;
+use axum::http::StatusCode;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use uuid::Uuid;
+
+/// A token as the API shows it: never the token or its hash.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct TokenInfo {
+    pub id: Uuid,
+    pub name: String,
+    pub role: Role,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+    /// RFC 3339 UTC, when revoked.
+    pub revoked_at: Option<String>,
+}
+
+/// The caller's own token id, label and role.
+#[utoipa::path(get, path = "/v1/whoami", tag = "access",
+    security(("bearer" = [])),
+    responses(
+        (status = 200, description = "The authenticated caller", body = Caller),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn whoami(caller: Caller) -> Json<Caller> {
+    Json(caller)
+}
+
+/// All tokens (administrators only).
+#[utoipa::path(get, path = "/v1/tokens", tag = "access",
+    security(("bearer" = [])),
+    responses(
+        (status = 200, description = "Every token, oldest first", body = [TokenInfo]),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list_tokens(
+    caller: Caller,
+    State(state): State<AppState>,
+) -> Result<Json<Vec<TokenInfo>>, ApiError> {
+    caller.require(&[Role::Admin])?;
+    let tokens = state
+        .store
+        .list_tokens()
+        .await?
+        .into_iter()
+        .map(token_info)
+        .collect();
+    Ok(Json(tokens))
+}
+
+fn token_info(t: TokenRecord) -> TokenInfo {
+    TokenInfo {
+        id: t.id,
+        name: t.name,
+        role: t.role,
+        created_at: rfc3339(t.created_at),
+        revoked_at: t.revoked_at.map(rfc3339),
+    }
+}
+
+/// RFC 3339 text of a UTC time.
+pub fn rfc3339(t: time::OffsetDateTime) -> String {
+    t.format(&time::format_description::well_known::Rfc3339)
+        .unwrap_or_default()
+}
+
+/// A token to create.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NewTokenRequest {
+    /// A label saying who or what holds the token (1–200 characters).
+    pub name: String,
+    pub role: Role,
+}
+
+/// A created token: the only time the token itself is shown.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct CreatedToken {
+    #[serde(flatten)]
+    pub info: TokenInfo,
+    /// The bearer token. Store it now: only its hash is kept.
+    pub token: String,
+}
+
+/// Create a token (administrators only).
+#[utoipa::path(post, path = "/v1/tokens", tag = "access",
+    security(("bearer" = [])),
+    request_body = NewTokenRequest,
+    responses(
+        (status = 201, description = "Created; the token is shown once", body = CreatedToken),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Database unavailable; nothing stored", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn create_token(
+    caller: Caller,
+    State(state): State<AppState>,
+    ApiJson(request): ApiJson<NewTokenRequest>,
+) -> Result<(StatusCode, Json<CreatedToken>), ApiError> {
+    caller.require(&[Role::Admin])?;
+    let name = request.name.trim();
+    if name.is_empty() || name.chars().count() > 200 {
+        return Err(ApiError::validation(vec![FieldProblem {
+            pointer: "/name".into(),
+            detail: "must be 1 to 200 characters".into(),
+        }]));
+    }
+    let (record, token) = new_token(name, request.role);
+    state.store.insert_token(&record).await?;
+    tracing::info!(token_id = %record.id, role = %record.role, by = %caller.token_id, "token created");
+    Ok((
+        StatusCode::CREATED,
+        Json(CreatedToken {
+            info: token_info(record),
+            token,
+        }),
+    ))
+}

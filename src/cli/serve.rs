@@ -1,0 +1,33 @@
+//! `tornado-guard serve`: the HTTP service.
+
+use crate::config::{DatabaseArgs, ServiceConfig};
+use clap::Args;
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    #[command(flatten)]
+    pub service: ServiceConfig,
+    #[command(flatten)]
+    pub database: DatabaseArgs,
+}
+
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    crate::telemetry::init(args.service.log_format);
+    super::runtime()?.block_on(async move {
+        let grace = args.service.shutdown_grace();
+        let listen = args.service.listen;
+        let state = crate::server::prepare(args.service, &args.database.database_url).await?;
+        let listener = tokio::net::TcpListener::bind(listen).await?;
+        tracing::info!(address = %listener.local_addr()?, "listening");
+        let store = state.store.clone();
+        crate::server::serve(
+            listener,
+            crate::server::app(state),
+            grace,
+            crate::server::shutdown_signal(),
+        )
+        .await?;
+        store.close().await;
+        Ok(())
+    })
+}

@@ -1,0 +1,88 @@
+//! Service configuration: command-line flags, each also settable by an
+//! environment variable. The effective configuration is logged at start-up
+//! with secrets redacted.
+
+use clap::{Args, ValueEnum};
+use serde::Serialize;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// Default database: a SQLite file in the working directory, created if missing.
+pub const DEFAULT_DATABASE_URL: &str = "sqlite:tornado-guard.db";
+
+/// How log lines are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line, for log collectors.
+    Json,
+}
+
+/// Where the data lives.
+#[derive(Debug, Clone, Args)]
+pub struct DatabaseArgs {
+    /// `sqlite:PATH` (one instance) or `postgres://USER@HOST/DB` (several instances).
+    #[arg(long, env = "DATABASE_URL", default_value = DEFAULT_DATABASE_URL, global = true)]
+    pub database_url: String,
+}
+
+/// Configuration of the HTTP service.
+#[derive(Debug, Clone, Args, Serialize)]
+pub struct ServiceConfig {
+    /// Address to listen on.
+    #[arg(long, env = "TG_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: SocketAddr,
+    /// Log format.
+    #[arg(long, env = "TG_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+    /// Largest accepted request body, bytes.
+    #[arg(long, env = "TG_BODY_LIMIT_BYTES", default_value_t = 1024 * 1024)]
+    pub body_limit_bytes: usize,
+    /// A request still running after this many seconds is answered 503.
+    #[arg(long, env = "TG_REQUEST_TIMEOUT_S", default_value_t = 30.0)]
+    pub request_timeout_s: f64,
+    /// Seconds in-flight requests get to finish after SIGTERM or SIGINT.
+    #[arg(long, env = "TG_SHUTDOWN_GRACE_S", default_value_t = 30.0)]
+    pub shutdown_grace_s: f64,
+}
+
+impl ServiceConfig {
+    /// Check values that clap cannot.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be a finite number > 0, got {v}"))
+            }
+        };
+        positive("--request-timeout-s", self.request_timeout_s)?;
+        positive("--shutdown-grace-s", self.shutdown_grace_s)?;
+        if self.body_limit_bytes == 0 {
+            return Err("--body-limit-bytes must be > 0".into());
+        }
+        Ok(())
+    }
+
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.request_timeout_s)
+    }
+
+    pub fn shutdown_grace(&self) -> Duration {
+        Duration::from_secs_f64(self.shutdown_grace_s)
+    }
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        Self {
+            listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            log_format: LogFormat::Text,
+            body_limit_bytes: 1024 * 1024,
+            request_timeout_s: 30.0,
+            shutdown_grace_s: 30.0,
+        }
+    }
+}

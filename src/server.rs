@@ -1,0 +1,91 @@
+//! Start-up and shutdown: build the application on a listener (port 0 in
+//! tests), serve until a shutdown signal, let in-flight requests finish.
+
+use crate::api::{self, metrics::HttpMetrics, state::AppState};
+use crate::config::ServiceConfig;
+use crate::store::{self, Store, redact_url};
+use std::future::Future;
+use std::sync::Arc;
+use tokio::net::TcpListener;
+
+/// Open the database, apply migrations, and build the state.
+pub async fn prepare(config: ServiceConfig, database_url: &str) -> anyhow::Result<AppState> {
+    config.validate().map_err(anyhow::Error::msg)?;
+    let store = store::connect(database_url).await?;
+    store.migrate().await?;
+    tracing::info!(
+        database_url = %redact_url(database_url),
+        backend = ?store.backend(),
+        config = %serde_json::to_string(&config)?,
+        "effective configuration"
+    );
+    Ok(state_for(store, config))
+}
+
+/// The application state over an open store.
+pub fn state_for(store: Arc<dyn Store>, config: ServiceConfig) -> AppState {
+    AppState {
+        store,
+        metrics: Arc::new(HttpMetrics::default()),
+        config: Arc::new(config),
+    }
+}
+
+/// Serve `state` on `listener` until `shutdown` resolves; then stop accepting
+/// and wait up to the configured grace period for in-flight requests.
+pub async fn serve(
+    listener: TcpListener,
+    router: axum::Router,
+    grace: std::time::Duration,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> anyhow::Result<()> {
+    let (begun_tx, begun_rx) = tokio::sync::oneshot::channel::<()>();
+    let signal = async move {
+        shutdown.await;
+        tracing::info!("shutdown requested: finishing in-flight requests");
+        let _ = begun_tx.send(());
+    };
+    let server = axum::serve(listener, router).with_graceful_shutdown(signal);
+    let mut server = std::pin::pin!(server.into_future());
+    tokio::select! {
+        result = &mut server => result?,
+        () = async {
+            let _ = begun_rx.await;
+            tokio::time::sleep(grace).await;
+        } => {
+            tracing::warn!("grace period over: in-flight requests abandoned");
+        }
+    }
+    tracing::info!("server stopped");
+    Ok(())
+}
+
+/// The router for `state` (all routes and middleware).
+pub fn app(state: AppState) -> axum::Router {
+    api::router(state)
+}
+
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(e) => {
+                tracing::error!(error = %e, "cannot listen for SIGTERM");
+                std::future::pending::<()>().await
+            }
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+}

@@ -1,0 +1,227 @@
+//! Storage: one [`Store`] trait, one implementation per backend.
+//!
+//! SQLite (embedded default, one service instance) and PostgreSQL (production,
+//! several instances behind a load balancer) are chosen by the URL scheme.
+//! Each backend keeps its own SQL and its own migration folder
+//! (`migrations/sqlite/`, `migrations/postgres/`), which hold the same versions.
+
+mod postgres;
+mod sqlite;
+
+pub use postgres::PostgresStore;
+pub use sqlite::SqliteStore;
+
+use crate::access::Role;
+use async_trait::async_trait;
+use serde::Serialize;
+use std::sync::Arc;
+use time::OffsetDateTime;
+use uuid::Uuid;
+
+/// Why a storage operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The database cannot be reached or refused the operation for a
+    /// transient reason; the caller may retry.
+    #[error("database unavailable: {0}")]
+    Unavailable(String),
+    /// The write conflicts with stored data (unique key, stale version).
+    #[error("conflict: {0}")]
+    Conflict(String),
+    /// Anything else: a bug or corrupt data.
+    #[error("storage error: {0}")]
+    Internal(String),
+}
+
+impl From<sqlx::Error> for StoreError {
+    fn from(e: sqlx::Error) -> Self {
+        match &e {
+            sqlx::Error::Database(db) if db.is_unique_violation() => {
+                StoreError::Conflict(db.message().to_string())
+            }
+            sqlx::Error::Io(_)
+            | sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::WorkerCrashed
+            | sqlx::Error::Tls(_)
+            | sqlx::Error::Protocol(_) => StoreError::Unavailable(e.to_string()),
+            sqlx::Error::Database(db) => StoreError::Unavailable(db.message().to_string()),
+            _ => StoreError::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<sqlx::migrate::MigrateError> for StoreError {
+    fn from(e: sqlx::migrate::MigrateError) -> Self {
+        StoreError::Internal(format!("migration failed: {e}"))
+    }
+}
+
+/// The database backend behind a store.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+/// A stored API token (its hash, never the token itself).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TokenRecord {
+    pub id: Uuid,
+    pub name: String,
+    pub role: Role,
+    #[serde(skip)]
+    pub token_hash: String,
+    #[serde(with = "time::serde::rfc3339")]
+    pub created_at: OffsetDateTime,
+    #[serde(with = "time::serde::rfc3339::option")]
+    pub revoked_at: Option<OffsetDateTime>,
+}
+
+/// The state of the schema, for readiness and `migrate`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MigrationState {
+    /// Versions shipped in this binary.
+    pub known: Vec<i64>,
+    /// Versions applied successfully in the database.
+    pub applied: Vec<i64>,
+}
+
+impl MigrationState {
+    /// Shipped versions not yet applied.
+    pub fn pending(&self) -> Vec<i64> {
+        self.known
+            .iter()
+            .copied()
+            .filter(|v| !self.applied.contains(v))
+            .collect()
+    }
+
+    /// Applied versions this binary does not know (a newer binary migrated).
+    pub fn unknown(&self) -> Vec<i64> {
+        self.applied
+            .iter()
+            .copied()
+            .filter(|v| !self.known.contains(v))
+            .collect()
+    }
+
+    /// True when the schema is exactly the one this binary expects.
+    pub fn is_current(&self) -> bool {
+        self.pending().is_empty() && self.unknown().is_empty()
+    }
+}
+
+/// Everything the service keeps.
+#[async_trait]
+pub trait Store: Send + Sync + 'static {
+    /// Which backend this is.
+    fn backend(&self) -> Backend;
+
+    /// A round trip to the database.
+    async fn ping(&self) -> Result<(), StoreError>;
+
+    /// Apply the shipped migrations that are not yet applied.
+    async fn migrate(&self) -> Result<(), StoreError>;
+
+    /// Which migrations are shipped and which applied.
+    async fn migration_state(&self) -> Result<MigrationState, StoreError>;
+
+    /// Store a new token record.
+    async fn insert_token(&self, token: &TokenRecord) -> Result<(), StoreError>;
+
+    /// The token with this hash, revoked or not.
+    async fn token_by_hash(&self, token_hash: &str) -> Result<Option<TokenRecord>, StoreError>;
+
+    /// All tokens, oldest first.
+    async fn list_tokens(&self) -> Result<Vec<TokenRecord>, StoreError>;
+
+    /// Revoke a token; false when there is no such unrevoked token.
+    async fn revoke_token(&self, id: Uuid, at: OffsetDateTime) -> Result<bool, StoreError>;
+
+    /// Close the pool; later calls fail as unavailable.
+    async fn close(&self);
+}
+
+/// Open the store a database URL names (`sqlite:…` or `postgres:…`).
+pub async fn connect(database_url: &str) -> Result<Arc<dyn Store>, StoreError> {
+    match scheme(database_url) {
+        Some("sqlite") => Ok(Arc::new(SqliteStore::connect(database_url).await?)),
+        Some("postgres" | "postgresql") => {
+            Ok(Arc::new(PostgresStore::connect(database_url).await?))
+        }
+        _ => Err(StoreError::Internal(format!(
+            "unsupported database URL scheme in `{}`: use sqlite:PATH or postgres://…",
+            redact_url(database_url)
+        ))),
+    }
+}
+
+fn scheme(url: &str) -> Option<&str> {
+    url.split_once(':').map(|(s, _)| s)
+}
+
+/// A database URL with its password replaced by `***`, for logs.
+pub fn redact_url(database_url: &str) -> String {
+    match url::Url::parse(database_url) {
+        Ok(mut u) if u.password().is_some() => {
+            let _ = u.set_password(Some("***"));
+            u.to_string()
+        }
+        _ => database_url.to_string(),
+    }
+}
+
+/// A new token record for `name` with `role`, and the token to show once.
+pub fn new_token(name: &str, role: Role) -> (TokenRecord, String) {
+    let token = crate::access::generate_token();
+    let record = TokenRecord {
+        id: Uuid::new_v4(),
+        name: name.to_string(),
+        role,
+        token_hash: crate::access::hash_token(&token),
+        created_at: now_utc_millis(),
+        revoked_at: None,
+    };
+    (record, token)
+}
+
+/// The current UTC time truncated to milliseconds (both backends keep that
+/// precision losslessly).
+pub fn now_utc_millis() -> OffsetDateTime {
+    let now = OffsetDateTime::now_utc();
+    now.replace_nanosecond(now.nanosecond() / 1_000_000 * 1_000_000)
+        .unwrap_or(now)
+}
+
+fn parse_role(stored: &str) -> Result<Role, StoreError> {
+    Role::parse(stored)
+        .ok_or_else(|| StoreError::Internal(format!("unknown stored role `{stored}`")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn redacts_passwords_only() {
+        assert_eq!(
+            redact_url("postgres://u:secret@h:5432/db"),
+            "postgres://u:***@h:5432/db"
+        );
+        assert_eq!(redact_url("sqlite:./x.db"), "sqlite:./x.db");
+        assert_eq!(redact_url("postgres://u@h/db"), "postgres://u@h/db");
+    }
+
+    #[test]
+    fn migration_state_pending_and_unknown() {
+        let s = MigrationState {
+            known: vec![1, 2, 3],
+            applied: vec![1, 4],
+        };
+        assert_eq!(s.pending(), vec![2, 3]);
+        assert_eq!(s.unknown(), vec![4]);
+        assert!(!s.is_current());
+    }
+}

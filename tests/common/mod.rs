@@ -1,0 +1,252 @@
+//! Test harness: the real service on port 0 over a fresh SQLite file or a
+//! fresh PostgreSQL database (created per test, dropped afterwards).
+//!
+//! PostgreSQL tests run when `TEST_POSTGRES_URL` names a server
+//! (e.g. `postgres://postgres@127.0.0.1:5432/postgres`); otherwise they say
+//! they are skipped. Under CI (`CI` set) a missing URL is a failure.
+#![allow(dead_code)]
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use tokio::sync::oneshot;
+use tornado_guard::access::Role;
+use tornado_guard::config::ServiceConfig;
+use tornado_guard::store::{self, Store};
+
+/// Which database a test runs on.
+pub enum TestDb {
+    Sqlite {
+        _dir: tempfile::TempDir,
+        url: String,
+    },
+    Postgres {
+        admin_url: String,
+        name: String,
+        url: String,
+    },
+}
+
+impl TestDb {
+    pub fn sqlite() -> TestDb {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let url = format!("sqlite:{}", dir.path().join("test.db").display());
+        TestDb::Sqlite { _dir: dir, url }
+    }
+
+    /// A fresh PostgreSQL database, or None (with a notice) when none is configured.
+    pub async fn postgres() -> Option<TestDb> {
+        let Ok(admin_url) = std::env::var("TEST_POSTGRES_URL") else {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but TEST_POSTGRES_URL is not: PostgreSQL tests must run in CI"
+            );
+            eprintln!("SKIPPED: PostgreSQL test (set TEST_POSTGRES_URL to run it)");
+            return None;
+        };
+        let name = format!("tg_test_{}", uuid::Uuid::new_v4().simple());
+        let mut conn = connect_admin(&admin_url).await;
+        sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+            .execute(&mut conn)
+            .await
+            .expect("create test database");
+        let url = replace_db(&admin_url, &name);
+        Some(TestDb::Postgres {
+            admin_url,
+            name,
+            url,
+        })
+    }
+
+    pub fn url(&self) -> &str {
+        match self {
+            TestDb::Sqlite { url, .. } | TestDb::Postgres { url, .. } => url,
+        }
+    }
+
+    /// Drop a PostgreSQL test database now (terminating its connections).
+    pub async fn drop_now(&self) {
+        if let TestDb::Postgres {
+            admin_url, name, ..
+        } = self
+        {
+            drop_database(admin_url, name).await;
+        }
+    }
+}
+
+impl Drop for TestDb {
+    fn drop(&mut self) {
+        if let TestDb::Postgres {
+            admin_url, name, ..
+        } = self
+        {
+            let (admin_url, name) = (admin_url.clone(), name.clone());
+            // Drop runs inside the test's runtime: use a thread with its own.
+            let _ = std::thread::spawn(move || {
+                tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build()
+                    .expect("runtime")
+                    .block_on(drop_database(&admin_url, &name));
+            })
+            .join();
+        }
+    }
+}
+
+async fn connect_admin(admin_url: &str) -> sqlx::PgConnection {
+    use sqlx::Connection;
+    sqlx::PgConnection::connect(admin_url)
+        .await
+        .expect("connect to TEST_POSTGRES_URL")
+}
+
+async fn drop_database(admin_url: &str, name: &str) {
+    let mut conn = connect_admin(admin_url).await;
+    let _ = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "DROP DATABASE IF EXISTS {name} WITH (FORCE)"
+    )))
+    .execute(&mut conn)
+    .await;
+}
+
+fn replace_db(url: &str, db: &str) -> String {
+    let mut u = url::Url::parse(url).expect("TEST_POSTGRES_URL is a URL");
+    u.set_path(db);
+    u.to_string()
+}
+
+/// A running service.
+pub struct TestApp {
+    pub addr: SocketAddr,
+    pub store: Arc<dyn Store>,
+    pub client: reqwest::Client,
+    shutdown: Option<oneshot::Sender<()>>,
+    server: Option<tokio::task::JoinHandle<()>>,
+}
+
+impl TestApp {
+    /// Start the service on `db` with the default configuration.
+    pub async fn spawn(db: &TestDb) -> TestApp {
+        Self::spawn_with(db, ServiceConfig::default(), |r| r).await
+    }
+
+    /// Start the service with a configuration and a hook on the router.
+    pub async fn spawn_with(
+        db: &TestDb,
+        config: ServiceConfig,
+        extend: impl FnOnce(axum::Router) -> axum::Router,
+    ) -> TestApp {
+        let store = store::connect(db.url()).await.expect("connect");
+        store.migrate().await.expect("migrate");
+        let grace = config.shutdown_grace();
+        let state = tornado_guard::server::state_for(store.clone(), config);
+        let router = extend(tornado_guard::server::app(state));
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        let (tx, rx) = oneshot::channel::<()>();
+        let server = tokio::spawn(async move {
+            tornado_guard::server::serve(listener, router, grace, async {
+                let _ = rx.await;
+            })
+            .await
+            .expect("server runs");
+        });
+        TestApp {
+            addr,
+            store,
+            client: reqwest::Client::new(),
+            shutdown: Some(tx),
+            server: Some(server),
+        }
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("http://{}{}", self.addr, path)
+    }
+
+    /// A new token with `role`, stored as the CLI would.
+    pub async fn token(&self, role: Role) -> String {
+        let (record, token) = store::new_token(&format!("test {role}"), role);
+        self.store
+            .insert_token(&record)
+            .await
+            .expect("insert token");
+        token
+    }
+
+    pub fn get(&self, path: &str) -> reqwest::RequestBuilder {
+        self.client.get(self.url(path))
+    }
+
+    pub fn post(&self, path: &str) -> reqwest::RequestBuilder {
+        self.client.post(self.url(path))
+    }
+
+    /// Begin graceful shutdown and wait for the server to stop.
+    pub async fn shutdown(&mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(server) = self.server.take() {
+            server.await.expect("server task");
+        }
+    }
+}
+
+/// The committed OpenAPI document.
+pub fn committed_openapi() -> serde_json::Value {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"))
+            .expect("openapi/openapi.json is committed");
+    serde_json::from_str(&text).expect("openapi/openapi.json is JSON")
+}
+
+/// Assert that the contract declares `status` for `method path` (path as a
+/// template, e.g. `/v1/sections/{id}`), and, for errors, problem+json.
+pub fn assert_declared(method: &str, path: &str, status: u16, content_type: Option<&str>) {
+    let doc = committed_openapi();
+    let op = &doc["paths"][path][method.to_ascii_lowercase()];
+    assert!(op.is_object(), "OpenAPI declares no {method} {path}");
+    let response = &op["responses"][status.to_string()];
+    assert!(
+        response.is_object(),
+        "OpenAPI declares no {status} for {method} {path}"
+    );
+    if let Some(ct) = content_type {
+        let media = ct.split(';').next().unwrap().trim();
+        let declared = response["content"]
+            .as_object()
+            .map(|c| {
+                c.keys()
+                    .any(|k| k.split(';').next().unwrap().trim() == media)
+            })
+            .unwrap_or(false);
+        assert!(
+            declared,
+            "{method} {path} {status} does not declare {media}"
+        );
+    }
+}
+
+/// Run an async test body on SQLite and, when configured, PostgreSQL.
+#[macro_export]
+macro_rules! on_both_backends {
+    ($($name:ident),* $(,)?) => {
+        $(
+            mod $name {
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn sqlite() {
+                    let db = $crate::common::TestDb::sqlite();
+                    super::$name(&db).await;
+                }
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn postgres() {
+                    if let Some(db) = $crate::common::TestDb::postgres().await {
+                        super::$name(&db).await;
+                    }
+                }
+            }
+        )*
+    };
+}
