@@ -11,8 +11,10 @@
 //! - [`cli`]: the `tornado-guard` command.
 pub mod access;
 pub mod api;
+pub mod canonical;
 pub mod cli;
 pub mod config;
+pub mod ops;
 pub mod physics;
 pub mod server;
 pub mod store;

@@ -365,6 +365,34 @@ fn openapi_declares_errors_as_problems() {
     }
 }
 
+/// Every operation the contract declares is routed: it never gets the
+/// fallback's 404 or a 405.
+#[tokio::test]
+async fn every_declared_operation_is_routed() {
+    let db = TestDb::sqlite();
+    let app = TestApp::spawn(&db).await;
+    let doc = common::committed_openapi();
+    for (path, ops) in doc["paths"].as_object().unwrap() {
+        let concrete = path.replace("{id}", "x");
+        for method in ops.as_object().unwrap().keys() {
+            let m = reqwest::Method::from_bytes(method.to_ascii_uppercase().as_bytes()).unwrap();
+            let r = app
+                .client
+                .request(m, app.url(&concrete))
+                .send()
+                .await
+                .unwrap();
+            let status = r.status();
+            let body = r.text().await.unwrap();
+            assert_ne!(status, StatusCode::METHOD_NOT_ALLOWED, "{method} {path}");
+            assert!(
+                !body.contains("no route for"),
+                "{method} {path} is declared but not routed"
+            );
+        }
+    }
+}
+
 /// Graceful shutdown lets an in-flight request finish, then stops.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn graceful_shutdown_finishes_in_flight_requests() {

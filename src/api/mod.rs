@@ -8,6 +8,8 @@
 pub mod auth;
 pub mod extract;
 pub mod health;
+pub mod lines;
+pub mod master;
 pub mod metrics;
 pub mod middleware;
 pub mod problem;
@@ -42,6 +44,10 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         tokens::whoami,
         tokens::list_tokens,
         tokens::create_token,
+        lines::put_line,
+        lines::get_line,
+        lines::list_lines,
+        lines::get_section,
         metrics_text,
         openapi_json,
     ),
@@ -50,6 +56,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
     tags(
         (name = "health", description = "Liveness and readiness"),
         (name = "access", description = "Tokens and roles"),
+        (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
         (name = "meta", description = "Metrics and the API contract"),
     )
 )]
@@ -90,6 +97,9 @@ pub fn router(state: AppState) -> Router {
             "/v1/tokens",
             get(tokens::list_tokens).post(tokens::create_token),
         )
+        .route("/v1/lines", get(lines::list_lines))
+        .route("/v1/lines/{id}", get(lines::get_line).put(lines::put_line))
+        .route("/v1/sections/{id}", get(lines::get_section))
         .fallback(not_found);
     routes
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))

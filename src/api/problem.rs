@@ -214,6 +214,20 @@ impl From<crate::store::StoreError> for ApiError {
                 ApiError::unavailable("the database is unavailable; nothing was stored, retry")
             }
             crate::store::StoreError::Conflict(detail) => ApiError::conflict(detail),
+            crate::store::StoreError::PreconditionFailed(detail) => {
+                let mut e = ApiError::conflict(detail);
+                e.status = StatusCode::PRECONDITION_FAILED;
+                e.kind = "precondition-failed";
+                e.title = "The resource has changed";
+                e
+            }
+            crate::store::StoreError::PreconditionRequired(detail) => {
+                let mut e = ApiError::conflict(detail);
+                e.status = StatusCode::PRECONDITION_REQUIRED;
+                e.kind = "precondition-required";
+                e.title = "If-Match is required to change this resource";
+                e
+            }
             crate::store::StoreError::Internal(cause) => ApiError::internal(&cause),
         }
     }

@@ -28,6 +28,12 @@ pub enum StoreError {
     /// The write conflicts with stored data (unique key, stale version).
     #[error("conflict: {0}")]
     Conflict(String),
+    /// The client's `If-Match` does not name the current version.
+    #[error("precondition failed: {0}")]
+    PreconditionFailed(String),
+    /// The resource exists and the client sent no `If-Match`.
+    #[error("precondition required: {0}")]
+    PreconditionRequired(String),
     /// Anything else: a bug or corrupt data.
     #[error("storage error: {0}")]
     Internal(String),
@@ -77,6 +83,101 @@ pub struct TokenRecord {
     pub created_at: OffsetDateTime,
     #[serde(with = "time::serde::rfc3339::option")]
     pub revoked_at: Option<OffsetDateTime>,
+}
+
+/// The kinds of master data (`operations.md` §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MasterKind {
+    Line,
+    RollingStock,
+}
+
+impl MasterKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MasterKind::Line => "line",
+            MasterKind::RollingStock => "rolling_stock",
+        }
+    }
+}
+
+/// One stored version of a master-data document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MasterRecord {
+    pub id: String,
+    /// 1 for the first version, then +1 per change.
+    pub version: i64,
+    /// SHA-256 of `body`.
+    pub content_hash: String,
+    /// The document as RFC 8785 canonical JSON.
+    pub body: String,
+    pub created_at: OffsetDateTime,
+    /// Token id of the administrator who wrote it.
+    pub created_by: Uuid,
+}
+
+/// A new version to store.
+#[derive(Debug, Clone)]
+pub struct MasterWrite<'a> {
+    pub kind: MasterKind,
+    pub id: &'a str,
+    /// RFC 8785 canonical JSON of the validated document.
+    pub body: &'a str,
+    pub content_hash: &'a str,
+    /// The current version's hash the client read (`If-Match`), or None
+    /// when it believes the document does not exist yet.
+    pub expected_hash: Option<&'a str>,
+    /// For a line: the ids of its sections (each may belong to one line only).
+    pub section_ids: &'a [String],
+    pub created_at: OffsetDateTime,
+    pub created_by: Uuid,
+}
+
+/// What a master-data write did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MasterPut {
+    Created(MasterRecord),
+    Updated(MasterRecord),
+    /// The document equals the current version: nothing was written.
+    Unchanged(MasterRecord),
+}
+
+impl MasterPut {
+    pub fn record(&self) -> &MasterRecord {
+        match self {
+            MasterPut::Created(r) | MasterPut::Updated(r) | MasterPut::Unchanged(r) => r,
+        }
+    }
+}
+
+/// Check a write's precondition against the current version (`If-Match`
+/// semantics: updating an existing document needs its current hash).
+fn check_precondition(
+    current: Option<&MasterRecord>,
+    write: &MasterWrite<'_>,
+) -> Result<(), StoreError> {
+    match (current, write.expected_hash) {
+        (None, None) => Ok(()),
+        (None, Some(_)) => Err(StoreError::PreconditionFailed(format!(
+            "{} `{}` does not exist",
+            write.kind.as_str(),
+            write.id
+        ))),
+        (Some(c), None) => Err(StoreError::PreconditionRequired(format!(
+            "{} `{}` exists (version {}): send If-Match with its ETag",
+            write.kind.as_str(),
+            write.id,
+            c.version
+        ))),
+        (Some(c), Some(e)) if c.content_hash == e => Ok(()),
+        (Some(c), Some(_)) => Err(StoreError::PreconditionFailed(format!(
+            "{} `{}` has changed: the current version is {}",
+            write.kind.as_str(),
+            write.id,
+            c.version
+        ))),
+    }
 }
 
 /// The state of the schema, for readiness and `migrate`.
@@ -139,6 +240,31 @@ pub trait Store: Send + Sync + 'static {
 
     /// Revoke a token; false when there is no such unrevoked token.
     async fn revoke_token(&self, id: Uuid, at: OffsetDateTime) -> Result<bool, StoreError>;
+
+    /// Store a new version of a master-data document, atomically with its
+    /// precondition check and (for a line) its section ownership.
+    async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError>;
+
+    /// The current version of a document.
+    async fn current_master(
+        &self,
+        kind: MasterKind,
+        id: &str,
+    ) -> Result<Option<MasterRecord>, StoreError>;
+
+    /// A version of a document by its content hash.
+    async fn master_by_hash(
+        &self,
+        kind: MasterKind,
+        id: &str,
+        content_hash: &str,
+    ) -> Result<Option<MasterRecord>, StoreError>;
+
+    /// The current version of every document of a kind, by id.
+    async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError>;
+
+    /// The line that owns a section now.
+    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

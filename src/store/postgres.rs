@@ -1,7 +1,10 @@
 //! The PostgreSQL store: the production database, shared by several service
 //! instances behind a load balancer.
 
-use super::{Backend, MigrationState, Store, StoreError, TokenRecord, parse_role};
+use super::{
+    Backend, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState, Store, StoreError,
+    TokenRecord, check_precondition, parse_role,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -40,6 +43,20 @@ fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError
         revoked_at: row.try_get("revoked_at")?,
     })
 }
+
+fn master_from_row(row: &sqlx::postgres::PgRow) -> Result<MasterRecord, StoreError> {
+    Ok(MasterRecord {
+        id: row.try_get("id")?,
+        version: row.try_get::<i32, _>("version")?.into(),
+        content_hash: row.try_get("content_hash")?,
+        body: row.try_get("body")?,
+        created_at: row.try_get("created_at")?,
+        created_by: row.try_get("created_by")?,
+    })
+}
+
+const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
+     WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
 
 #[async_trait]
 impl Store for PostgresStore {
@@ -120,6 +137,135 @@ impl Store for PostgresStore {
         .await?
         .rows_affected();
         Ok(done == 1)
+    }
+
+    async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        // Serialise writers of one document across instances.
+        sqlx::query("SELECT pg_advisory_xact_lock(hashtext($1))")
+            .bind(format!("master:{}:{}", write.kind.as_str(), write.id))
+            .execute(&mut *tx)
+            .await?;
+        let current = sqlx::query(CURRENT_MASTER)
+            .bind(write.kind.as_str())
+            .bind(write.id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .map(|row| master_from_row(&row))
+            .transpose()?;
+        check_precondition(current.as_ref(), write)?;
+        if let Some(c) = current
+            .as_ref()
+            .filter(|c| c.content_hash == write.content_hash)
+        {
+            return Ok(MasterPut::Unchanged(c.clone()));
+        }
+        let taken: Option<(String, String)> = sqlx::query_as(
+            "SELECT section_id, line_id FROM section_owner WHERE section_id = ANY($1) AND line_id <> $2 LIMIT 1",
+        )
+        .bind(write.section_ids)
+        .bind(write.id)
+        .fetch_optional(&mut *tx)
+        .await?;
+        if let Some((section, owner)) = taken {
+            return Err(StoreError::Conflict(format!(
+                "section `{section}` belongs to line `{owner}`"
+            )));
+        }
+        let record = MasterRecord {
+            id: write.id.to_string(),
+            version: current.as_ref().map_or(1, |c| c.version + 1),
+            content_hash: write.content_hash.to_string(),
+            body: write.body.to_string(),
+            created_at: write.created_at,
+            created_by: write.created_by,
+        };
+        sqlx::query(
+            "INSERT INTO master_data (kind, id, version, content_hash, body, created_at, created_by) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7)",
+        )
+        .bind(write.kind.as_str())
+        .bind(&record.id)
+        .bind(i32::try_from(record.version).map_err(|e| StoreError::Internal(e.to_string()))?)
+        .bind(&record.content_hash)
+        .bind(&record.body)
+        .bind(record.created_at)
+        .bind(record.created_by)
+        .execute(&mut *tx)
+        .await?;
+        if write.kind == MasterKind::Line {
+            sqlx::query("DELETE FROM section_owner WHERE line_id = $1")
+                .bind(write.id)
+                .execute(&mut *tx)
+                .await?;
+            sqlx::query(
+                "INSERT INTO section_owner (section_id, line_id) SELECT unnest($1::text[]), $2",
+            )
+            .bind(write.section_ids)
+            .bind(write.id)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(match current {
+            None => MasterPut::Created(record),
+            Some(_) => MasterPut::Updated(record),
+        })
+    }
+
+    async fn current_master(
+        &self,
+        kind: MasterKind,
+        id: &str,
+    ) -> Result<Option<MasterRecord>, StoreError> {
+        sqlx::query(CURRENT_MASTER)
+            .bind(kind.as_str())
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .map(|row| master_from_row(&row))
+            .transpose()
+    }
+
+    async fn master_by_hash(
+        &self,
+        kind: MasterKind,
+        id: &str,
+        content_hash: &str,
+    ) -> Result<Option<MasterRecord>, StoreError> {
+        sqlx::query(
+            "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
+             WHERE kind = $1 AND id = $2 AND content_hash = $3 ORDER BY version DESC LIMIT 1",
+        )
+        .bind(kind.as_str())
+        .bind(id)
+        .bind(content_hash)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| master_from_row(&row))
+        .transpose()
+    }
+
+    async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {
+        sqlx::query(
+            "SELECT DISTINCT ON (id) id, version, content_hash, body, created_at, created_by \
+             FROM master_data WHERE kind = $1 ORDER BY id, version DESC",
+        )
+        .bind(kind.as_str())
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(master_from_row)
+        .collect()
+    }
+
+    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = $1")
+                .bind(section_id)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
     }
 
     async fn close(&self) {

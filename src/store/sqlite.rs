@@ -5,7 +5,10 @@
 //! transaction takes the write lock at its start instead of failing halfway.
 //! SQLite serves one process well; several instances must share PostgreSQL.
 
-use super::{Backend, MigrationState, Store, StoreError, TokenRecord, parse_role};
+use super::{
+    Backend, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState, Store, StoreError,
+    TokenRecord, check_precondition, parse_role,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -58,6 +61,22 @@ fn token_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TokenRecord, StoreErr
         revoked_at: row.try_get("revoked_at")?,
     })
 }
+
+fn master_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<MasterRecord, StoreError> {
+    let created_by: String = row.try_get("created_by")?;
+    Ok(MasterRecord {
+        id: row.try_get("id")?,
+        version: row.try_get("version")?,
+        content_hash: row.try_get("content_hash")?,
+        body: row.try_get("body")?,
+        created_at: row.try_get("created_at")?,
+        created_by: Uuid::parse_str(&created_by)
+            .map_err(|e| StoreError::Internal(e.to_string()))?,
+    })
+}
+
+const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
+     WHERE kind = ? AND id = ? ORDER BY version DESC LIMIT 1";
 
 #[async_trait]
 impl Store for SqliteStore {
@@ -141,6 +160,136 @@ impl Store for SqliteStore {
                 .rows_affected();
         tx.commit().await?;
         Ok(done == 1)
+    }
+
+    async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError> {
+        let mut tx = self.write_tx().await?;
+        let current = sqlx::query(CURRENT_MASTER)
+            .bind(write.kind.as_str())
+            .bind(write.id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .map(|row| master_from_row(&row))
+            .transpose()?;
+        check_precondition(current.as_ref(), write)?;
+        if let Some(c) = current
+            .as_ref()
+            .filter(|c| c.content_hash == write.content_hash)
+        {
+            return Ok(MasterPut::Unchanged(c.clone()));
+        }
+        for section in write.section_ids {
+            let owner: Option<String> = sqlx::query_scalar(
+                "SELECT line_id FROM section_owner WHERE section_id = ? AND line_id <> ?",
+            )
+            .bind(section)
+            .bind(write.id)
+            .fetch_optional(&mut *tx)
+            .await?;
+            if let Some(owner) = owner {
+                return Err(StoreError::Conflict(format!(
+                    "section `{section}` belongs to line `{owner}`"
+                )));
+            }
+        }
+        let record = MasterRecord {
+            id: write.id.to_string(),
+            version: current.as_ref().map_or(1, |c| c.version + 1),
+            content_hash: write.content_hash.to_string(),
+            body: write.body.to_string(),
+            created_at: write.created_at,
+            created_by: write.created_by,
+        };
+        sqlx::query(
+            "INSERT INTO master_data (kind, id, version, content_hash, body, created_at, created_by) \
+             VALUES (?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(write.kind.as_str())
+        .bind(&record.id)
+        .bind(record.version)
+        .bind(&record.content_hash)
+        .bind(&record.body)
+        .bind(record.created_at)
+        .bind(record.created_by.to_string())
+        .execute(&mut *tx)
+        .await?;
+        if write.kind == MasterKind::Line {
+            sqlx::query("DELETE FROM section_owner WHERE line_id = ?")
+                .bind(write.id)
+                .execute(&mut *tx)
+                .await?;
+            for section in write.section_ids {
+                sqlx::query("INSERT INTO section_owner (section_id, line_id) VALUES (?, ?)")
+                    .bind(section)
+                    .bind(write.id)
+                    .execute(&mut *tx)
+                    .await?;
+            }
+        }
+        tx.commit().await?;
+        Ok(match current {
+            None => MasterPut::Created(record),
+            Some(_) => MasterPut::Updated(record),
+        })
+    }
+
+    async fn current_master(
+        &self,
+        kind: MasterKind,
+        id: &str,
+    ) -> Result<Option<MasterRecord>, StoreError> {
+        sqlx::query(CURRENT_MASTER)
+            .bind(kind.as_str())
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .map(|row| master_from_row(&row))
+            .transpose()
+    }
+
+    async fn master_by_hash(
+        &self,
+        kind: MasterKind,
+        id: &str,
+        content_hash: &str,
+    ) -> Result<Option<MasterRecord>, StoreError> {
+        sqlx::query(
+            "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
+             WHERE kind = ? AND id = ? AND content_hash = ? ORDER BY version DESC LIMIT 1",
+        )
+        .bind(kind.as_str())
+        .bind(id)
+        .bind(content_hash)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| master_from_row(&row))
+        .transpose()
+    }
+
+    async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {
+        sqlx::query(
+            "SELECT m.id, m.version, m.content_hash, m.body, m.created_at, m.created_by \
+             FROM master_data m \
+             JOIN (SELECT id, MAX(version) AS version FROM master_data WHERE kind = ? GROUP BY id) latest \
+               ON latest.id = m.id AND latest.version = m.version \
+             WHERE m.kind = ? ORDER BY m.id",
+        )
+        .bind(kind.as_str())
+        .bind(kind.as_str())
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(master_from_row)
+        .collect()
+    }
+
+    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = ?")
+                .bind(section_id)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
     }
 
     async fn close(&self) {

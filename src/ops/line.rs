@@ -1,0 +1,507 @@
+//! Lines and their sections (`operations.md` §1), as the API accepts them:
+//! a line is a GeoJSON FeatureCollection whose features are its sections.
+//!
+//! ```json
+//! {"type": "FeatureCollection", "name": "Coastal line",
+//!  "features": [{"type": "Feature", "id": "CL-01",
+//!                "geometry": {"type": "LineString", "coordinates": [[139.80, 38.90], [139.81, 38.91]]},
+//!                "properties": {"name": "A – B", "km_start": 0.0, "km_end": 1.4, "line_speed_kmh": 120,
+//!                               "structure": {"kind": "bridge", "height_m": 12},
+//!                               "windbreak": false,
+//!                               "curves": [{"km_start": 0.2, "km_end": 0.9, "radius_m": 400, "cant_m": 0.105}],
+//!                               "rolling_stock": ["commuter-lead-car"]}}]}
+//! ```
+//!
+//! Validation looks at the document as a whole and reports every problem
+//! with its JSON pointer.
+
+use crate::physics::coefficients::{FieldError, Structure};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use utoipa::ToSchema;
+
+/// `"FeatureCollection"` / `"Feature"` / `"LineString"`: GeoJSON type tags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub enum FeatureCollectionTag {
+    FeatureCollection,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub enum FeatureTag {
+    Feature,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub enum LineStringTag {
+    LineString,
+}
+
+/// A line: its name and its sections in km order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Line {
+    #[serde(rename = "type")]
+    pub kind: FeatureCollectionTag,
+    pub name: String,
+    /// True for demonstration data that describes no real line.
+    #[serde(default)]
+    pub fictional: bool,
+    pub features: Vec<Section>,
+}
+
+/// A section: the unit of train operation control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Section {
+    #[serde(rename = "type")]
+    pub kind: FeatureTag,
+    /// Stable id given by the operator, unique over the network.
+    pub id: String,
+    pub geometry: LineString,
+    pub properties: SectionProperties,
+}
+
+/// A GeoJSON LineString in WGS84, positions as [lon, lat] degrees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LineString {
+    #[serde(rename = "type")]
+    pub kind: LineStringTag,
+    pub coordinates: Vec<[f64; 2]>,
+}
+
+/// The attributes of a section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SectionProperties {
+    pub name: String,
+    pub km_start: f64,
+    pub km_end: f64,
+    /// Highest permitted speed on the section.
+    pub line_speed_kmh: f64,
+    pub structure: StructureSpec,
+    /// A windbreak fence shelters the section (recorded; the shipped
+    /// coefficient sets do not model it, so it does not relax a decision).
+    #[serde(default)]
+    pub windbreak: bool,
+    /// Curved pieces; the rest of the section is straight. A piece without
+    /// a km range covers the whole section.
+    #[serde(default)]
+    pub curves: Vec<CurvePiece>,
+    /// Ids of the rolling stock types that run on the section.
+    pub rolling_stock: Vec<String>,
+}
+
+/// The structure the track is on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSpec {
+    #[schema(value_type = String, example = "bridge")]
+    pub kind: Structure,
+    /// Height of an embankment or bridge above the surroundings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+}
+
+/// A curve with cant over a km range of a section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CurvePiece {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub km_start: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub km_end: Option<f64>,
+    /// Signed radius: positive = curve to the left in the km direction.
+    pub radius_m: f64,
+    /// Cant (superelevation of the outer rail).
+    pub cant_m: f64,
+}
+
+/// Smallest curve radius accepted (tighter curves are not main-line track).
+const MIN_RADIUS_M: f64 = 50.0;
+/// Largest cant accepted (Japanese practice stays under 0.2 m).
+const MAX_CANT_M: f64 = 0.25;
+
+impl Line {
+    /// Validate the whole line; every problem is reported with its pointer.
+    /// Whether the rolling stock ids exist is checked by the store.
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        let mut errors = Vec::new();
+        if self.name.trim().is_empty() {
+            errors.push(FieldError::new("/name", "must not be empty"));
+        }
+        if self.features.is_empty() {
+            errors.push(FieldError::new(
+                "/features",
+                "a line needs at least one section",
+            ));
+        }
+        let mut ids = BTreeSet::new();
+        for (i, section) in self.features.iter().enumerate() {
+            let at = format!("/features/{i}");
+            if !ids.insert(section.id.as_str()) {
+                errors.push(FieldError::new(
+                    format!("{at}/id"),
+                    "duplicate section id in this line",
+                ));
+            }
+            errors.extend(section.validate().into_iter().map(|e| e.under(&at)));
+        }
+        self.validate_km_order(&mut errors);
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(errors)
+        }
+    }
+
+    /// Sections follow each other in km order without overlapping.
+    fn validate_km_order(&self, errors: &mut Vec<FieldError>) {
+        for (i, w) in self.features.windows(2).enumerate() {
+            let (a, b) = (&w[0].properties, &w[1].properties);
+            if b.km_start < a.km_end - 1e-9 {
+                errors.push(FieldError::new(
+                    format!("/features/{}/properties/km_start", i + 1),
+                    format!(
+                        "sections must be in km order without overlap: starts at {} km, before the previous section ends ({} km)",
+                        b.km_start, a.km_end
+                    ),
+                ));
+            }
+        }
+    }
+}
+
+impl Section {
+    fn validate(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        if !valid_id(&self.id) {
+            errors.push(FieldError::new(
+                "/id",
+                "must be 1–64 characters of letters, digits, '-', '_' or '.'",
+            ));
+        }
+        errors.extend(
+            self.geometry
+                .validate()
+                .into_iter()
+                .map(|e| e.under("/geometry")),
+        );
+        errors.extend(
+            self.properties
+                .validate()
+                .into_iter()
+                .map(|e| e.under("/properties")),
+        );
+        errors
+    }
+}
+
+/// Ids are path segments: keep them plain.
+pub fn valid_id(id: &str) -> bool {
+    (1..=64).contains(&id.len())
+        && id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+impl LineString {
+    fn validate(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        if self.coordinates.len() < 2 {
+            errors.push(FieldError::new(
+                "/coordinates",
+                "a LineString needs at least two positions",
+            ));
+        }
+        for (i, [lon, lat]) in self.coordinates.iter().enumerate() {
+            if !(lon.is_finite() && (-180.0..=180.0).contains(lon)) {
+                errors.push(FieldError::new(
+                    format!("/coordinates/{i}/0"),
+                    "longitude must be in [-180, 180]",
+                ));
+            }
+            if !(lat.is_finite() && (-90.0..=90.0).contains(lat)) {
+                errors.push(FieldError::new(
+                    format!("/coordinates/{i}/1"),
+                    "latitude must be in [-90, 90]",
+                ));
+            }
+        }
+        let distinct: BTreeSet<_> = self
+            .coordinates
+            .iter()
+            .map(|[a, b]| (a.to_bits(), b.to_bits()))
+            .collect();
+        if self.coordinates.len() >= 2 && distinct.len() < 2 {
+            errors.push(FieldError::new(
+                "/coordinates",
+                "the positions must not all be the same",
+            ));
+        }
+        errors
+    }
+}
+
+impl SectionProperties {
+    fn validate(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        if self.name.trim().is_empty() {
+            errors.push(FieldError::new("/name", "must not be empty"));
+        }
+        if !(self.km_start.is_finite() && self.km_start >= 0.0) {
+            errors.push(FieldError::new("/km_start", "must be a finite number >= 0"));
+        }
+        if !(self.km_end.is_finite() && self.km_end > self.km_start) {
+            errors.push(FieldError::new(
+                "/km_end",
+                "must be finite and greater than km_start",
+            ));
+        }
+        if !(self.line_speed_kmh.is_finite()
+            && self.line_speed_kmh > 0.0
+            && self.line_speed_kmh <= 400.0)
+        {
+            errors.push(FieldError::new("/line_speed_kmh", "must be in (0, 400]"));
+        }
+        errors.extend(
+            self.structure
+                .validate()
+                .into_iter()
+                .map(|e| e.under("/structure")),
+        );
+        for (i, c) in self.curves.iter().enumerate() {
+            errors.extend(
+                c.validate(self.km_start, self.km_end)
+                    .into_iter()
+                    .map(|e| e.under(&format!("/curves/{i}"))),
+            );
+        }
+        self.validate_curve_overlap(&mut errors);
+        let mut seen = BTreeSet::new();
+        for (i, id) in self.rolling_stock.iter().enumerate() {
+            if !seen.insert(id) {
+                errors.push(FieldError::new(
+                    format!("/rolling_stock/{i}"),
+                    "listed twice",
+                ));
+            }
+        }
+        errors
+    }
+
+    fn validate_curve_overlap(&self, errors: &mut Vec<FieldError>) {
+        let mut spans: Vec<(f64, f64, usize)> = self
+            .curves
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                (
+                    c.km_start.unwrap_or(self.km_start),
+                    c.km_end.unwrap_or(self.km_end),
+                    i,
+                )
+            })
+            .collect();
+        spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for w in spans.windows(2) {
+            if w[1].0 < w[0].1 - 1e-9 {
+                errors.push(FieldError::new(
+                    format!("/curves/{}", w[1].2),
+                    "overlaps another curve piece",
+                ));
+            }
+        }
+    }
+
+    /// The curve pieces in force, each as (radius m, cant m); a straight
+    /// part of the section, if any, as (∞, 0).
+    pub fn curvature_cases(&self) -> Vec<(f64, f64)> {
+        let mut cases: Vec<(f64, f64)> =
+            self.curves.iter().map(|c| (c.radius_m, c.cant_m)).collect();
+        let covered: f64 = self
+            .curves
+            .iter()
+            .map(|c| c.km_end.unwrap_or(self.km_end) - c.km_start.unwrap_or(self.km_start))
+            .sum();
+        if covered < self.km_end - self.km_start - 1e-9 {
+            cases.push((f64::INFINITY, 0.0));
+        }
+        cases
+    }
+}
+
+impl StructureSpec {
+    fn validate(&self) -> Vec<FieldError> {
+        match (self.kind, self.height_m) {
+            (_, Some(h)) if !(h.is_finite() && h >= 0.0) => {
+                vec![FieldError::new("/height_m", "must be a finite number >= 0")]
+            }
+            (Structure::Embankment | Structure::Bridge, None) => {
+                vec![FieldError::new(
+                    "/height_m",
+                    "required for an embankment or a bridge",
+                )]
+            }
+            _ => Vec::new(),
+        }
+    }
+}
+
+impl CurvePiece {
+    fn validate(&self, km_start: f64, km_end: f64) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        if !(self.radius_m.is_finite() && self.radius_m.abs() >= MIN_RADIUS_M) {
+            errors.push(FieldError::new(
+                "/radius_m",
+                format!("must be finite with |R| >= {MIN_RADIUS_M} m (sign gives the direction; omit the piece for straight track)"),
+            ));
+        }
+        if !(self.cant_m.is_finite() && (0.0..=MAX_CANT_M).contains(&self.cant_m)) {
+            errors.push(FieldError::new(
+                "/cant_m",
+                format!("must be in [0, {MAX_CANT_M}] m"),
+            ));
+        }
+        let (a, b) = (
+            self.km_start.unwrap_or(km_start),
+            self.km_end.unwrap_or(km_end),
+        );
+        if self
+            .km_start
+            .is_some_and(|k| !(k.is_finite() && k >= km_start - 1e-9))
+        {
+            errors.push(FieldError::new(
+                "/km_start",
+                "must lie within the section's km range",
+            ));
+        }
+        if self
+            .km_end
+            .is_some_and(|k| !(k.is_finite() && k <= km_end + 1e-9))
+        {
+            errors.push(FieldError::new(
+                "/km_end",
+                "must lie within the section's km range",
+            ));
+        }
+        if b <= a {
+            errors.push(FieldError::new("/km_end", "must be greater than km_start"));
+        }
+        errors
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn section(id: &str, km: (f64, f64)) -> Section {
+        Section {
+            kind: FeatureTag::Feature,
+            id: id.into(),
+            geometry: LineString {
+                kind: LineStringTag::LineString,
+                coordinates: vec![[139.80, 38.90], [139.81, 38.91]],
+            },
+            properties: SectionProperties {
+                name: format!("section {id}"),
+                km_start: km.0,
+                km_end: km.1,
+                line_speed_kmh: 120.0,
+                structure: StructureSpec {
+                    kind: Structure::Flat,
+                    height_m: None,
+                },
+                windbreak: false,
+                curves: vec![],
+                rolling_stock: vec!["commuter-lead-car".into()],
+            },
+        }
+    }
+
+    fn line(sections: Vec<Section>) -> Line {
+        Line {
+            kind: FeatureCollectionTag::FeatureCollection,
+            name: "test".into(),
+            fictional: true,
+            features: sections,
+        }
+    }
+
+    fn pointers(l: &Line) -> Vec<String> {
+        l.validate()
+            .unwrap_err()
+            .into_iter()
+            .map(|e| e.pointer)
+            .collect()
+    }
+
+    #[test]
+    fn a_consistent_line_validates() {
+        line(vec![section("A", (0.0, 1.0)), section("B", (1.0, 2.5))])
+            .validate()
+            .unwrap();
+    }
+
+    #[test]
+    fn overlapping_km_and_duplicate_ids_are_named() {
+        let l = line(vec![section("A", (0.0, 1.0)), section("A", (0.9, 2.0))]);
+        let p = pointers(&l);
+        assert!(p.contains(&"/features/1/id".to_string()), "{p:?}");
+        assert!(
+            p.contains(&"/features/1/properties/km_start".to_string()),
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn bad_geometry_and_values_are_named() {
+        let mut s = section("A", (0.0, 1.0));
+        s.geometry.coordinates = vec![[200.0, 38.9]];
+        s.properties.line_speed_kmh = f64::NAN;
+        s.properties.structure = StructureSpec {
+            kind: Structure::Bridge,
+            height_m: None,
+        };
+        s.properties.curves = vec![CurvePiece {
+            km_start: Some(0.5),
+            km_end: Some(2.0),
+            radius_m: 10.0,
+            cant_m: 0.5,
+        }];
+        let p = pointers(&line(vec![s]));
+        for expected in [
+            "/features/0/geometry/coordinates",
+            "/features/0/geometry/coordinates/0/0",
+            "/features/0/properties/line_speed_kmh",
+            "/features/0/properties/structure/height_m",
+            "/features/0/properties/curves/0/radius_m",
+            "/features/0/properties/curves/0/cant_m",
+            "/features/0/properties/curves/0/km_end",
+        ] {
+            assert!(
+                p.contains(&expected.to_string()),
+                "{expected} missing from {p:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn curvature_cases_include_the_straight_rest() {
+        let mut s = section("A", (0.0, 1.0));
+        s.properties.curves = vec![CurvePiece {
+            km_start: Some(0.2),
+            km_end: Some(0.6),
+            radius_m: -400.0,
+            cant_m: 0.105,
+        }];
+        assert_eq!(
+            s.properties.curvature_cases(),
+            vec![(-400.0, 0.105), (f64::INFINITY, 0.0)]
+        );
+        s.properties.curves[0].km_start = None;
+        s.properties.curves[0].km_end = None;
+        assert_eq!(s.properties.curvature_cases(), vec![(-400.0, 0.105)]);
+    }
+}

@@ -1,0 +1,12 @@
+//! The decision layer (`operations.md`): from a vortex track to STOP /
+//! RESTRICT / CONTINUE per line section.
+//!
+//! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
+//! - [`corridor`]: predicted path, danger corridor, section windows.
+//! - [`line`]: lines and sections (GeoJSON), validated as a whole.
+//! - [`section_index`]: R*-tree of the sections, to find candidates fast.
+
+pub mod corridor;
+pub mod geo;
+pub mod line;
+pub mod section_index;
