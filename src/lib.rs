@@ -11,6 +11,7 @@
 //! - [`cli`]: the `tornado-guard` command.
 pub mod access;
 pub mod api;
+pub mod audit;
 pub mod canonical;
 pub mod cli;
 pub mod config;

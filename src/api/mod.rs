@@ -5,6 +5,7 @@
 //! limit → routes. Health endpoints and the OpenAPI document need no token;
 //! everything else does.
 
+pub mod audit;
 pub mod auth;
 pub mod extract;
 pub mod health;
@@ -48,6 +49,8 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         lines::get_line,
         lines::list_lines,
         lines::get_section,
+        audit::get_decision,
+        audit::verify,
         metrics_text,
         openapi_json,
     ),
@@ -57,6 +60,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         (name = "health", description = "Liveness and readiness"),
         (name = "access", description = "Tokens and roles"),
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
+        (name = "audit", description = "Stored decisions and the hash chain"),
         (name = "meta", description = "Metrics and the API contract"),
     )
 )]
@@ -100,6 +104,8 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/lines", get(lines::list_lines))
         .route("/v1/lines/{id}", get(lines::get_line).put(lines::put_line))
         .route("/v1/sections/{id}", get(lines::get_section))
+        .route("/v1/decisions/{id}", get(audit::get_decision))
+        .route("/v1/audit/verify", get(audit::verify))
         .fallback(not_found);
     routes
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))

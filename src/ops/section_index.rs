@@ -92,7 +92,8 @@ mod tests {
             lat_deg: 38.90,
             lon_deg: 140.2,
         };
-        // about 26 km from each
-        assert_eq!(index.near(&[q], 30_000.0), vec![0, 1]);
+        // 0.39° of longitude (33.8 km) from a, 0.30° (26.0 km) from b
+        assert_eq!(index.near(&[q], 30_000.0), vec![1]);
+        assert_eq!(index.near(&[q], 35_000.0), vec![0, 1]);
     }
 }

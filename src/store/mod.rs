@@ -180,6 +180,44 @@ fn check_precondition(
     }
 }
 
+/// A received vortex track and the response returned for it (idempotent
+/// retries return `response`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackReceipt {
+    pub radar_id: String,
+    pub vortex_id: String,
+    pub observed_at: OffsetDateTime,
+    /// SHA-256 of `body`.
+    pub body_hash: String,
+    /// Canonical JSON of the track as received.
+    pub body: String,
+    /// JSON of the response returned.
+    pub response: String,
+    pub received_at: OffsetDateTime,
+}
+
+/// A decision ready to append: its record, canonical form and index.
+struct PreparedDecision {
+    index: crate::audit::DecisionIndex,
+    record: serde_json::Value,
+    canonical: String,
+}
+
+fn prepare_decisions(records: &[serde_json::Value]) -> Result<Vec<PreparedDecision>, StoreError> {
+    records
+        .iter()
+        .map(|record| {
+            Ok(PreparedDecision {
+                index: crate::audit::DecisionIndex::from_record(record)
+                    .map_err(|e| StoreError::Internal(e.to_string()))?,
+                canonical: crate::canonical::canonical_json(record)
+                    .map_err(|e| StoreError::Internal(e.to_string()))?,
+                record: record.clone(),
+            })
+        })
+        .collect()
+}
+
 /// The state of the schema, for readiness and `migrate`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MigrationState {
@@ -265,6 +303,33 @@ pub trait Store: Send + Sync + 'static {
 
     /// The line that owns a section now.
     async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError>;
+
+    /// Append decision records to the audit chain, in order, and (for a
+    /// track) its receipt, in one transaction serialised against every
+    /// other append. All or nothing.
+    async fn append_decisions(
+        &self,
+        records: &[serde_json::Value],
+        receipt: Option<&TrackReceipt>,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// The stored receipt of a track identity.
+    async fn track_receipt(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<TrackReceipt>, StoreError>;
+
+    /// A decision by id.
+    async fn decision(&self, id: Uuid) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
+
+    /// Up to `limit` decisions with seq > `after`, in chain order.
+    async fn decisions_after(
+        &self,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

@@ -3,8 +3,9 @@
 
 use super::{
     Backend, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState, Store, StoreError,
-    TokenRecord, check_precondition, parse_role,
+    TokenRecord, TrackReceipt, check_precondition, parse_role, prepare_decisions,
 };
+use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -54,6 +55,38 @@ fn master_from_row(row: &sqlx::postgres::PgRow) -> Result<MasterRecord, StoreErr
         created_by: row.try_get("created_by")?,
     })
 }
+
+fn decision_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredDecision, StoreError> {
+    let kind: String = row.try_get("kind")?;
+    Ok(StoredDecision {
+        seq: row.try_get("seq")?,
+        index: DecisionIndex {
+            id: row.try_get("id")?,
+            kind: DecisionKind::parse(&kind)
+                .ok_or_else(|| StoreError::Internal(format!("unknown decision kind `{kind}`")))?,
+            section_id: row.try_get("section_id")?,
+            line_id: row.try_get("line_id")?,
+            radar_id: row.try_get("radar_id")?,
+            vortex_id: row.try_get("vortex_id")?,
+            observed_at: row.try_get("observed_at")?,
+            recommendation: row.try_get("recommendation")?,
+            speed_kmh: row.try_get("speed_kmh")?,
+            window_start: row.try_get("window_start")?,
+            window_end: row.try_get("window_end")?,
+            amends: row.try_get("amends")?,
+            created_at: row.try_get("created_at")?,
+        },
+        record: row.try_get("record")?,
+        prev_hash: row.try_get("prev_hash")?,
+        hash: row.try_get("hash")?,
+    })
+}
+
+const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
+
+/// Advisory lock key that serialises appends to the decision chain.
+const CHAIN_LOCK: i64 = 0x0074_6763_6861_696e; // "tgchain"
 
 const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
      WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
@@ -266,6 +299,135 @@ impl Store for PostgresStore {
                 .fetch_optional(&self.pool)
                 .await?,
         )
+    }
+
+    async fn append_decisions(
+        &self,
+        records: &[serde_json::Value],
+        receipt: Option<&TrackReceipt>,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records)?;
+        let mut tx = self.pool.begin().await?;
+        sqlx::query("SELECT pg_advisory_xact_lock($1)")
+            .bind(CHAIN_LOCK)
+            .execute(&mut *tx)
+            .await?;
+        if let Some(r) = receipt {
+            sqlx::query(
+                "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)",
+            )
+            .bind(&r.radar_id)
+            .bind(&r.vortex_id)
+            .bind(r.observed_at)
+            .bind(&r.body_hash)
+            .bind(&r.body)
+            .bind(&r.response)
+            .bind(r.received_at)
+            .execute(&mut *tx)
+            .await?;
+        }
+        let last: Option<(i64, String)> =
+            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
+                .fetch_optional(&mut *tx)
+                .await?;
+        let (mut seq, mut prev) = last.unwrap_or((0, GENESIS_HASH.to_string()));
+        let mut stored = Vec::with_capacity(prepared.len());
+        for d in prepared {
+            seq += 1;
+            let hash = link_hash(seq, &prev, &d.record);
+            let i = &d.index;
+            sqlx::query(
+                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)",
+            )
+            .bind(seq)
+            .bind(i.id)
+            .bind(i.kind.as_str())
+            .bind(&i.section_id)
+            .bind(&i.line_id)
+            .bind(&i.radar_id)
+            .bind(&i.vortex_id)
+            .bind(i.observed_at)
+            .bind(&i.recommendation)
+            .bind(i.speed_kmh)
+            .bind(i.window_start)
+            .bind(i.window_end)
+            .bind(i.amends)
+            .bind(i.created_at)
+            .bind(&d.canonical)
+            .bind(&prev)
+            .bind(&hash)
+            .execute(&mut *tx)
+            .await?;
+            stored.push(StoredDecision {
+                seq,
+                index: d.index,
+                record: d.canonical,
+                prev_hash: prev,
+                hash: hash.clone(),
+            });
+            prev = hash;
+        }
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn track_receipt(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<TrackReceipt>, StoreError> {
+        let row = sqlx::query(
+            "SELECT * FROM vortex_tracks WHERE radar_id = $1 AND vortex_id = $2 AND observed_at = $3",
+        )
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_at)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|row| {
+            Ok(TrackReceipt {
+                radar_id: row.try_get("radar_id")?,
+                vortex_id: row.try_get("vortex_id")?,
+                observed_at: row.try_get("observed_at")?,
+                body_hash: row.try_get("body_hash")?,
+                body: row.try_get("body")?,
+                response: row.try_get("response")?,
+                received_at: row.try_get("received_at")?,
+            })
+        })
+        .transpose()
+    }
+
+    async fn decision(&self, id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = $1"
+        )))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| decision_from_row(&row))
+        .transpose()
+    }
+
+    async fn decisions_after(
+        &self,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > $1 ORDER BY seq LIMIT $2"
+        )))
+        .bind(after)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
     }
 
     async fn close(&self) {

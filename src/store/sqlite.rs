@@ -7,8 +7,9 @@
 
 use super::{
     Backend, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState, Store, StoreError,
-    TokenRecord, check_precondition, parse_role,
+    TokenRecord, TrackReceipt, check_precondition, parse_role, prepare_decisions,
 };
+use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -74,6 +75,40 @@ fn master_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<MasterRecord, StoreE
             .map_err(|e| StoreError::Internal(e.to_string()))?,
     })
 }
+
+fn decision_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<StoredDecision, StoreError> {
+    let parse_uuid =
+        |s: String| Uuid::parse_str(&s).map_err(|e| StoreError::Internal(e.to_string()));
+    let kind: String = row.try_get("kind")?;
+    Ok(StoredDecision {
+        seq: row.try_get("seq")?,
+        index: DecisionIndex {
+            id: parse_uuid(row.try_get("id")?)?,
+            kind: DecisionKind::parse(&kind)
+                .ok_or_else(|| StoreError::Internal(format!("unknown decision kind `{kind}`")))?,
+            section_id: row.try_get("section_id")?,
+            line_id: row.try_get("line_id")?,
+            radar_id: row.try_get("radar_id")?,
+            vortex_id: row.try_get("vortex_id")?,
+            observed_at: row.try_get("observed_at")?,
+            recommendation: row.try_get("recommendation")?,
+            speed_kmh: row.try_get("speed_kmh")?,
+            window_start: row.try_get("window_start")?,
+            window_end: row.try_get("window_end")?,
+            amends: row
+                .try_get::<Option<String>, _>("amends")?
+                .map(parse_uuid)
+                .transpose()?,
+            created_at: row.try_get("created_at")?,
+        },
+        record: row.try_get("record")?,
+        prev_hash: row.try_get("prev_hash")?,
+        hash: row.try_get("hash")?,
+    })
+}
+
+const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
 
 const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
      WHERE kind = ? AND id = ? ORDER BY version DESC LIMIT 1";
@@ -290,6 +325,132 @@ impl Store for SqliteStore {
                 .fetch_optional(&self.pool)
                 .await?,
         )
+    }
+
+    async fn append_decisions(
+        &self,
+        records: &[serde_json::Value],
+        receipt: Option<&TrackReceipt>,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records)?;
+        // BEGIN IMMEDIATE: the write lock serialises appends.
+        let mut tx = self.write_tx().await?;
+        if let Some(r) = receipt {
+            sqlx::query(
+                "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?)",
+            )
+            .bind(&r.radar_id)
+            .bind(&r.vortex_id)
+            .bind(r.observed_at)
+            .bind(&r.body_hash)
+            .bind(&r.body)
+            .bind(&r.response)
+            .bind(r.received_at)
+            .execute(&mut *tx)
+            .await?;
+        }
+        let last: Option<(i64, String)> =
+            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
+                .fetch_optional(&mut *tx)
+                .await?;
+        let (mut seq, mut prev) = last.unwrap_or((0, GENESIS_HASH.to_string()));
+        let mut stored = Vec::with_capacity(prepared.len());
+        for d in prepared {
+            seq += 1;
+            let hash = link_hash(seq, &prev, &d.record);
+            let i = &d.index;
+            sqlx::query(
+                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            )
+            .bind(seq)
+            .bind(i.id.to_string())
+            .bind(i.kind.as_str())
+            .bind(&i.section_id)
+            .bind(&i.line_id)
+            .bind(&i.radar_id)
+            .bind(&i.vortex_id)
+            .bind(i.observed_at)
+            .bind(&i.recommendation)
+            .bind(i.speed_kmh)
+            .bind(i.window_start)
+            .bind(i.window_end)
+            .bind(i.amends.map(|u| u.to_string()))
+            .bind(i.created_at)
+            .bind(&d.canonical)
+            .bind(&prev)
+            .bind(&hash)
+            .execute(&mut *tx)
+            .await?;
+            stored.push(StoredDecision {
+                seq,
+                index: d.index,
+                record: d.canonical,
+                prev_hash: prev,
+                hash: hash.clone(),
+            });
+            prev = hash;
+        }
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn track_receipt(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<TrackReceipt>, StoreError> {
+        let row = sqlx::query(
+            "SELECT * FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? AND observed_at = ?",
+        )
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_at)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|row| {
+            Ok(TrackReceipt {
+                radar_id: row.try_get("radar_id")?,
+                vortex_id: row.try_get("vortex_id")?,
+                observed_at: row.try_get("observed_at")?,
+                body_hash: row.try_get("body_hash")?,
+                body: row.try_get("body")?,
+                response: row.try_get("response")?,
+                received_at: row.try_get("received_at")?,
+            })
+        })
+        .transpose()
+    }
+
+    async fn decision(&self, id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = ?"
+        )))
+        .bind(id.to_string())
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| decision_from_row(&row))
+        .transpose()
+    }
+
+    async fn decisions_after(
+        &self,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > ? ORDER BY seq LIMIT ?"
+        )))
+        .bind(after)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
     }
 
     async fn close(&self) {

@@ -250,3 +250,38 @@ macro_rules! on_both_backends {
         )*
     };
 }
+
+/// Run SQL on the test database behind the service's back (tampering tests).
+pub async fn raw_execute(db: &TestDb, sql: &str) -> Result<u64, sqlx::Error> {
+    use sqlx::Connection;
+    let sql = sqlx::AssertSqlSafe(sql.to_string());
+    match db {
+        TestDb::Sqlite { url, .. } => {
+            let mut c = sqlx::SqliteConnection::connect(url).await?;
+            Ok(sqlx::raw_sql(sql).execute(&mut c).await?.rows_affected())
+        }
+        TestDb::Postgres { url, .. } => {
+            let mut c = sqlx::PgConnection::connect(url).await?;
+            Ok(sqlx::raw_sql(sql).execute(&mut c).await?.rows_affected())
+        }
+    }
+}
+
+/// A minimal, well-formed decision record.
+pub fn decision_record(section: &str, recommendation: &str) -> serde_json::Value {
+    serde_json::json!({
+        "id": uuid::Uuid::new_v4().to_string(),
+        "kind": "recommendation",
+        "section_id": section,
+        "line_id": "test",
+        "radar_id": "R1",
+        "vortex_id": "V1",
+        "observed_at": "2026-12-13T10:00:00Z",
+        "recommendation": recommendation,
+        "speed_kmh": null,
+        "window_start": "2026-12-13T10:00:00Z",
+        "window_end": "2026-12-13T10:47:00Z",
+        "created_at": "2026-12-13T10:00:01Z",
+        "results": {"d_hbn": 0.93}
+    })
+}
