@@ -4,8 +4,12 @@
 //! relative wind → aerodynamic loads → vehicle response → criterion (D).
 //! Beside it, the quasi-static RTRI detailed equation.
 
+pub mod aero;
 pub mod coefficients;
+pub mod encounter;
+pub mod load_series;
 pub mod rolling_stock;
+pub mod vortex;
 
 /// Version of the physical model; recorded with every result.
 pub const MODEL_VERSION: &str = "tornado-guard-physics/0.1.0";

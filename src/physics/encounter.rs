@@ -1,0 +1,430 @@
+//! The encounter of a running car and a moving vortex (`physics.md` §1, §3).
+//!
+//! Track frame: x̂ along the track in the train's direction of travel, ŷ to
+//! the train's left, ẑ up. The car centre is at p_c(t) = V_v t x̂ and strip ξ
+//! (positive toward the front) at p_c(t) + ξ x̂. The paper's seven parameters
+//! (model, R_c, V_max, V_m or c_t, V_v, ψ, y) and the rotation sense σ become
+//! a [`MovingVortex`] and a train speed here, in SI units; km/h and degrees
+//! are converted once, in [`Encounter::kinematics`].
+
+use crate::physics::aero::{Loads, StripCar};
+use crate::physics::coefficients::FieldError;
+use crate::physics::vortex::{AXIS_GUARD_M, VortexModel};
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+/// A horizontal vector in the track frame, components (x̂, ŷ).
+pub type Vec2 = Vector2<f64>;
+
+/// Air density when the input gives none (`physics.md` §4).
+pub const DEFAULT_AIR_DENSITY: f64 = 1.225;
+
+/// Below this relative speed of car and vortex (m/s) the encounter is steady
+/// (`physics.md` §3).
+pub const STEADY_RELATIVE_SPEED: f64 = 0.5;
+
+/// Minimum half-length of the simulated relative path, in core radii
+/// (`physics.md` §3: X₀ ≥ 8 R_c).
+pub const MIN_WINDOW_CORE_RADII: u32 = 8;
+
+/// Longest half-path searched for the 2 % far-field criterion, in core radii.
+/// The swirl decays only as 1/r, so some encounters never meet the criterion
+/// at a practical distance; [`TimeWindow::within_tolerance`] then says so.
+pub const MAX_WINDOW_CORE_RADII: u32 = 64;
+
+/// Tolerance of the far-field criterion (`physics.md` §3: within 2 %).
+pub const FAR_FIELD_TOLERANCE: f64 = 0.02;
+
+/// An encounter as the API and the CLI accept it: the paper's seven
+/// parameters (Table 1) plus the rotation sense, with unit-suffixed names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Encounter {
+    /// Vortex tangential-velocity model.
+    pub model: VortexModel,
+    /// R_c, radius of the maximum tangential speed.
+    pub core_radius_m: f64,
+    /// V_max = max V_t + V_m, the maximum wind speed the radar reports.
+    pub v_max_ms: f64,
+    /// c_t = V_m / V_max (give exactly one of `c_t` and `v_m_ms`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_t: Option<f64>,
+    /// V_m, travel speed of the vortex (give exactly one of `c_t` and `v_m_ms`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_m_ms: Option<f64>,
+    /// V_v, running speed of the train.
+    pub train_speed_kmh: f64,
+    /// ψ, direction from which the vortex approaches, from the train's
+    /// heading, positive toward the train's right.
+    pub psi_deg: f64,
+    /// y, passing distance: positive when the vortex centre passes on the
+    /// car's right.
+    pub y_m: f64,
+    /// σ: +1 counter-clockwise seen from above (default), −1 clockwise.
+    #[serde(default = "default_rotation")]
+    pub rotation: i32,
+    /// ρ, air density.
+    #[serde(default = "default_air_density")]
+    pub air_density_kg_m3: f64,
+}
+
+fn default_rotation() -> i32 {
+    1
+}
+
+fn default_air_density() -> f64 {
+    DEFAULT_AIR_DENSITY
+}
+
+impl Encounter {
+    /// Check every field; all problems are returned, each with its JSON pointer.
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        let mut errors = Vec::new();
+        let mut check = |pointer: &str, ok: bool, message: &str| {
+            if !ok {
+                errors.push(FieldError::new(pointer, message));
+            }
+        };
+        let finite = |v: f64| v.is_finite();
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        check(
+            "/core_radius_m",
+            self.core_radius_m.is_finite() && self.core_radius_m > 0.0,
+            "must be a finite number > 0",
+        );
+        check(
+            "/v_max_ms",
+            non_negative(self.v_max_ms),
+            "must be a finite number >= 0",
+        );
+        check(
+            "/train_speed_kmh",
+            non_negative(self.train_speed_kmh),
+            "must be a finite number >= 0",
+        );
+        check("/psi_deg", finite(self.psi_deg), "must be finite");
+        check("/y_m", finite(self.y_m), "must be finite");
+        check(
+            "/rotation",
+            self.rotation == 1 || self.rotation == -1,
+            "must be +1 (counter-clockwise) or -1 (clockwise)",
+        );
+        check(
+            "/air_density_kg_m3",
+            self.air_density_kg_m3.is_finite() && self.air_density_kg_m3 > 0.0,
+            "must be a finite number > 0",
+        );
+        match (self.c_t, self.v_m_ms) {
+            (Some(_), Some(_)) => {
+                check(
+                    "/c_t",
+                    false,
+                    "give exactly one of c_t and v_m_ms, not both",
+                );
+                check(
+                    "/v_m_ms",
+                    false,
+                    "give exactly one of c_t and v_m_ms, not both",
+                );
+            }
+            (None, None) => check("", false, "give exactly one of c_t and v_m_ms"),
+            (Some(c), None) => check(
+                "/c_t",
+                c.is_finite() && (0.0..=1.0).contains(&c),
+                "must be a finite number in [0, 1]",
+            ),
+            (None, Some(v)) => {
+                check("/v_m_ms", non_negative(v), "must be a finite number >= 0");
+                check(
+                    "/v_m_ms",
+                    !(non_negative(v) && non_negative(self.v_max_ms) && v > self.v_max_ms),
+                    "must not exceed v_max_ms (V_max = max V_t + V_m)",
+                );
+            }
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(errors)
+        }
+    }
+
+    /// Validate, convert to SI once, and place vortex and car as
+    /// `physics.md` §3 defines.
+    pub fn kinematics(&self) -> Result<Kinematics, Vec<FieldError>> {
+        self.validate()?;
+        let v_m = match (self.c_t, self.v_m_ms) {
+            (Some(c), _) => c * self.v_max_ms,
+            (_, Some(v)) => v,
+            (None, None) => unreachable!("validate() requires one of c_t and v_m_ms"),
+        };
+        Ok(Kinematics::new(
+            VortexSpec {
+                model: self.model,
+                core_radius: self.core_radius_m,
+                v_tmax: (self.v_max_ms - v_m).max(0.0),
+                v_m,
+                psi: self.psi_deg.to_radians(),
+                rotation: f64::from(self.rotation),
+            },
+            self.train_speed_kmh / 3.6,
+            self.y_m,
+        ))
+    }
+}
+
+/// Something that gives the air velocity (ground frame) anywhere, any time.
+pub trait WindField {
+    /// Air velocity u(p, t) at the point `p` of the track frame.
+    fn air_velocity(&self, p: Vec2, t: f64) -> Vec2;
+}
+
+/// Unit vector m̂ = (−cos ψ, +sin ψ): travel of something that comes from
+/// direction ψ (measured from the train's heading, positive toward its right;
+/// `physics.md` §3).
+pub fn from_direction(psi: f64) -> Vec2 {
+    Vec2::new(-psi.cos(), psi.sin())
+}
+
+/// A uniform, steady wind: the steady-flow reference D_S (`physics.md` §6)
+/// and the far field of an encounter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniformWind {
+    /// Air velocity, ground frame.
+    pub velocity: Vec2,
+}
+
+impl UniformWind {
+    /// A wind of `speed` blowing from direction `beta` (radians from the
+    /// train's heading, positive toward its right: β = 90° is a wind from the
+    /// right, as in the RTRI equation of `physics.md` §7).
+    pub fn from_direction(speed: f64, beta: f64) -> Self {
+        Self {
+            velocity: speed * from_direction(beta),
+        }
+    }
+}
+
+impl WindField for UniformWind {
+    fn air_velocity(&self, _p: Vec2, _t: f64) -> Vec2 {
+        self.velocity
+    }
+}
+
+/// The vortex parameters in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VortexSpec {
+    pub model: VortexModel,
+    /// R_c, m.
+    pub core_radius: f64,
+    /// max V_t = V_max − V_m, m/s.
+    pub v_tmax: f64,
+    /// V_m, m/s.
+    pub v_m: f64,
+    /// ψ, radians.
+    pub psi: f64,
+    /// σ = ±1.
+    pub rotation: f64,
+}
+
+/// A vortex translating at V_m m̂ with centre c(t) = c₀ + V_m m̂ t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingVortex {
+    pub spec: VortexSpec,
+    /// m̂, the direction of travel.
+    pub heading: Vec2,
+    /// c₀, the centre at t = 0.
+    pub centre0: Vec2,
+}
+
+impl MovingVortex {
+    /// Centre c(t).
+    pub fn centre(&self, t: f64) -> Vec2 {
+        self.centre0 + self.spec.v_m * t * self.heading
+    }
+}
+
+impl WindField for MovingVortex {
+    /// u(p, t) = V_m m̂ + σ V_t(r) ẑ × ê_r, d = p − c(t), r = |d| (`physics.md` §3);
+    /// no swirl within `AXIS_GUARD_M` of the axis.
+    fn air_velocity(&self, p: Vec2, t: f64) -> Vec2 {
+        let s = &self.spec;
+        let d = p - self.centre(t);
+        let r = d.norm();
+        let translation = s.v_m * self.heading;
+        if r < AXIS_GUARD_M {
+            return translation;
+        }
+        let v_t = s.v_tmax * s.model.v_hat(r / s.core_radius);
+        // ẑ × ê_r = (−d_y, d_x)/r
+        translation + (s.rotation * v_t / r) * Vec2::new(-d.y, d.x)
+    }
+}
+
+/// Relative wind on one point of the car: speed and yaw angle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelativeWind {
+    /// V_a = |w|, m/s.
+    pub v_a: f64,
+    /// ψ_a = atan2(w·ŷ, −w·x̂) ∈ (−π, π]: 0 head wind, +π/2 wind from the right.
+    pub psi_a: f64,
+}
+
+/// w(ξ, t) = u(p(ξ, t), t) − V_v x̂, the air velocity seen from the car at
+/// strip ξ, with p(ξ, t) = (V_v t + ξ) x̂ (`physics.md` §1, §3).
+pub fn relative_air_velocity(field: &impl WindField, train_speed: f64, xi: f64, t: f64) -> Vec2 {
+    let p = Vec2::new(train_speed * t + xi, 0.0);
+    field.air_velocity(p, t) - Vec2::new(train_speed, 0.0)
+}
+
+/// ψ_a = atan2(w·ŷ, −w·x̂) of the relative wind w (`physics.md` §3).
+pub fn yaw_angle(w: Vec2) -> f64 {
+    w.y.atan2(-w.x)
+}
+
+/// V_a and ψ_a of the relative wind w (`physics.md` §3).
+pub fn relative_wind(w: Vec2) -> RelativeWind {
+    RelativeWind {
+        v_a: w.norm(),
+        psi_a: yaw_angle(w),
+    }
+}
+
+/// A car running at V_v through a moving vortex, placed so that the car
+/// centre is at closest approach at t = 0, at passing distance y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub vortex: MovingVortex,
+    /// V_v, m/s.
+    pub train_speed: f64,
+    /// u_rel = V_v x̂ − V_m m̂, the car's velocity seen from the vortex centre.
+    pub u_rel: Vec2,
+    /// n̂ = ẑ × u_rel/|u_rel|, the left normal of the car's relative path
+    /// (ŷ when u_rel = 0).
+    pub normal: Vec2,
+    /// y, m.
+    pub passing_distance: f64,
+}
+
+impl Kinematics {
+    /// Place the vortex: p_c(t) − c(t) = y n̂ + u_rel t, with p_c(0) = 0, so
+    /// c₀ = −y n̂ (`physics.md` §3).
+    pub fn new(spec: VortexSpec, train_speed: f64, y: f64) -> Self {
+        let heading = from_direction(spec.psi);
+        let u_rel = Vec2::new(train_speed, 0.0) - spec.v_m * heading;
+        let speed = u_rel.norm();
+        let normal = if speed > 0.0 {
+            Vec2::new(-u_rel.y, u_rel.x) / speed
+        } else {
+            Vec2::new(0.0, 1.0)
+        };
+        Kinematics {
+            vortex: MovingVortex {
+                spec,
+                heading,
+                centre0: -y * normal,
+            },
+            train_speed,
+            u_rel,
+            normal,
+            passing_distance: y,
+        }
+    }
+
+    /// V_r = |u_rel| (paper eq. 3).
+    pub fn relative_speed(&self) -> f64 {
+        self.u_rel.norm()
+    }
+
+    /// Steady when V_r < 0.5 m/s (`physics.md` §3).
+    pub fn is_steady(&self) -> bool {
+        self.relative_speed() < STEADY_RELATIVE_SPEED
+    }
+
+    /// Relative wind at strip ξ and time t.
+    pub fn relative_wind(&self, xi: f64, t: f64) -> RelativeWind {
+        relative_wind(relative_air_velocity(&self.vortex, self.train_speed, xi, t))
+    }
+
+    /// The far field: the translation wind V_m m̂ alone.
+    pub fn far_field(&self) -> UniformWind {
+        UniformWind {
+            velocity: self.vortex.spec.v_m * self.vortex.heading,
+        }
+    }
+
+    /// Loads on `car` at time t.
+    pub fn loads(&self, car: &StripCar, t: f64) -> Loads {
+        car.loads(&self.vortex, self.train_speed, t)
+    }
+
+    /// The simulated time window (`physics.md` §3), see [`TimeWindow`].
+    pub fn time_window(&self, car: &StripCar) -> TimeWindow {
+        if self.is_steady() {
+            return TimeWindow {
+                x0: 0.0,
+                t_start: 0.0,
+                t_end: 0.0,
+                end_deviation: 0.0,
+                within_tolerance: true,
+            };
+        }
+        let rc = self.vortex.spec.core_radius;
+        let v_r = self.relative_speed();
+        let far = car.loads(&self.far_field(), self.train_speed, 0.0);
+        let scale = self.load_scale(car, &far);
+        let deviation = |x: f64| {
+            let t = x / v_r;
+            let before = self.loads(car, -t).deviation_from(&far, &scale);
+            let after = self.loads(car, t).deviation_from(&far, &scale);
+            before.max(after)
+        };
+        let mut n = MIN_WINDOW_CORE_RADII;
+        let mut dev = deviation(f64::from(n) * rc);
+        while dev > FAR_FIELD_TOLERANCE && n < MAX_WINDOW_CORE_RADII {
+            n += 1;
+            dev = deviation(f64::from(n) * rc);
+        }
+        let x0 = f64::from(n) * rc;
+        TimeWindow {
+            x0,
+            t_start: -x0 / v_r,
+            t_end: x0 / v_r,
+            end_deviation: dev,
+            within_tolerance: dev <= FAR_FIELD_TOLERANCE,
+        }
+    }
+
+    /// Per-component scale of the 2 % criterion: the larger of the far-field
+    /// magnitude and the peak magnitude over the core passage |x| ≤ 8 R_c
+    /// (scanned at Δt = R_c/(20 V_r)), so that a load whose far-field value
+    /// vanishes (M_Z, M_Y, or every load in a pure head wind) still has a scale.
+    fn load_scale(&self, car: &StripCar, far: &Loads) -> Loads {
+        let rc = self.vortex.spec.core_radius;
+        let v_r = self.relative_speed();
+        let dt = rc / (20.0 * v_r);
+        let steps = 20 * MIN_WINDOW_CORE_RADII as i32;
+        (-steps..=steps).fold(far.abs(), |acc, k| {
+            acc.max_abs(&self.loads(car, f64::from(k) * dt))
+        })
+    }
+}
+
+/// Simulated window: the relative path runs from X₀ before closest approach
+/// to X₀ after (`physics.md` §3). X₀ is the smallest whole number of core
+/// radii, at least 8, for which every load at both ends is within 2 % of its
+/// far-field value, measured against the scale of `Kinematics::load_scale`;
+/// the search stops at `MAX_WINDOW_CORE_RADII`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TimeWindow {
+    /// X₀, m.
+    pub x0: f64,
+    /// −X₀ / V_r, s.
+    pub t_start: f64,
+    /// +X₀ / V_r, s.
+    pub t_end: f64,
+    /// Largest end deviation |L(±X₀) − L∞| / scale over the five loads.
+    pub end_deviation: f64,
+    /// Whether `end_deviation` ≤ 2 %.
+    pub within_tolerance: bool,
+}
