@@ -2,6 +2,8 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod loads;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "tornado-guard",
@@ -17,6 +19,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the physical model version.
     ModelVersion,
+    /// Aerodynamic load time series of a car running through a moving vortex.
+    Loads(loads::LoadsArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -26,6 +30,7 @@ pub fn run(cli: Cli) -> ExitCode {
             println!("{}", crate::physics::MODEL_VERSION);
             Ok(())
         }
+        Command::Loads(args) => loads::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
