@@ -625,6 +625,10 @@ fn load_series_reports_every_error() {
     );
     let errors = load_series(&shipped_encounter("basic"), &flat(), 1e-6).unwrap_err();
     assert_eq!(errors[0].pointer, "/dt_s", "too many samples");
+    let mut tiny = shipped_encounter("basic");
+    tiny.core_radius_m = 0.05; // N = 10·20/0.05 = 4000 strips
+    let errors = load_series(&tiny, &flat(), 0.01).unwrap_err();
+    assert_eq!(errors[0].pointer, "/core_radius_m", "too many strips");
 }
 
 // ------------------------------------------------------- the encounter format

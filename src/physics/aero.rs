@@ -99,8 +99,6 @@ pub struct StripCar<'a> {
     coefficients: &'a CoefficientSet,
     /// Midpoints ξ_i = −L/2 + (i + ½) Δξ.
     xi: Vec<f64>,
-    /// Δξ = L / N.
-    dxi: f64,
     /// ½ ρ H Δξ.
     force_factor: f64,
     /// H, for the rolling moment.
@@ -121,25 +119,9 @@ impl<'a> StripCar<'a> {
         StripCar {
             coefficients,
             xi,
-            dxi,
             force_factor: 0.5 * rho * height * dxi,
             height,
         }
-    }
-
-    /// Number of strips N.
-    pub fn strips(&self) -> usize {
-        self.xi.len()
-    }
-
-    /// Strip midpoints ξ_i, m.
-    pub fn strip_positions(&self) -> &[f64] {
-        &self.xi
-    }
-
-    /// Δξ, m.
-    pub fn strip_length(&self) -> f64 {
-        self.dxi
     }
 
     /// Loads at time t on the car running at `train_speed` through `field`
@@ -173,4 +155,46 @@ pub fn side_force_star(
     let area = coefficients.reference_length_m * coefficients.reference_height_m;
     let q = 0.5 * rho * v_tmax * v_tmax * area;
     (q > 0.0).then(|| f_s / q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deviation_is_relative_to_the_scale_per_component() {
+        let far = Loads {
+            f_s: 100.0,
+            ..Loads::default()
+        };
+        let scale = Loads {
+            f_s: 200.0,
+            f_l: 10.0,
+            ..Loads::default()
+        };
+        let at = Loads {
+            f_s: 104.0,
+            f_l: 0.1,
+            ..Loads::default()
+        };
+        assert!((at.deviation_from(&far, &scale) - 0.02).abs() < 1e-15);
+        let moved = Loads { m_z: 1e-3, ..at };
+        assert_eq!(
+            moved.deviation_from(&far, &scale),
+            f64::INFINITY,
+            "zero scale, nonzero deviation"
+        );
+    }
+
+    /// physics.md §4: N ≥ 20, Δξ ≤ R_c/10.
+    #[test]
+    fn strip_rule_bounds() {
+        for rc in [0.7, 3.0, 9.99, 10.0, 55.0, 1e9] {
+            let n = strip_count(20.0, rc);
+            assert!(
+                n >= MIN_STRIPS && 20.0 / n as f64 <= rc / 10.0 + 1e-12,
+                "R_c {rc}: N {n}"
+            );
+        }
+    }
 }

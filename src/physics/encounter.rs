@@ -302,8 +302,6 @@ pub struct Kinematics {
     /// n̂ = ẑ × u_rel/|u_rel|, the left normal of the car's relative path
     /// (ŷ when u_rel = 0).
     pub normal: Vec2,
-    /// y, m.
-    pub passing_distance: f64,
 }
 
 impl Kinematics {
@@ -327,7 +325,6 @@ impl Kinematics {
             train_speed,
             u_rel,
             normal,
-            passing_distance: y,
         }
     }
 

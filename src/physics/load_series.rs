@@ -13,6 +13,14 @@ pub const DEFAULT_DT: f64 = 0.01;
 /// Most samples one series may hold (protects the CLI and the API).
 pub const MAX_SAMPLES: usize = 200_000;
 
+/// Most strips one car may be cut into (a core radius far below the car's
+/// length would otherwise ask for millions: N = ⌈10 L / R_c⌉).
+pub const MAX_STRIPS: usize = 2_000;
+
+/// Most strip evaluations (samples × strips) one series may cost, about
+/// 5 s of one core.
+pub const MAX_STRIP_EVALUATIONS: usize = 50_000_000;
+
 /// One sample of the series. Loads at the coefficient set's reference point
 /// (signs as in [`Loads`]); V_a, ψ_a at the front (ξ = +L/2), centre (ξ = 0)
 /// and rear (ξ = −L/2) of the body.
@@ -168,14 +176,22 @@ pub fn load_series(
     };
     let rho = encounter.air_density_kg_m3;
     let n = strip_count(coefficients.reference_length_m, encounter.core_radius_m);
+    if n > MAX_STRIPS {
+        return Err(vec![FieldError::new(
+            "/core_radius_m",
+            format!("too small for this car: more than {MAX_STRIPS} strips of at most R_c/10"),
+        )]);
+    }
     let car = StripCar::new(coefficients, rho, n);
     let window = kin.time_window(&car);
     let (k0, k1) = sample_range(&window, dt);
-    if (k1 - k0 + 1) as usize > MAX_SAMPLES {
+    let samples = (k1 - k0 + 1) as usize;
+    if samples > MAX_SAMPLES || samples * n > MAX_STRIP_EVALUATIONS {
         return Err(vec![FieldError::new(
             "/dt_s",
             format!(
-                "the window {:.1} s .. {:.1} s needs more than {MAX_SAMPLES} samples at this step",
+                "too fine for the window {:.1} s .. {:.1} s: {samples} samples of {n} strips \
+                 (at most {MAX_SAMPLES} samples and {MAX_STRIP_EVALUATIONS} strip evaluations)",
                 window.t_start, window.t_end
             ),
         )]);

@@ -212,3 +212,44 @@ fn hermite(dx: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> f64 {
         + (-2.0 * t3 + 3.0 * t2) * y1
         + (t3 - t2) * h * d1
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cubic Hermite interpolation is exact for cubics (any textbook).
+    #[test]
+    fn hermite_is_exact_for_a_cubic() {
+        let f = |x: f64| 2.0 * x * x * x - x * x + 3.0 * x - 1.0;
+        let df = |x: f64| 6.0 * x * x - 2.0 * x + 3.0;
+        let (x0, x1) = (1.0, 1.0 + SULLIVAN_STEP);
+        for k in 0..=10 {
+            let dx = k as f64 * SULLIVAN_STEP / 10.0;
+            let y = hermite(dx, f(x0), f(x1), df(x0), df(x1));
+            assert!((y - f(x0 + dx)).abs() < 1e-13);
+        }
+    }
+
+    /// H′ = exp(−x + 3 Ein) and Ein′ = (1 − e^(−x))/x hold on the table
+    /// (central differences, physics.md §2 definitions).
+    #[test]
+    fn table_satisfies_its_differential_equations() {
+        let t = sullivan();
+        let h = 1e-4;
+        for x in [0.3, 1.7, 4.2, 9.9, 25.0] {
+            let dh = (t.h(x + h) - t.h(x - h)) / (2.0 * h);
+            let de = (t.ein(x + h) - t.ein(x - h)) / (2.0 * h);
+            assert!((dh - h_prime(x, t.ein(x))).abs() < 1e-7 * (1.0 + dh.abs()));
+            assert!((de - ein_prime(x)).abs() < 1e-7);
+        }
+    }
+
+    /// V̂(0) = 0 for every model (physics.md §2).
+    #[test]
+    fn zero_on_the_axis() {
+        for model in VortexModel::ALL {
+            assert_eq!(model.v_hat(0.0), 0.0);
+            assert!(model.v_hat(1e-12).abs() < 1e-11);
+        }
+    }
+}
