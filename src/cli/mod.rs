@@ -6,6 +6,7 @@ mod migrate;
 mod openapi;
 mod serve;
 mod token;
+pub mod loads;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -30,6 +31,8 @@ pub enum Command {
     Openapi,
     /// Print the physical model version.
     ModelVersion,
+    /// Aerodynamic load time series of a car running through a moving vortex.
+    Loads(loads::LoadsArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -43,6 +46,7 @@ pub fn run(cli: Cli) -> ExitCode {
             println!("{}", crate::physics::MODEL_VERSION);
             Ok(())
         }
+        Command::Loads(args) => loads::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
