@@ -41,7 +41,8 @@ impl Loads {
         [self.f_s, self.f_l, self.m_r, self.m_y, self.m_z]
     }
 
-    fn from_array(a: [f64; 5]) -> Self {
+    /// Loads from the five components, in the order of [`Loads::to_array`].
+    pub fn from_array(a: [f64; 5]) -> Self {
         Loads {
             f_s: a[0],
             f_l: a[1],

@@ -395,15 +395,20 @@ impl Kinematics {
     /// Per-component scale of the 2 % criterion: the larger of the far-field
     /// magnitude and the peak magnitude over the core passage |x| ≤ 8 R_c
     /// (scanned at Δt = R_c/(20 V_r)), so that a load whose far-field value
-    /// vanishes (M_Z, M_Y, or every load in a pure head wind) still has a scale.
+    /// vanishes (M_Z, M_Y, or every load in a pure head wind) still has a scale;
+    /// no scale is below 1e-9 of the largest.
     fn load_scale(&self, car: &StripCar, far: &Loads) -> Loads {
         let rc = self.vortex.spec.core_radius;
         let v_r = self.relative_speed();
         let dt = rc / (20.0 * v_r);
         let steps = 20 * MIN_WINDOW_CORE_RADII as i32;
-        (-steps..=steps).fold(far.abs(), |acc, k| {
+        let peak = (-steps..=steps).fold(far.abs(), |acc, k| {
             acc.max_abs(&self.loads(car, f64::from(k) * dt))
-        })
+        });
+        // Rounding floor: a component that vanishes by symmetry (M_Z in a
+        // uniform wind) is judged against 1e-9 of the largest, not against 0.
+        let floor = 1e-9 * peak.to_array().into_iter().fold(0.0, f64::max);
+        peak.max_abs(&Loads::from_array([floor; 5]))
     }
 }
 
