@@ -48,18 +48,29 @@ pub fn run(args: &LoadsArgs) -> anyhow::Result<()> {
         None => serde_json::from_str(DEFAULT_COEFFICIENTS).context("shipped coefficient set")?,
     };
     let series = load_series(&encounter, &coefficients, args.dt).map_err(field_errors)?;
-    let mut out = std::io::stdout().lock();
-    match args.format {
-        Format::Json => {
-            serde_json::to_writer(&mut out, &series)?;
-            writeln!(out)?;
-        }
-        Format::Csv => write_csv(&mut out, &series.series)?,
+    if let Err(e) = print(&series, args.format)
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        return Err(e.into());
     }
     if let Some(path) = &args.plot {
         plot(path, &series)?;
     }
     Ok(())
+}
+
+/// Print the series on standard output (a closed pipe, as with `| head`,
+/// is the caller's business).
+fn print(series: &LoadSeries, format: Format) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    match format {
+        Format::Json => {
+            serde_json::to_writer(&mut out, series)?;
+            writeln!(out)?;
+        }
+        Format::Csv => write_csv(&mut out, &series.series)?,
+    }
+    out.flush()
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
