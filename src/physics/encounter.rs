@@ -114,34 +114,7 @@ impl Encounter {
             self.air_density_kg_m3.is_finite() && self.air_density_kg_m3 > 0.0,
             "must be a finite number > 0",
         );
-        match (self.c_t, self.v_m_ms) {
-            (Some(_), Some(_)) => {
-                check(
-                    "/c_t",
-                    false,
-                    "give exactly one of c_t and v_m_ms, not both",
-                );
-                check(
-                    "/v_m_ms",
-                    false,
-                    "give exactly one of c_t and v_m_ms, not both",
-                );
-            }
-            (None, None) => check("", false, "give exactly one of c_t and v_m_ms"),
-            (Some(c), None) => check(
-                "/c_t",
-                c.is_finite() && (0.0..=1.0).contains(&c),
-                "must be a finite number in [0, 1]",
-            ),
-            (None, Some(v)) => {
-                check("/v_m_ms", non_negative(v), "must be a finite number >= 0");
-                check(
-                    "/v_m_ms",
-                    !(non_negative(v) && non_negative(self.v_max_ms) && v > self.v_max_ms),
-                    "must not exceed v_max_ms (V_max = max V_t + V_m)",
-                );
-            }
-        }
+        self.validate_translation(&mut errors);
         if errors.is_empty() {
             Ok(())
         } else {
@@ -149,15 +122,42 @@ impl Encounter {
         }
     }
 
+    /// Exactly one of c_t ∈ [0, 1] and 0 ≤ v_m_ms ≤ v_max_ms.
+    fn validate_translation(&self, errors: &mut Vec<FieldError>) {
+        let both = "give exactly one of c_t and v_m_ms, not both";
+        match (self.c_t, self.v_m_ms) {
+            (Some(_), Some(_)) => {
+                errors.push(FieldError::new("/c_t", both));
+                errors.push(FieldError::new("/v_m_ms", both));
+            }
+            (None, None) => errors.push(FieldError::new("", "give exactly one of c_t and v_m_ms")),
+            (Some(c), None) if !(c.is_finite() && (0.0..=1.0).contains(&c)) => {
+                errors.push(FieldError::new("/c_t", "must be a finite number in [0, 1]"));
+            }
+            (None, Some(v)) if !(v.is_finite() && v >= 0.0) => {
+                errors.push(FieldError::new("/v_m_ms", "must be a finite number >= 0"));
+            }
+            (None, Some(v)) if v > self.v_max_ms => errors.push(FieldError::new(
+                "/v_m_ms",
+                "must not exceed v_max_ms (V_max = max V_t + V_m)",
+            )),
+            _ => {}
+        }
+    }
+
+    /// V_m from c_t or v_m_ms (after validation: exactly one is given).
+    fn translation_speed(&self) -> f64 {
+        match (self.c_t, self.v_m_ms) {
+            (Some(c), _) => c * self.v_max_ms,
+            (None, v) => v.unwrap_or(0.0),
+        }
+    }
+
     /// Validate, convert to SI once, and place vortex and car as
     /// `physics.md` §3 defines.
     pub fn kinematics(&self) -> Result<Kinematics, Vec<FieldError>> {
         self.validate()?;
-        let v_m = match (self.c_t, self.v_m_ms) {
-            (Some(c), _) => c * self.v_max_ms,
-            (_, Some(v)) => v,
-            (None, None) => unreachable!("validate() requires one of c_t and v_m_ms"),
-        };
+        let v_m = self.translation_speed();
         Ok(Kinematics::new(
             VortexSpec {
                 model: self.model,
