@@ -13,6 +13,7 @@ pub mod lines;
 pub mod master;
 pub mod metrics;
 pub mod middleware;
+pub mod physics;
 pub mod problem;
 pub mod state;
 pub mod tokens;
@@ -23,7 +24,7 @@ use axum::Router;
 use axum::extract::{DefaultBodyLimit, Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use tower::ServiceBuilder;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
@@ -51,6 +52,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         lines::get_section,
         audit::get_decision,
         audit::verify,
+        physics::loads,
         metrics_text,
         openapi_json,
     ),
@@ -61,6 +63,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         (name = "access", description = "Tokens and roles"),
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
         (name = "audit", description = "Stored decisions and the hash chain"),
+        (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
     )
 )]
@@ -106,6 +109,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sections/{id}", get(lines::get_section))
         .route("/v1/decisions/{id}", get(audit::get_decision))
         .route("/v1/audit/verify", get(audit::verify))
+        .route("/v1/physics/loads", post(physics::loads))
         .fallback(not_found);
     routes
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))

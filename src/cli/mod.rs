@@ -2,11 +2,11 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod loads;
 mod migrate;
 mod openapi;
 mod serve;
 mod token;
-pub mod loads;
 
 #[derive(Debug, Parser)]
 #[command(

@@ -10,7 +10,19 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// Track structure a coefficient set was measured on (`operations.md` §1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Structure {
     Flat,
@@ -97,7 +109,7 @@ impl FieldError {
 
 /// An aerodynamic coefficient set, as stored in `data/coefficients/*.json`
 /// and accepted by the API.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoefficientSet {
     /// Stable identifier, e.g. `commuter-lead-car-flat`.

@@ -37,7 +37,7 @@ pub const FAR_FIELD_TOLERANCE: f64 = 0.02;
 
 /// An encounter as the API and the CLI accept it: the paper's seven
 /// parameters (Table 1) plus the rotation sense, with unit-suffixed names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Encounter {
     /// Vortex tangential-velocity model.
@@ -417,7 +417,7 @@ impl Kinematics {
 /// radii, at least 8, for which every load at both ends is within 2 % of its
 /// far-field value, measured against the scale of `Kinematics::load_scale`;
 /// the search stops at `MAX_WINDOW_CORE_RADII`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TimeWindow {
     /// X₀, m.
     pub x0: f64,

@@ -24,7 +24,7 @@ pub const MAX_STRIP_EVALUATIONS: usize = 50_000_000;
 /// One sample of the series. Loads at the coefficient set's reference point
 /// (signs as in [`Loads`]); V_a, ψ_a at the front (ξ = +L/2), centre (ξ = 0)
 /// and rear (ξ = −L/2) of the body.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LoadSample {
     pub t_s: f64,
     pub f_s_n: f64,
@@ -93,7 +93,7 @@ impl LoadSample {
 }
 
 /// A load time series with what it was computed from.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LoadSeries {
     pub model_version: &'static str,
     /// The coefficient set's `data_quality` (`representative` for shipped sets).

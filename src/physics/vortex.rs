@@ -14,7 +14,7 @@ pub const BURGERS_ROTT_ALPHA: f64 = 1.256_431_208_6;
 pub const AXIS_GUARD_M: f64 = 1e-9;
 
 /// A vortex tangential-velocity model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum VortexModel {
     /// Combined Rankine vortex: solid-body core, potential vortex outside.

@@ -1,0 +1,151 @@
+//! The physics over HTTP answers exactly what the library (and so the CLI)
+//! computes, and rejects bad input with a 422 naming the field.
+
+mod common;
+
+use common::{TestApp, TestDb, assert_declared};
+use serde_json::{Value, json};
+use tornado_guard::access::Role;
+use tornado_guard::physics::coefficients::CoefficientSet;
+use tornado_guard::physics::encounter::Encounter;
+use tornado_guard::physics::load_series::{DEFAULT_DT, load_series};
+
+const PROBLEM: &str = "application/problem+json";
+
+fn table2() -> Value {
+    serde_json::from_str(include_str!("../data/encounters/table2.json")).unwrap()
+}
+
+fn shipped_flat() -> CoefficientSet {
+    serde_json::from_str(include_str!(
+        "../data/coefficients/commuter-lead-car-flat.json"
+    ))
+    .unwrap()
+}
+
+async fn app() -> (TestApp, String, TestDb) {
+    let db = TestDb::sqlite();
+    let app = TestApp::spawn(&db).await;
+    let token = app.token(Role::Operator).await;
+    (app, token, db)
+}
+
+/// Same numbers as the library for the shipped Table 2 encounter.
+#[tokio::test]
+async fn loads_endpoint_matches_the_library() {
+    let (app, token, _db) = app().await;
+    let r = app
+        .post("/v1/physics/loads")
+        .bearer_auth(&token)
+        .json(&json!({"encounter": table2()}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_declared("POST", "/v1/physics/loads", 200, Some("application/json"));
+    let served: Value = r.json().await.unwrap();
+    let encounter: Encounter = serde_json::from_value(table2()).unwrap();
+    let expected =
+        serde_json::to_value(load_series(&encounter, &shipped_flat(), DEFAULT_DT).unwrap())
+            .unwrap();
+    assert_eq!(served, expected);
+    // t = 0 is sampled exactly, and Case A's F_S there is 30.023 kN
+    // (validation.md §2, with 80 strips; the strip rule gives 20 here, which
+    // converges to within 0.05 %).
+    let at0 = served["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["t_s"] == 0.0)
+        .unwrap();
+    assert!(
+        (at0["f_s_n"].as_f64().unwrap() - 30_023.0).abs() < 15.0,
+        "{at0}"
+    );
+
+    // With an explicit set and step.
+    let bridge: Value = serde_json::from_str(include_str!(
+        "../data/coefficients/commuter-lead-car-bridge.json"
+    ))
+    .unwrap();
+    let r = app
+        .post("/v1/physics/loads")
+        .bearer_auth(&token)
+        .json(&json!({"encounter": table2(), "coefficients": bridge, "dt_s": 0.05}))
+        .send()
+        .await
+        .unwrap();
+    let served: Value = r.json().await.unwrap();
+    assert_eq!(served["coefficients_id"], "commuter-lead-car-bridge");
+    assert_eq!(served["dt_s"], 0.05);
+}
+
+#[tokio::test]
+async fn loads_endpoint_names_bad_fields() {
+    let (app, token, _db) = app().await;
+    let cases = [
+        (json!({"core_radius_m": -5.0}), "/encounter/core_radius_m"),
+        (json!({"c_t": 1.5}), "/encounter/c_t"),
+        (json!({"v_max_ms": -1.0}), "/encounter/v_max_ms"),
+        (json!({"model": "fujita"}), "/encounter/model"),
+        (json!({"speed": 3}), "/encounter"),
+    ];
+    for (patch, pointer) in cases {
+        let mut e = table2();
+        for (k, v) in patch.as_object().unwrap() {
+            e[k] = v.clone();
+        }
+        let r = app
+            .post("/v1/physics/loads")
+            .bearer_auth(&token)
+            .json(&json!({"encounter": e}))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 422, "{patch}");
+        assert_eq!(r.headers()["content-type"], PROBLEM);
+        let body: Value = r.json().await.unwrap();
+        let p = body["errors"][0]["pointer"].as_str().unwrap();
+        assert!(
+            p.starts_with(pointer),
+            "{patch}: {p} does not start with {pointer}"
+        );
+    }
+    // Both c_t and v_m: the encounter names the conflict.
+    let mut e = table2();
+    e["v_m_ms"] = json!(12.0);
+    let r = app
+        .post("/v1/physics/loads")
+        .bearer_auth(&token)
+        .json(&json!({"encounter": e}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    // A non-finite number cannot be written in JSON; an overflowing one is refused.
+    let r = app.post("/v1/physics/loads").bearer_auth(&token).header("content-type", "application/json")
+        .body(r#"{"encounter": {"model": "rankine", "core_radius_m": 1e999, "v_max_ms": 30, "c_t": 0.5, "train_speed_kmh": 0, "psi_deg": 0, "y_m": 0}}"#)
+        .send().await.unwrap();
+    assert!(r.status() == 422 || r.status() == 400, "{}", r.status());
+    // Bad step.
+    let r = app
+        .post("/v1/physics/loads")
+        .bearer_auth(&token)
+        .json(&json!({"encounter": table2(), "dt_s": 0.0}))
+        .send()
+        .await
+        .unwrap();
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(body["errors"][0]["pointer"], "/dt_s");
+    assert_declared("POST", "/v1/physics/loads", 422, Some(PROBLEM));
+    // No token.
+    assert_eq!(
+        app.post("/v1/physics/loads")
+            .json(&json!({"encounter": table2()}))
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        401
+    );
+}
