@@ -504,4 +504,60 @@ mod tests {
         s.properties.curves[0].km_end = None;
         assert_eq!(s.properties.curvature_cases(), vec![(-400.0, 0.105)]);
     }
+
+    /// The shipped sample line (`reference-data.md` §4) is valid and has the
+    /// structures the spec lists.
+    #[test]
+    fn shipped_sample_line_is_valid() {
+        let l: Line =
+            serde_json::from_str(include_str!("../../data/lines/coastal-line.json")).unwrap();
+        l.validate().unwrap();
+        assert!(l.fictional);
+        assert!((15..=25).contains(&l.features.len()));
+        let kinds: Vec<Structure> = l
+            .features
+            .iter()
+            .map(|s| s.properties.structure.kind)
+            .collect();
+        assert_eq!(
+            kinds
+                .iter()
+                .filter(|k| **k == Structure::Embankment)
+                .count(),
+            2
+        );
+        for k in [
+            Structure::Bridge,
+            Structure::Tunnel,
+            Structure::Cutting,
+            Structure::Flat,
+        ] {
+            assert!(kinds.contains(&k), "{k} missing");
+        }
+        assert!(l.features.iter().any(|s| {
+            s.properties
+                .curves
+                .iter()
+                .any(|c| c.radius_m == 400.0 && c.cant_m == 0.105)
+        }));
+        assert!(
+            l.features
+                .iter()
+                .any(|s| s.properties.rolling_stock.len() == 2)
+        );
+    }
+
+    /// The shipped sample tracks parse and validate as the API would.
+    #[test]
+    fn shipped_sample_tracks_are_valid() {
+        for text in [
+            include_str!("../../data/tracks/crossing-bridge.json"),
+            include_str!("../../data/tracks/parallel.json"),
+            include_str!("../../data/tracks/missing.json"),
+            include_str!("../../data/tracks/dissipating.json"),
+        ] {
+            let t: crate::ops::track::VortexTrack = serde_json::from_str(text).unwrap();
+            t.validate().unwrap();
+        }
+    }
 }

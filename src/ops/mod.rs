@@ -5,8 +5,10 @@
 //! - [`corridor`]: predicted path, danger corridor, section windows.
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
+//! - [`track`]: the vortex track as the dispatch system sends it.
 
 pub mod corridor;
 pub mod geo;
 pub mod line;
 pub mod section_index;
+pub mod track;
