@@ -6,6 +6,7 @@
 
 pub mod coefficients;
 pub mod rolling_stock;
+pub mod rtri;
 
 /// Version of the physical model; recorded with every result.
 pub const MODEL_VERSION: &str = "tornado-guard-physics/0.1.0";

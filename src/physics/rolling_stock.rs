@@ -2,10 +2,18 @@
 //! (`physics.md` §7) and the 42-DOF model (`vehicle-model.md`).
 //!
 //! Field names follow `reference-data.md` §1: SI units, unit-suffixed names.
+//! The shipped vehicles are `data/rolling-stock/*.json`.
+//!
+//! Extending the type: a new group of parameters (e.g. the 42-DOF model's
+//! inertias and dampers) goes in as its own struct in an optional field with
+//! `#[serde(default, skip_serializing_if = "Option::is_none")]` and its own
+//! `validate` called from [`RollingStock::validate`] under its JSON pointer
+//! prefix, so existing files keep loading.
 
-use crate::physics::coefficients::{CoefficientSet, Structure};
+use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::path::Path;
 
 /// Secondary suspension (air springs between body and bogie frames).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +60,9 @@ pub struct Vibration {
 }
 
 /// A rolling stock type.
+///
+/// Every field is checked by [`RollingStock::validate`]; use
+/// [`RollingStock::from_json`] or [`RollingStock::load`] to get a checked value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RollingStock {
@@ -83,4 +94,356 @@ pub struct RollingStock {
     pub vibration: Vibration,
     /// Aerodynamic coefficient sets keyed by structure.
     pub aerodynamics: BTreeMap<Structure, CoefficientSet>,
+}
+
+/// Why a rolling stock file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("not a rolling stock description: {0}")]
+    Parse(#[from] serde_json::Error),
+    #[error("invalid rolling stock: {}", join(.0))]
+    Invalid(Vec<FieldError>),
+}
+
+fn join(errors: &[FieldError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Collects field errors under JSON pointers (`/secondary/count`, …).
+struct Checker<'a> {
+    prefix: &'a str,
+    errors: &'a mut Vec<FieldError>,
+}
+
+impl Checker<'_> {
+    fn push(&mut self, field: &str, message: impl Into<String>) {
+        self.errors
+            .push(FieldError::new(format!("{}/{field}", self.prefix), message));
+    }
+
+    /// A finite value strictly greater than zero.
+    fn positive(&mut self, field: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.push(field, "must be a finite number > 0");
+        }
+    }
+
+    /// A finite value greater than or equal to zero.
+    fn non_negative(&mut self, field: &str, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            self.push(field, "must be a finite number >= 0");
+        }
+    }
+
+    fn at_least_one(&mut self, field: &str, n: u32) {
+        if n == 0 {
+            self.push(field, "must be at least 1");
+        }
+    }
+}
+
+impl SecondarySuspension {
+    fn check(&self, c: &mut Checker<'_>) {
+        c.at_least_one("count", self.count);
+        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
+        c.positive(
+            "vertical_stiffness_n_per_m",
+            self.vertical_stiffness_n_per_m,
+        );
+        c.positive("half_spacing_m", self.half_spacing_m);
+        c.non_negative("height_m", self.height_m);
+        c.non_negative("stopper_clearance_m", self.stopper_clearance_m);
+        c.positive("stopper_stiffness_n_per_m", self.stopper_stiffness_n_per_m);
+    }
+}
+
+impl PrimarySuspension {
+    fn check(&self, c: &mut Checker<'_>) {
+        c.at_least_one("count", self.count);
+        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
+        c.positive(
+            "vertical_stiffness_n_per_m",
+            self.vertical_stiffness_n_per_m,
+        );
+        c.positive("half_spacing_m", self.half_spacing_m);
+        c.non_negative("height_m", self.height_m);
+    }
+}
+
+impl Vibration {
+    fn check(&self, c: &mut Checker<'_>) {
+        c.non_negative("alpha0", self.alpha0);
+        c.non_negative("alpha1_per_kmh", self.alpha1_per_kmh);
+    }
+}
+
+impl RollingStock {
+    /// Every problem with the description, each with the JSON pointer of its
+    /// field; empty when the vehicle is physically usable.
+    pub fn validate(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        let mut c = Checker {
+            prefix: "",
+            errors: &mut errors,
+        };
+        self.check_identity(&mut c);
+        self.check_masses(&mut c);
+        self.check_geometry(&mut c);
+        self.secondary.check(&mut Checker {
+            prefix: "/secondary",
+            errors: &mut errors,
+        });
+        self.primary.check(&mut Checker {
+            prefix: "/primary",
+            errors: &mut errors,
+        });
+        self.vibration.check(&mut Checker {
+            prefix: "/vibration",
+            errors: &mut errors,
+        });
+        self.check_aerodynamics(&mut errors);
+        errors
+    }
+
+    fn check_identity(&self, c: &mut Checker<'_>) {
+        if self.id.trim().is_empty() {
+            c.push("id", "must not be empty");
+        }
+        if self.name.trim().is_empty() {
+            c.push("name", "must not be empty");
+        }
+        if !matches!(self.data_quality.as_str(), "measured" | "representative") {
+            c.push("data_quality", "must be `measured` or `representative`");
+        }
+    }
+
+    fn check_masses(&self, c: &mut Checker<'_>) {
+        c.positive("body_mass_kg", self.body_mass_kg);
+        c.positive("bogie_mass_kg", self.bogie_mass_kg);
+        c.positive("wheelset_mass_kg", self.wheelset_mass_kg);
+        if 2.0 * self.wheelset_mass_kg >= self.bogie_mass_kg {
+            c.push(
+                "wheelset_mass_kg",
+                "two wheelsets must weigh less than `bogie_mass_kg`, which includes them",
+            );
+        }
+    }
+
+    fn check_geometry(&self, c: &mut Checker<'_>) {
+        c.positive("body_cg_height_m", self.body_cg_height_m);
+        c.positive("bogie_cg_height_m", self.bogie_cg_height_m);
+        c.positive("contact_half_distance_m", self.contact_half_distance_m);
+        c.positive("wheel_radius_m", self.wheel_radius_m);
+        c.positive("bogie_centre_distance_m", self.bogie_centre_distance_m);
+        c.positive("wheelbase_m", self.wheelbase_m);
+        c.positive("body_length_m", self.body_length_m);
+        c.positive("body_width_m", self.body_width_m);
+        c.positive("body_height_m", self.body_height_m);
+        c.positive("max_speed_kmh", self.max_speed_kmh);
+        if self.bogie_centre_distance_m >= self.body_length_m {
+            c.push("bogie_centre_distance_m", "must be shorter than the body");
+        }
+        if self.wheelbase_m >= self.bogie_centre_distance_m {
+            c.push(
+                "wheelbase_m",
+                "must be shorter than `bogie_centre_distance_m`",
+            );
+        }
+    }
+
+    fn check_aerodynamics(&self, errors: &mut Vec<FieldError>) {
+        if self.aerodynamics.is_empty() {
+            errors.push(FieldError::new(
+                "/aerodynamics",
+                "needs at least one coefficient set",
+            ));
+        }
+        for (structure, set) in &self.aerodynamics {
+            let prefix = format!("/aerodynamics/{structure}");
+            if let Err(set_errors) = set.validate() {
+                errors.extend(set_errors.into_iter().map(|e| e.under(&prefix)));
+            }
+            if set.structure != *structure {
+                errors.push(FieldError::new(
+                    format!("{prefix}/structure"),
+                    format!(
+                        "is `{}` but the set is filed under `{structure}`",
+                        set.structure
+                    ),
+                ));
+            }
+        }
+    }
+
+    /// The coefficient set for a structure, if the vehicle has one.
+    pub fn coefficients(&self, structure: Structure) -> Option<&CoefficientSet> {
+        self.aerodynamics.get(&structure)
+    }
+
+    /// Parse and validate a JSON description.
+    pub fn from_json(text: &str) -> Result<Self, LoadError> {
+        let vehicle: RollingStock = serde_json::from_str(text)?;
+        let errors = vehicle.validate();
+        if errors.is_empty() {
+            Ok(vehicle)
+        } else {
+            Err(LoadError::Invalid(errors))
+        }
+    }
+
+    /// Read, parse and validate a JSON file.
+    pub fn load(path: &Path) -> Result<Self, LoadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_json(&text)
+    }
+
+    /// The description as pretty-printed JSON (what [`RollingStock::from_json`] reads).
+    pub fn to_json(&self) -> String {
+        let mut text =
+            serde_json::to_string_pretty(self).expect("a rolling stock always serialises");
+        text.push('\n');
+        text
+    }
+
+    /// Write the description to a JSON file.
+    pub fn save(&self, path: &Path) -> Result<(), LoadError> {
+        std::fs::write(path, self.to_json()).map_err(|source| LoadError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(name: &str) -> RollingStock {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/rolling-stock")
+            .join(format!("{name}.json"));
+        RollingStock::load(&path).unwrap()
+    }
+
+    fn pointers(v: &RollingStock) -> Vec<String> {
+        v.validate().into_iter().map(|e| e.pointer).collect()
+    }
+
+    /// Both shipped vehicles load, validate and carry the values of
+    /// `reference-data.md` §1–2.
+    #[test]
+    fn shipped_vehicles_are_valid() {
+        let c = shipped("commuter-lead-car");
+        assert_eq!(c.id, "commuter-lead-car");
+        assert_eq!((c.body_mass_kg, c.bogie_mass_kg), (18000.0, 5500.0));
+        assert_eq!(c.secondary.stopper_clearance_m, 0.025);
+        assert_eq!(c.vibration.alpha1_per_kmh, 0.0005);
+        let s = shipped("shinkansen-car");
+        assert_eq!((s.body_mass_kg, s.contact_half_distance_m), (30000.0, 0.75));
+        assert_eq!(s.max_speed_kmh, 320.0);
+        for v in [c, s] {
+            assert_eq!(v.data_quality, "representative");
+            assert_eq!(v.aerodynamics.len(), 4);
+        }
+    }
+
+    /// The coefficient sets embedded in the vehicle files are exactly the
+    /// files in `data/coefficients/`.
+    #[test]
+    fn embedded_sets_equal_the_coefficient_files() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/coefficients");
+        for name in ["commuter-lead-car", "shinkansen-car"] {
+            let v = shipped(name);
+            for (structure, set) in &v.aerodynamics {
+                let file = dir.join(format!("{name}-{structure}.json"));
+                let text = std::fs::read_to_string(&file).unwrap();
+                let expected: CoefficientSet = serde_json::from_str(&text).unwrap();
+                assert_eq!(set, &expected, "{}", file.display());
+            }
+        }
+    }
+
+    #[test]
+    fn save_and_load_round_trip() {
+        let v = shipped("commuter-lead-car");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("car.json");
+        v.save(&path).unwrap();
+        assert_eq!(RollingStock::load(&path).unwrap(), v);
+    }
+
+    /// Non-physical values are rejected, each with its JSON pointer, all at once.
+    #[test]
+    fn validation_names_every_bad_field() {
+        let mut v = shipped("commuter-lead-car");
+        v.body_mass_kg = -1.0;
+        v.body_cg_height_m = -0.2;
+        v.contact_half_distance_m = 0.0;
+        v.wheelset_mass_kg = 3000.0;
+        v.secondary.lateral_stiffness_n_per_m = 0.0;
+        v.primary.count = 0;
+        v.vibration.alpha1_per_kmh = -0.001;
+        v.aerodynamics
+            .get_mut(&Structure::Flat)
+            .unwrap()
+            .c_s
+            .push(1.0);
+        let p = pointers(&v);
+        for expected in [
+            "/body_mass_kg",
+            "/body_cg_height_m",
+            "/contact_half_distance_m",
+            "/wheelset_mass_kg",
+            "/secondary/lateral_stiffness_n_per_m",
+            "/primary/count",
+            "/vibration/alpha1_per_kmh",
+            "/aerodynamics/flat/c_s",
+        ] {
+            assert!(
+                p.iter().any(|q| q == expected),
+                "{expected} missing from {p:?}"
+            );
+        }
+        let text = serde_json::to_string(&v).unwrap();
+        match RollingStock::from_json(&text) {
+            Err(LoadError::Invalid(errors)) => assert_eq!(errors.len(), p.len()),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn validation_checks_set_placement_and_geometry() {
+        let mut v = shipped("shinkansen-car");
+        let set = v.aerodynamics.remove(&Structure::Bridge).unwrap();
+        v.aerodynamics.insert(Structure::Cutting, set);
+        v.wheelbase_m = 20.0;
+        let p = pointers(&v);
+        assert!(p.contains(&"/aerodynamics/cutting/structure".to_string()));
+        assert!(p.contains(&"/wheelbase_m".to_string()));
+        v.aerodynamics.clear();
+        assert!(pointers(&v).contains(&"/aerodynamics".to_string()));
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected() {
+        let v = shipped("commuter-lead-car");
+        let mut json = serde_json::to_value(&v).unwrap();
+        json["secondary"]["dampers"] = serde_json::json!(1);
+        assert!(matches!(
+            RollingStock::from_json(&json.to_string()),
+            Err(LoadError::Parse(_))
+        ));
+    }
 }
