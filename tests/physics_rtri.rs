@@ -322,7 +322,8 @@ fn tail_wind_is_not_monotone_but_u_cr_is_the_first_crossing() {
 
 // ------------------------------------------------------- solver tolerances
 
-/// The U_cr bracket is no wider than 1e-6 m/s and really changes sign.
+/// The U_cr bracket really changes sign and is no wider than 2e-6 m/s, so
+/// the reported midpoint is within the 1e-6 m/s of `physics.md` §7.
 #[test]
 fn critical_wind_bracket_holds_the_root() {
     let c = case(Section::STRAIGHT);
@@ -334,8 +335,13 @@ fn critical_wind_bracket_holds_the_root() {
         else {
             panic!("root expected at β = {beta}, V = {v}");
         };
-        assert!(hi - lo <= WIND_TOLERANCE_MS + 1e-12, "width {}", hi - lo);
-        assert!(lo <= speed_ms && speed_ms <= hi);
+        assert!(
+            hi - lo <= 2.0 * WIND_TOLERANCE_MS + 1e-12,
+            "width {}",
+            hi - lo
+        );
+        assert!((speed_ms - 0.5 * (lo + hi)).abs() <= 1e-12);
+        assert!(speed_ms - lo <= WIND_TOLERANCE_MS && hi - speed_ms <= WIND_TOLERANCE_MS);
         assert!(c.d(&at(lo, beta, v, WindSide::Straight)) < 1.0);
         assert!(c.d(&at(hi, beta, v, WindSide::Straight)) >= 1.0);
     }
@@ -629,7 +635,7 @@ proptest! {
         {
             prop_assert!(c.d(&at(lo, beta, v, WindSide::Straight)) < limit);
             prop_assert!(c.d(&at(hi, beta, v, WindSide::Straight)) >= limit);
-            prop_assert!(hi - lo <= WIND_TOLERANCE_MS + 1e-12);
+            prop_assert!(hi - lo <= 2.0 * WIND_TOLERANCE_MS + 1e-12);
         } else {
             prop_assert!(false, "no root at β = {}, V = {}", beta, v);
         }

@@ -14,6 +14,8 @@ pub const WIND_TOLERANCE_MS: f64 = 1e-6;
 /// Width of the final golden-section bracket of the worst direction (degrees);
 /// the spec asks for the direction to 0.05°.
 pub const DIRECTION_TOLERANCE_DEG: f64 = 0.01;
+/// Tolerance of U_cr on the direction grid, before refinement (m/s).
+pub const COARSE_TOLERANCE_MS: f64 = 1e-2;
 /// Direction grid step (degrees).
 const GRID_STEP_DEG: f64 = 1.0;
 
@@ -73,11 +75,11 @@ pub struct WorstD {
     pub wind_side: WindSide,
 }
 
-/// A guess for the root, with the step used to bracket it.
+/// A predicted root and the half width of the first bracket tried around it.
 #[derive(Debug, Clone, Copy)]
 struct Guess {
     speed_ms: f64,
-    step_ms: f64,
+    half_width_ms: f64,
 }
 
 impl RtriCase {
@@ -98,7 +100,15 @@ impl RtriCase {
         if self.at_limit_without_wind(train_speed_ms, wind_side, d_limit) {
             return CriticalWind::AtLimitWithoutWind;
         }
-        self.critical_with_guess(direction_deg, train_speed_ms, wind_side, d_limit, None)
+        self.critical_with_guess(
+            direction_deg,
+            train_speed_ms,
+            wind_side,
+            d_limit,
+            None,
+            2.0 * WIND_TOLERANCE_MS,
+        )
+        .0
     }
 
     /// D(U = 0) ≥ limit. Without wind D does not depend on β.
@@ -117,8 +127,12 @@ impl RtriCase {
         self.d(&calm) >= d_limit
     }
 
-    /// U_cr given D(0) < limit, starting from an optional guess: the bracket
-    /// is grown from the guess (steps ×4) before Brent's method closes it.
+    /// U_cr with its final bracket no wider than `width` (so the midpoint is
+    /// within `width / 2`), and the bracket's secant estimate (for
+    /// extrapolating to the next direction), starting from an optional
+    /// guess: a bracket
+    /// around the guess, grown (×4) until D crosses the limit, then closed
+    /// by Brent's method. Without a guess the bracket is [0, 150] m/s.
     fn critical_with_guess(
         &self,
         direction_deg: f64,
@@ -126,25 +140,32 @@ impl RtriCase {
         wind_side: WindSide,
         d_limit: f64,
         guess: Option<Guess>,
-    ) -> CriticalWind {
+        width: f64,
+    ) -> (CriticalWind, f64) {
+        let trig = direction_deg.to_radians().sin_cos();
         let f = |u: f64| {
-            self.d(&Condition {
+            let c = Condition {
                 wind_speed_ms: u,
                 direction_deg,
                 train_speed_ms,
                 wind_side,
-            }) - d_limit
+            };
+            self.evaluate_with_trig(&c, trig).d.value() - d_limit
         };
         let (lo, hi) = match guess {
             Some(g) => grow_bracket(&f, g),
             None => ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS))),
         };
-        if hi.1 >= 0.0 {
-            CriticalWind::from_bracket(brent_root(f, lo, hi, WIND_TOLERANCE_MS))
+        if lo.1 >= 0.0 {
+            (CriticalWind::AtLimitWithoutWind, 0.0)
+        } else if hi.1 >= 0.0 {
+            let bracket = brent_root(f, lo, hi, width);
+            (CriticalWind::from_bracket(bracket), bracket.estimate)
         } else {
-            CriticalWind::AboveSearchRange {
+            let above = CriticalWind::AboveSearchRange {
                 upper_ms: MAX_WIND_MS,
-            }
+            };
+            (above, f64::INFINITY)
         }
     }
 
@@ -172,6 +193,11 @@ impl RtriCase {
         best.expect("a section has at least one wind side")
     }
 
+    /// One wind side: U_cr on the 1° grid to [`COARSE_TOLERANCE_MS`]; every
+    /// grid point that could be the grid's minimum at full precision (within
+    /// twice the coarse tolerance of it) is a candidate, and each run of
+    /// adjacent candidates is refined by golden section on the run widened
+    /// by 1° each side, with roots to [`WIND_TOLERANCE_MS`].
     fn worst_direction_on_side(
         &self,
         train_speed_ms: f64,
@@ -179,48 +205,103 @@ impl RtriCase {
         d_limit: f64,
     ) -> WorstDirection {
         let grid = self.critical_grid(train_speed_ms, side, d_limit);
-        let (k, grid_best) = grid
-            .iter()
-            .enumerate()
-            .fold((0, grid[0]), |(kb, b), (k, &c)| {
-                if c.ordering_ms() < b.ordering_ms() {
-                    (k, c)
+        let (k_min, min) = grid.iter().map(CriticalWind::ordering_ms).enumerate().fold(
+            (0, f64::INFINITY),
+            |b, (k, u)| if u < b.1 { (k, u) } else { b },
+        );
+        if !min.is_finite() {
+            return WorstDirection {
+                critical_wind: CriticalWind::AboveSearchRange {
+                    upper_ms: MAX_WIND_MS,
+                },
+                direction_deg: 90.0,
+                wind_side: side,
+                grid_direction_deg: 90.0,
+            };
+        }
+        let threshold = min + 2.0 * COARSE_TOLERANCE_MS;
+        candidate_runs(&grid, threshold)
+            .into_iter()
+            .map(|(first, last)| {
+                let k = if (first..=last).contains(&k_min) {
+                    k_min
                 } else {
-                    (kb, b)
+                    (first..=last)
+                        .min_by(|&a, &b| grid[a].ordering_ms().total_cmp(&grid[b].ordering_ms()))
+                        .expect("a run is not empty")
+                };
+                self.refine_direction(
+                    k,
+                    grid[k].ordering_ms(),
+                    (first, last),
+                    train_speed_ms,
+                    side,
+                    d_limit,
+                )
+            })
+            .reduce(|a, b| {
+                if b.critical_wind.ordering_ms() < a.critical_wind.ordering_ms() {
+                    b
+                } else {
+                    a
                 }
-            });
+            })
+            .expect("the grid minimum is a candidate")
+    }
+
+    /// U_cr to full precision at grid point `k` and golden section on the
+    /// run `first..=last` of grid points widened by 1° each side; the lowest
+    /// value evaluated wins.
+    fn refine_direction(
+        &self,
+        k: usize,
+        coarse_ms: f64,
+        (first, last): (usize, usize),
+        train_speed_ms: f64,
+        side: WindSide,
+        d_limit: f64,
+    ) -> WorstDirection {
+        let precise = |beta: f64, seed: f64| {
+            let guess = Guess {
+                speed_ms: seed,
+                half_width_ms: 0.005,
+            };
+            self.critical_with_guess(
+                beta,
+                train_speed_ms,
+                side,
+                d_limit,
+                Some(guess),
+                2.0 * WIND_TOLERANCE_MS,
+            )
+            .0
+        };
         let beta_k = k as f64 * GRID_STEP_DEG;
         let mut result = WorstDirection {
-            critical_wind: grid_best,
+            critical_wind: precise(beta_k, coarse_ms),
             direction_deg: beta_k,
             wind_side: side,
             grid_direction_deg: beta_k,
         };
-        if grid_best.speed_ms().is_none() {
-            return result; // every direction is above the search range
-        }
         golden_section_min(
             |beta| {
-                let guess = Guess {
-                    speed_ms: result.critical_wind.ordering_ms(),
-                    step_ms: 0.01,
-                };
-                let c = self.critical_with_guess(beta, train_speed_ms, side, d_limit, Some(guess));
+                let c = precise(beta, result.critical_wind.ordering_ms());
                 if c.ordering_ms() < result.critical_wind.ordering_ms() {
                     result.critical_wind = c;
                     result.direction_deg = beta;
                 }
                 c.ordering_ms()
             },
-            (beta_k - GRID_STEP_DEG).max(0.0),
-            (beta_k + GRID_STEP_DEG).min(180.0),
+            ((first as f64 - 1.0) * GRID_STEP_DEG).max(0.0),
+            ((last as f64 + 1.0) * GRID_STEP_DEG).min(180.0),
             DIRECTION_TOLERANCE_DEG,
         );
         result
     }
 
-    /// U_cr at every grid direction 0°, 1°, …, 180°, each root started from a
-    /// linear extrapolation of the two previous ones.
+    /// U_cr to [`COARSE_TOLERANCE_MS`] at every grid direction 0°, 1°, …,
+    /// 180°, each root started from a linear extrapolation of the two
+    /// previous ones.
     fn critical_grid(
         &self,
         train_speed_ms: f64,
@@ -229,10 +310,20 @@ impl RtriCase {
     ) -> Vec<CriticalWind> {
         let n = (180.0 / GRID_STEP_DEG) as usize + 1;
         let mut out: Vec<CriticalWind> = Vec::with_capacity(n);
+        let mut estimates: Vec<f64> = Vec::with_capacity(n);
         for k in 0..n {
-            let guess = extrapolate(&out);
+            let guess = extrapolate(&estimates);
             let beta = k as f64 * GRID_STEP_DEG;
-            out.push(self.critical_with_guess(beta, train_speed_ms, side, d_limit, guess));
+            let (c, estimate) = self.critical_with_guess(
+                beta,
+                train_speed_ms,
+                side,
+                d_limit,
+                guess,
+                2.0 * COARSE_TOLERANCE_MS,
+            );
+            out.push(c);
+            estimates.push(estimate);
         }
         out
     }
@@ -296,64 +387,72 @@ impl RtriCase {
     }
 }
 
-/// A guess for the next grid root from the previous ones.
-fn extrapolate(previous: &[CriticalWind]) -> Option<Guess> {
+/// Runs `(first, last)` of adjacent grid points at or below `threshold`.
+fn candidate_runs(grid: &[CriticalWind], threshold: f64) -> Vec<(usize, usize)> {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for (k, c) in grid.iter().enumerate() {
+        if c.ordering_ms() > threshold {
+            continue;
+        }
+        match runs.last_mut() {
+            Some((_, last)) if *last + 1 == k => *last = k,
+            _ => runs.push((k, k)),
+        }
+    }
+    runs
+}
+
+/// A prediction of the next grid root from up to three previous root
+/// estimates (quadratic, linear or constant extrapolation), bracketed to the
+/// coarse tolerance. Estimates of 0 or +∞ (no root) end the history.
+fn extrapolate(previous: &[f64]) -> Option<Guess> {
     let roots: Vec<f64> = previous
         .iter()
         .rev()
-        .take(2)
-        .map_while(|c| match c {
-            CriticalWind::Root { speed_ms, .. } => Some(*speed_ms),
-            _ => None,
-        })
+        .take(3)
+        .copied()
+        .take_while(|u| u.is_finite() && *u > 0.0)
         .collect();
-    match roots[..] {
-        [r1, r2] => Some(Guess {
-            speed_ms: 2.0 * r1 - r2,
-            step_ms: (0.5 * (r1 - r2).abs()).max(1e-3),
-        }),
-        [r1] => Some(Guess {
-            speed_ms: r1,
-            step_ms: 0.02 * r1 + 1e-3,
-        }),
-        _ => None,
-    }
+    let speed_ms = match roots[..] {
+        [r1, r2, r3] => 3.0 * r1 - 3.0 * r2 + r3,
+        [r1, r2] => 2.0 * r1 - r2,
+        [r1] => r1,
+        _ => return None,
+    };
+    Some(Guess {
+        speed_ms,
+        half_width_ms: COARSE_TOLERANCE_MS,
+    })
 }
 
 type Point = (f64, f64);
 
-/// Grow a bracket of `f` around a guess, given f(0) < 0 (evaluated only if
-/// the bracket reaches 0). Returns
-/// `(below, upper)` with f(below) < 0; f(upper) ≥ 0 unless the upper end
-/// reached `MAX_WIND_MS` without a sign change.
+/// A bracket of `f` from a guess: [g − h, g + h] (within [0, 150] m/s),
+/// moved outward with steps growing ×4 until f changes sign or an end of
+/// the range is reached. Returns `(lower, upper)`; the caller checks the
+/// signs (f(lower) ≥ 0 only at 0 m/s, f(upper) < 0 only at 150 m/s).
 fn grow_bracket(f: &impl Fn(f64) -> f64, g: Guess) -> (Point, Point) {
-    let x0 = g.speed_ms.clamp(0.0, MAX_WIND_MS);
-    if x0 <= 0.0 {
+    let lo_x = (g.speed_ms - g.half_width_ms).max(0.0);
+    let hi_x = (g.speed_ms + g.half_width_ms).min(MAX_WIND_MS);
+    if lo_x >= hi_x {
         return ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS)));
     }
-    let mut p = (x0, f(x0));
-    let mut step = g.step_ms;
-    if p.1 >= 0.0 {
-        loop {
-            let x = p.0 - step;
-            if x <= 0.0 {
-                return ((0.0, f(0.0)), p);
-            }
-            let q = (x, f(x));
-            if q.1 < 0.0 {
-                return (q, p);
-            }
-            p = q;
+    let (mut lo, mut hi) = ((lo_x, f(lo_x)), (hi_x, f(hi_x)));
+    let mut step = 4.0 * (hi_x - lo_x);
+    if lo.1 >= 0.0 {
+        while lo.1 >= 0.0 && lo.0 > 0.0 {
+            hi = lo;
+            let x = (lo.0 - step).max(0.0);
+            lo = (x, f(x));
+            step *= 4.0;
+        }
+    } else {
+        while hi.1 < 0.0 && hi.0 < MAX_WIND_MS {
+            lo = hi;
+            let x = (hi.0 + step).min(MAX_WIND_MS);
+            hi = (x, f(x));
             step *= 4.0;
         }
     }
-    loop {
-        let x = (p.0 + step).min(MAX_WIND_MS);
-        let q = (x, f(x));
-        if q.1 >= 0.0 || x >= MAX_WIND_MS {
-            return (p, q);
-        }
-        p = q;
-        step *= 4.0;
-    }
+    (lo, hi)
 }

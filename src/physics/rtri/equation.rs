@@ -3,6 +3,7 @@
 //! can replace it.
 
 use super::section::{Section, WindSide};
+use super::yaw_table::YawTable;
 use super::{AIR_DENSITY_KG_M3, G};
 use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::rolling_stock::RollingStock;
@@ -55,9 +56,34 @@ pub struct RtriCase {
     area: f64,
     height: f64,
     coefficients: CoefficientSet,
+    /// `coefficients` prepared for fast lookup.
+    yaw_table: YawTable,
     air_density: f64,
     section: Section,
+    /// Track geometry for the outer (or straight) side and the inner side.
+    track: [TrackGeometry; 2],
     suspension: SuspensionModel,
+}
+
+/// Leeward-signed curvature and cant angle of one wind side, with its trig.
+#[derive(Debug, Clone, Copy)]
+struct TrackGeometry {
+    curvature: f64,
+    theta: f64,
+    sin_theta: f64,
+    cos_theta: f64,
+}
+
+impl TrackGeometry {
+    fn new(section: &Section, side: WindSide, b: f64) -> Self {
+        let (curvature, theta) = section.signed_geometry(side, b);
+        TrackGeometry {
+            curvature,
+            theta,
+            sin_theta: theta.sin(),
+            cos_theta: theta.cos(),
+        }
+    }
 }
 
 /// One evaluation point: wind speed U, the direction β it comes from
@@ -219,6 +245,7 @@ impl RtriCase {
                 structure,
             })?;
         let (s, p) = (&vehicle.secondary, &vehicle.primary);
+        let rail_level = set.with_moment_reference(0.0);
         Ok(RtriCase {
             m_b: vehicle.body_mass_kg,
             m_t: vehicle.bogie_mass_kg,
@@ -237,9 +264,12 @@ impl RtriCase {
             alpha1_per_kmh: vehicle.vibration.alpha1_per_kmh,
             area: set.reference_area_m2,
             height: set.reference_height_m,
-            coefficients: set.with_moment_reference(0.0),
+            yaw_table: YawTable::new(&rail_level),
+            coefficients: rail_level,
             air_density: AIR_DENSITY_KG_M3,
             section,
+            track: [WindSide::TowardOuterRail, WindSide::TowardInnerRail]
+                .map(|side| TrackGeometry::new(&section, side, vehicle.contact_half_distance_m)),
             suspension: SuspensionModel::Flexible,
         })
     }
@@ -313,14 +343,21 @@ impl RtriCase {
     /// A roll denominator ≤ 0 gives [`DValue::UnstableSuspension`]. With
     /// [`SuspensionModel::Rigid`], Δy_B = Δy_T = 0.
     pub fn evaluate(&self, c: &Condition) -> Evaluation {
-        let (wind, coeff) = self.relative_wind(c);
+        self.evaluate_with_trig(c, c.direction_deg.to_radians().sin_cos())
+    }
+
+    /// [`RtriCase::evaluate`] with (sin β, cos β) given, for searches that
+    /// hold β fixed. Inlined so that callers using only D drop the rest.
+    #[inline]
+    pub(crate) fn evaluate_with_trig(&self, c: &Condition, sin_cos_beta: (f64, f64)) -> Evaluation {
+        let (wind, coeff) = self.relative_wind(c, sin_cos_beta);
         let q = wind.dynamic_pressure_pa;
         let (f_s, f_l) = (q * self.area * coeff.c_s, q * self.area * coeff.c_l);
         let m_r = q * self.area * self.height * coeff.c_m;
-        let (curvature, theta) = self.section.signed_geometry(c.wind_side, self.b);
-        let centripetal = c.train_speed_ms.powi(2) * curvature;
-        let a_u = centripetal * theta.cos() - G * theta.sin();
-        let g_n = G * theta.cos() + centripetal * theta.sin();
+        let track = self.track[usize::from(c.wind_side == WindSide::TowardInnerRail)];
+        let centripetal = c.train_speed_ms.powi(2) * track.curvature;
+        let a_u = centripetal * track.cos_theta - G * track.sin_theta;
+        let g_n = G * track.cos_theta + centripetal * track.sin_theta;
         let alpha = self.vibration_alpha(c.train_speed_ms);
         let body_inertial = self.m_b * (a_u + alpha * G);
         let load = Loading {
@@ -358,7 +395,7 @@ impl RtriCase {
                 lift_n: f_l,
                 rolling_moment_nm: m_r,
                 vibration_alpha: alpha,
-                cant_angle_deg: theta.to_degrees(),
+                cant_angle_deg: track.theta.to_degrees(),
                 unbalanced_acceleration_ms2: a_u,
                 normal_acceleration_ms2: g_n,
                 body_lateral_force_n: load.f_yb,
@@ -369,25 +406,31 @@ impl RtriCase {
     }
 
     /// Relative wind (speed, yaw, dynamic pressure) and the coefficients at its yaw.
+    #[inline]
     fn relative_wind(
         &self,
         c: &Condition,
+        (sin_beta, cos_beta): (f64, f64),
     ) -> (RelativeWind, crate::physics::coefficients::Coefficients) {
-        let beta = c.direction_deg.to_radians();
-        let ux = c.train_speed_ms + c.wind_speed_ms * beta.cos();
-        let uy = c.wind_speed_ms * beta.sin();
+        let ux = c.train_speed_ms + c.wind_speed_ms * cos_beta;
+        let uy = c.wind_speed_ms * sin_beta;
         let speed2 = ux * ux + uy * uy;
         // No relative wind: no load, and the yaw angle is taken as β.
-        let yaw_rad = if speed2 > 0.0 { uy.atan2(ux) } else { beta };
+        let yaw_rad = if speed2 > 0.0 {
+            uy.atan2(ux)
+        } else {
+            c.direction_deg.to_radians()
+        };
         let wind = RelativeWind {
             speed_ms: speed2.sqrt(),
             yaw_rad,
             dynamic_pressure_pa: 0.5 * self.air_density * speed2,
         };
-        (wind, self.coefficients.at(yaw_rad))
+        (wind, self.yaw_table.at(yaw_rad))
     }
 
     /// Eq. (3)–(8), or the rigid car.
+    #[inline]
     fn suspension_response(&self, l: &Loading) -> SuspensionResponse {
         let rigid_moment = l.body_inertial * self.h_b + 2.0 * self.m_t * l.a_u * self.h_t + l.m_r;
         if self.suspension == SuspensionModel::Rigid {

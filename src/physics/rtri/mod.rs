@@ -27,6 +27,7 @@ pub mod report;
 pub mod section;
 pub mod solve;
 pub mod speed;
+mod yaw_table;
 
 pub use critical::{CriticalWind, WorstD, WorstDirection};
 pub use equation::{

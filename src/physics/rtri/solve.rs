@@ -6,6 +6,9 @@
 pub struct Bracket {
     pub below: f64,
     pub at_or_above: f64,
+    /// The secant (regula falsi) point of the two ends: inside the bracket,
+    /// usually far closer to the root than the midpoint, but without a bound.
+    pub estimate: f64,
 }
 
 impl Bracket {
@@ -52,16 +55,21 @@ pub fn brent_root(
         let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
         let xm = 0.5 * (c - b);
         if xm.abs() <= tol1 {
-            return if fb >= 0.0 {
-                Bracket {
-                    below: c,
-                    at_or_above: b,
-                }
+            let ((below, f_below), (above, f_above)) = if fb >= 0.0 {
+                ((c, fc), (b, fb))
             } else {
-                Bracket {
-                    below: b,
-                    at_or_above: c,
-                }
+                ((b, fb), (c, fc))
+            };
+            let secant = below - f_below * (above - below) / (f_above - f_below);
+            let estimate = if secant.is_finite() {
+                secant.clamp(below.min(above), below.max(above))
+            } else {
+                0.5 * (below + above)
+            };
+            return Bracket {
+                below,
+                at_or_above: above,
+                estimate,
             };
         }
         let step = interpolation_step(a, fa, b, fb, c, fc, xm, tol1, e, d);
@@ -160,6 +168,7 @@ mod tests {
         assert!(br.width() <= 1e-6 + 1e-12, "width {}", br.width());
         assert!(f(br.below) < 0.0 && f(br.at_or_above) >= 0.0);
         assert!((br.midpoint() - root).abs() <= 0.5e-6);
+        assert!((br.estimate - root).abs() <= (br.midpoint() - root).abs() + 1e-15);
         assert!(calls < 60, "{calls} evaluations");
     }
 
