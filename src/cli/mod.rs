@@ -1,4 +1,6 @@
 //! Command-line interface: one file per subcommand.
+pub mod rtri;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -17,6 +19,10 @@ pub struct Cli {
 pub enum Command {
     /// Print the physical model version.
     ModelVersion,
+    /// RTRI detailed equation (reconstructed): D with its terms, the critical
+    /// wind speed and the worst wind direction; `rtri curve` for U_cr
+    /// against running speed.
+    Rtri(Box<rtri::RtriArgs>),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -26,6 +32,7 @@ pub fn run(cli: Cli) -> ExitCode {
             println!("{}", crate::physics::MODEL_VERSION);
             Ok(())
         }
+        Command::Rtri(args) => rtri::run(*args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
