@@ -1,10 +1,12 @@
 //! Command-line interface: one file per subcommand.
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 pub mod loads;
 mod migrate;
 mod openapi;
+pub mod rtri;
 mod serve;
 mod token;
 
@@ -33,6 +35,10 @@ pub enum Command {
     ModelVersion,
     /// Aerodynamic load time series of a car running through a moving vortex.
     Loads(loads::LoadsArgs),
+    /// RTRI detailed equation (reconstructed): D with its terms, the critical
+    /// wind speed and the worst wind direction; `rtri curve` for U_cr
+    /// against running speed.
+    Rtri(Box<rtri::RtriArgs>),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -47,6 +53,7 @@ pub fn run(cli: Cli) -> ExitCode {
             Ok(())
         }
         Command::Loads(args) => loads::run(&args),
+        Command::Rtri(args) => rtri::run(*args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

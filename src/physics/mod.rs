@@ -9,6 +9,7 @@ pub mod coefficients;
 pub mod encounter;
 pub mod load_series;
 pub mod rolling_stock;
+pub mod rtri;
 pub mod vortex;
 
 /// Version of the physical model; recorded with every result.
