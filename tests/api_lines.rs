@@ -6,7 +6,7 @@ mod common;
 use common::{TestApp, TestDb, assert_declared};
 use serde_json::{Value, json};
 use tornado_guard::access::Role;
-use tornado_guard::store::{MasterKind, MasterWrite, now_utc_millis};
+use tornado_guard::store::MasterKind;
 
 const PROBLEM: &str = "application/problem+json";
 
@@ -31,30 +31,30 @@ fn line(sections: Vec<Value>) -> Value {
     json!({"type": "FeatureCollection", "name": "Test line", "fictional": true, "features": sections})
 }
 
-/// Rolling stock must exist before a line names it; store a placeholder
-/// document directly (the rolling stock API has its own tests).
+/// Rolling stock must exist before a line names it: store the shipped one
+/// through the API, as an administrator would.
 async fn store_rolling_stock(app: &TestApp, id: &str) {
-    let body = format!("{{\"id\":\"{id}\"}}");
-    app.store
-        .put_master(&MasterWrite {
-            kind: MasterKind::RollingStock,
-            id,
-            body: &body,
-            content_hash: &tornado_guard::canonical::sha256_hex(&body),
-            expected_hash: None,
-            section_ids: &[],
-            created_at: now_utc_millis(),
-            created_by: uuid::Uuid::new_v4(),
-        })
+    assert_eq!(id, "commuter-lead-car");
+    let admin = app.token(Role::Admin).await;
+    let body: Value =
+        serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap();
+    let r = app
+        .client
+        .put(app.url("/v1/rolling-stock/commuter-lead-car"))
+        .bearer_auth(&admin)
+        .json(&body)
+        .send()
         .await
         .unwrap();
+    assert_eq!(r.status(), 201);
 }
 
 on_both_backends!(
     versioned_writes_with_etags,
     validation_as_a_whole,
     sections_belong_to_one_line,
-    roles_for_master_data
+    roles_for_master_data,
+    rolling_stock_documents,
 );
 
 async fn versioned_writes_with_etags(db: &TestDb) {
@@ -369,4 +369,86 @@ async fn roles_for_master_data(db: &TestDb) {
     }
     let r = app.get("/v1/lines/test").send().await.unwrap();
     assert_eq!(r.status(), 401);
+}
+
+async fn rolling_stock_documents(db: &TestDb) {
+    let app = TestApp::spawn(db).await;
+    let admin = app.token(Role::Admin).await;
+    let operator = app.token(Role::Operator).await;
+    let shinkansen: Value =
+        serde_json::from_str(include_str!("../data/rolling-stock/shinkansen-car.json")).unwrap();
+    let put = |id: &str, body: &Value| {
+        app.client
+            .put(app.url(&format!("/v1/rolling-stock/{id}")))
+            .bearer_auth(&admin)
+            .json(body)
+    };
+    // Bad values are named, and nothing is written.
+    let mut bad = shinkansen.clone();
+    bad["body_mass_kg"] = json!(-1.0);
+    bad["secondary"]["lateral_stiffness_n_per_m"] = json!(0.0);
+    let r = put("shinkansen-car", &bad).send().await.unwrap();
+    assert_eq!(r.status(), 422);
+    assert_declared("PUT", "/v1/rolling-stock/{id}", 422, Some(PROBLEM));
+    let body: Value = r.json().await.unwrap();
+    let pointers: Vec<&str> = body["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["pointer"].as_str().unwrap())
+        .collect();
+    assert!(pointers.contains(&"/body_mass_kg"), "{pointers:?}");
+    assert!(
+        pointers.contains(&"/secondary/lateral_stiffness_n_per_m"),
+        "{pointers:?}"
+    );
+    let r = put("other-id", &shinkansen).send().await.unwrap();
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(body["errors"][0]["pointer"], "/id");
+    assert!(
+        app.store
+            .list_current_master(MasterKind::RollingStock)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    // Created, read back identically by any role.
+    let r = put("shinkansen-car", &shinkansen).send().await.unwrap();
+    assert_eq!(r.status(), 201);
+    assert_declared(
+        "PUT",
+        "/v1/rolling-stock/{id}",
+        201,
+        Some("application/json"),
+    );
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    let r = app
+        .get("/v1/rolling-stock/shinkansen-car")
+        .bearer_auth(&operator)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.headers()["etag"].to_str().unwrap(), etag);
+    let got: Value = r.json().await.unwrap();
+    assert_eq!(got["rolling_stock"], shinkansen);
+    let list: Value = app
+        .get("/v1/rolling-stock")
+        .bearer_auth(&operator)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(list[0]["id"], "shinkansen-car");
+    // Operators may not write.
+    let r = app
+        .client
+        .put(app.url("/v1/rolling-stock/shinkansen-car"))
+        .bearer_auth(&operator)
+        .json(&shinkansen)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 403);
 }

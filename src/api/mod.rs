@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod physics;
 pub mod problem;
+pub mod rolling_stock;
 pub mod state;
 pub mod tokens;
 
@@ -50,6 +51,9 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         lines::get_line,
         lines::list_lines,
         lines::get_section,
+        rolling_stock::put_rolling_stock,
+        rolling_stock::get_rolling_stock,
+        rolling_stock::list_rolling_stock,
         audit::get_decision,
         audit::verify,
         physics::loads,
@@ -107,6 +111,11 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/lines", get(lines::list_lines))
         .route("/v1/lines/{id}", get(lines::get_line).put(lines::put_line))
         .route("/v1/sections/{id}", get(lines::get_section))
+        .route("/v1/rolling-stock", get(rolling_stock::list_rolling_stock))
+        .route(
+            "/v1/rolling-stock/{id}",
+            get(rolling_stock::get_rolling_stock).put(rolling_stock::put_rolling_stock),
+        )
         .route("/v1/decisions/{id}", get(audit::get_decision))
         .route("/v1/audit/verify", get(audit::verify))
         .route("/v1/physics/loads", post(physics::loads))

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Secondary suspension (air springs between body and bogie frames).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SecondarySuspension {
     /// n₂, air springs per car.
@@ -36,7 +36,7 @@ pub struct SecondarySuspension {
 }
 
 /// Primary suspension (axle-box springs between bogie frames and wheelsets).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PrimarySuspension {
     /// n₁, axle-box springs per car.
@@ -52,7 +52,7 @@ pub struct PrimarySuspension {
 }
 
 /// Body lateral vibration coefficient α(V) = α₀ + α₁·V[km/h] (acceleration / g).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Vibration {
     pub alpha0: f64,
@@ -63,7 +63,7 @@ pub struct Vibration {
 ///
 /// Every field is checked by [`RollingStock::validate`]; use
 /// [`RollingStock::from_json`] or [`RollingStock::load`] to get a checked value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RollingStock {
     pub id: String,
