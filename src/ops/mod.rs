@@ -1,13 +1,17 @@
 //! The decision layer (`operations.md`): from a vortex track to STOP /
 //! RESTRICT / CONTINUE per line section.
 //!
+//! - [`config`]: every default of `operations.md`, validated and recorded.
+//! - [`evaluate`]: the recommendation for one section (RTRI per rolling stock).
 //! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
 //! - [`corridor`]: predicted path, danger corridor, section windows.
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`track`]: the vortex track as the dispatch system sends it.
 
+pub mod config;
 pub mod corridor;
+pub mod evaluate;
 pub mod geo;
 pub mod line;
 pub mod section_index;

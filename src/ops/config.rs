@@ -1,0 +1,192 @@
+//! Every default of `operations.md`, as configuration: validated at start,
+//! recorded with each decision.
+
+use crate::physics::vortex::VortexModel;
+use clap::Args;
+use serde::{Deserialize, Serialize};
+
+/// Configuration of the decision layer (`operations.md` §2–5).
+#[derive(Debug, Clone, PartialEq, Args, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecisionConfig {
+    /// T_h, prediction horizon, s (`operations.md` §2.1).
+    #[arg(long, env = "TG_HORIZON_S", default_value_t = 900.0)]
+    pub horizon_s: f64,
+    /// r₀, position uncertainty of the vortex centre, m (§2.2).
+    #[arg(long, env = "TG_POSITION_UNCERTAINTY_M", default_value_t = 500.0)]
+    pub position_uncertainty_m: f64,
+    /// σ, growth of the path uncertainty with lead time, m/s (§2.2).
+    #[arg(long, env = "TG_UNCERTAINTY_GROWTH_MS", default_value_t = 3.0)]
+    pub uncertainty_growth_ms: f64,
+    /// Wind speed below which the vortex's wind is of no concern, m/s (§2.2).
+    #[arg(long, env = "TG_WIND_OF_CONCERN_MS", default_value_t = 15.0)]
+    pub wind_of_concern_ms: f64,
+    /// A section's window opens this long before the vortex can reach it, s (§2.3).
+    #[arg(long, env = "TG_LEAD_MARGIN_S", default_value_t = 120.0)]
+    pub lead_margin_s: f64,
+    /// A section's window stays open this long after the vortex has left it, s (§2.3).
+    #[arg(long, env = "TG_HOLD_S", default_value_t = 1800.0)]
+    pub hold_s: f64,
+    /// V_max uncertainty: V_d = V_max × (1 + this) without an upper bound (§2.4).
+    #[arg(long, env = "TG_VMAX_UNCERTAINTY", default_value_t = 0.10)]
+    pub vmax_uncertainty: f64,
+    /// D_ops, the operating limit of the wheel load reduction rate (§3).
+    #[arg(long, env = "TG_D_OPS", default_value_t = 0.8)]
+    pub d_ops: f64,
+    /// Lowest speed a RESTRICT may name, km/h; below it: STOP (§3).
+    #[arg(long, env = "TG_RESTRICT_MIN_KMH", default_value_t = 25.0)]
+    pub restrict_min_kmh: f64,
+    /// Steps of the restricted speed, km/h (§3).
+    #[arg(long, env = "TG_SPEED_STEP_KMH", default_value_t = 5.0)]
+    pub speed_step_kmh: f64,
+    /// A vortex whose newest scan is older than this is shown as stale, s (§4).
+    #[arg(long, env = "TG_STALE_AFTER_S", default_value_t = 180.0)]
+    pub stale_after_s: f64,
+    /// Tracks further than this from the server clock are rejected, s (§5).
+    #[arg(long, env = "TG_MAX_CLOCK_SKEW_S", default_value_t = 600.0)]
+    pub max_clock_skew_s: f64,
+    /// Vortex model for the wind radius and the dynamic check when the track
+    /// names none (§3: Burgers–Rott).
+    #[arg(long, env = "TG_DEFAULT_MODEL", value_parser = parse_model, default_value = "burgers_rott")]
+    pub default_model: VortexModel,
+    /// Core radius when the track gives none, m (§3: 30 m, the paper's most severe).
+    #[arg(long, env = "TG_DEFAULT_CORE_RADIUS_M", default_value_t = 30.0)]
+    pub default_core_radius_m: f64,
+    /// Design wind speed assumed for the corridor of a track without V_max,
+    /// m/s (every section in it is STOP; 70 m/s is the top of JMA F2).
+    #[arg(long, env = "TG_UNKNOWN_VMAX_DESIGN_MS", default_value_t = 70.0)]
+    pub unknown_vmax_design_ms: f64,
+    /// Sections within this distance outside the corridor are candidates for
+    /// holding trains, m.
+    #[arg(long, env = "TG_HOLDING_SEARCH_M", default_value_t = 10_000.0)]
+    pub holding_search_m: f64,
+    /// Run the dynamic check for every track (`operations.md` §3).
+    #[arg(long, env = "TG_DYNAMIC_CHECK", default_value_t = false)]
+    pub dynamic_check: bool,
+}
+
+fn parse_model(s: &str) -> Result<VortexModel, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_string()))
+        .map_err(|_| format!("unknown vortex model `{s}` (rankine, burgers_rott, sullivan)"))
+}
+
+impl Default for DecisionConfig {
+    fn default() -> Self {
+        Self {
+            horizon_s: 900.0,
+            position_uncertainty_m: 500.0,
+            uncertainty_growth_ms: 3.0,
+            wind_of_concern_ms: 15.0,
+            lead_margin_s: 120.0,
+            hold_s: 1800.0,
+            vmax_uncertainty: 0.10,
+            d_ops: 0.8,
+            restrict_min_kmh: 25.0,
+            speed_step_kmh: 5.0,
+            stale_after_s: 180.0,
+            max_clock_skew_s: 600.0,
+            default_model: VortexModel::BurgersRott,
+            default_core_radius_m: 30.0,
+            unknown_vmax_design_ms: 70.0,
+            holding_search_m: 10_000.0,
+            dynamic_check: false,
+        }
+    }
+}
+
+impl DecisionConfig {
+    /// Every value must be usable; the service refuses to start otherwise.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks: [(&str, f64, f64, f64); 15] = [
+            ("--horizon-s", self.horizon_s, 60.0, 7200.0),
+            (
+                "--position-uncertainty-m",
+                self.position_uncertainty_m,
+                0.0,
+                50_000.0,
+            ),
+            (
+                "--uncertainty-growth-ms",
+                self.uncertainty_growth_ms,
+                0.0,
+                50.0,
+            ),
+            ("--wind-of-concern-ms", self.wind_of_concern_ms, 1.0, 60.0),
+            ("--lead-margin-s", self.lead_margin_s, 0.0, 3600.0),
+            ("--hold-s", self.hold_s, 0.0, 86_400.0),
+            ("--vmax-uncertainty", self.vmax_uncertainty, 0.0, 2.0),
+            ("--d-ops", self.d_ops, 0.1, 1.0),
+            ("--restrict-min-kmh", self.restrict_min_kmh, 0.0, 200.0),
+            ("--speed-step-kmh", self.speed_step_kmh, 1.0, 50.0),
+            ("--stale-after-s", self.stale_after_s, 10.0, 3600.0),
+            ("--max-clock-skew-s", self.max_clock_skew_s, 1.0, 86_400.0),
+            (
+                "--default-core-radius-m",
+                self.default_core_radius_m,
+                1.0,
+                5000.0,
+            ),
+            (
+                "--unknown-vmax-design-ms",
+                self.unknown_vmax_design_ms,
+                20.0,
+                150.0,
+            ),
+            ("--holding-search-m", self.holding_search_m, 0.0, 100_000.0),
+        ];
+        for (name, v, lo, hi) in checks {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!("{name} must be in [{lo}, {hi}], got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_those_of_operations_md_and_valid() {
+        let c = DecisionConfig::default();
+        c.validate().unwrap();
+        assert_eq!(
+            (
+                c.horizon_s,
+                c.position_uncertainty_m,
+                c.uncertainty_growth_ms
+            ),
+            (900.0, 500.0, 3.0)
+        );
+        assert_eq!(
+            (c.wind_of_concern_ms, c.lead_margin_s, c.hold_s),
+            (15.0, 120.0, 1800.0)
+        );
+        assert_eq!(
+            (c.d_ops, c.restrict_min_kmh, c.vmax_uncertainty),
+            (0.8, 25.0, 0.10)
+        );
+        assert_eq!((c.stale_after_s, c.max_clock_skew_s), (180.0, 600.0));
+    }
+
+    #[test]
+    fn clap_defaults_match_default() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            c: DecisionConfig,
+        }
+        let parsed = <Cli as clap::Parser>::try_parse_from(["x"]).unwrap();
+        assert_eq!(parsed.c, DecisionConfig::default());
+    }
+
+    #[test]
+    fn out_of_range_values_are_refused() {
+        let c = DecisionConfig {
+            d_ops: 1.5,
+            ..DecisionConfig::default()
+        };
+        assert!(c.validate().unwrap_err().contains("--d-ops"));
+    }
+}
