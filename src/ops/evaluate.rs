@@ -181,6 +181,36 @@ pub fn evaluate_section(
     combine(results)
 }
 
+/// Would a train standing in the section be safe at `v_d` for every type
+/// that runs there (D_HBN(V_d, 0) < D_ops)? Tunnels are; missing data is not.
+pub fn standing_safe(
+    section: &SectionProperties,
+    stock: &[(String, Option<RollingStock>)],
+    v_d: f64,
+    config: &DecisionConfig,
+) -> bool {
+    if section.structure.kind == Structure::Tunnel {
+        return true;
+    }
+    !stock.is_empty()
+        && stock.iter().all(|(_, vehicle)| {
+            vehicle.as_ref().is_some_and(|v| {
+                section.curvature_cases().into_iter().all(|(radius, cant)| {
+                    let geometry = if radius.is_finite() {
+                        rtri::Section::curve(radius.abs(), cant)
+                    } else {
+                        rtri::Section::STRAIGHT
+                    };
+                    geometry.validate(v.contact_half_distance_m).is_empty()
+                        && RtriCase::new(v, section.structure.kind, geometry).is_ok_and(|case| {
+                            let d = case.speed_check(v_d, 0.0, config.d_ops).worst.d;
+                            d.value().is_finite() && d.value() < config.d_ops
+                        })
+                })
+            })
+        })
+}
+
 fn fail_safe(reason: &str) -> SectionEvaluation {
     SectionEvaluation {
         recommendation: Recommendation::Stop,

@@ -1,6 +1,7 @@
 //! The decision layer (`operations.md`): from a vortex track to STOP /
 //! RESTRICT / CONTINUE per line section.
 //!
+//! - [`assess`]: a track → affected sections, windows, recommendations.
 //! - [`config`]: every default of `operations.md`, validated and recorded.
 //! - [`evaluate`]: the recommendation for one section (RTRI per rolling stock).
 //! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
@@ -9,6 +10,7 @@
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`track`]: the vortex track as the dispatch system sends it.
 
+pub mod assess;
 pub mod config;
 pub mod corridor;
 pub mod evaluate;

@@ -45,6 +45,20 @@ impl SectionIndex {
         self.sections == 0
     }
 
+    /// Sections with a segment whose bounding box meets the [lon, lat] box
+    /// `[min, max]`, sorted and deduplicated.
+    pub fn within(&self, bounds: &[[f64; 2]; 2]) -> Vec<usize> {
+        let envelope = AABB::from_corners(bounds[0], bounds[1]);
+        let mut found: Vec<usize> = self
+            .tree
+            .locate_in_envelope_intersecting(&envelope)
+            .map(|b| b.data)
+            .collect();
+        found.sort_unstable();
+        found.dedup();
+        found
+    }
+
     /// Sections with a segment within `radius_m` of any of `points` (a
     /// conservative box test: it may return a few more, never fewer),
     /// sorted and deduplicated.

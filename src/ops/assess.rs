@@ -1,0 +1,399 @@
+//! From one vortex track to the affected sections, their windows and their
+//! recommendations (`operations.md` §2–3). Pure: the caller loads the
+//! network snapshot and stores the result.
+
+use crate::ops::config::DecisionConfig;
+use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage};
+use crate::ops::evaluate::{SectionEvaluation, evaluate_section, standing_safe};
+use crate::ops::geo::{Enu, LatLon, LocalFrame, metres_per_degree};
+use crate::ops::line::{Line, Section};
+use crate::ops::section_index::SectionIndex;
+use crate::ops::track::{TrackStatus, VortexTrack};
+use crate::physics::rolling_stock::RollingStock;
+use crate::physics::vortex::VortexModel;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use time::{Duration, OffsetDateTime};
+use utoipa::ToSchema;
+
+/// A stored version of a document, as a decision cites it.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct DataVersion {
+    pub id: String,
+    pub version: i64,
+    pub content_hash: String,
+}
+
+/// A line as stored, with its version.
+#[derive(Debug, Clone)]
+pub struct LineSnapshot {
+    pub version: DataVersion,
+    pub line: Line,
+}
+
+/// The master data a track is assessed against.
+#[derive(Debug, Clone, Default)]
+pub struct Network {
+    pub lines: Vec<LineSnapshot>,
+    pub rolling_stock: BTreeMap<String, (DataVersion, RollingStock)>,
+}
+
+/// The corridor of a track, as computed.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct CorridorReport {
+    pub horizon_s: f64,
+    /// The wind speed the corridor was sized for: V_d, or the configured
+    /// unknown-V_max design wind when the track has none.
+    pub sizing_wind_ms: f64,
+    #[schema(value_type = String)]
+    pub model: VortexModel,
+    pub core_radius_m: f64,
+    /// Radius at which the vortex wind falls below the wind of concern.
+    pub wind_radius_m: f64,
+    pub position_uncertainty_m: f64,
+    pub uncertainty_growth_ms: f64,
+    /// r(T_h), the widest disc.
+    pub max_radius_m: f64,
+    /// Predicted path used (straight extrapolation or the track's points).
+    pub path: String,
+    pub notes: Vec<String>,
+}
+
+/// When a section is inside the corridor, and its decision window.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SectionWindow {
+    /// First and last lead time inside the moving disc, s after observation.
+    pub tau_in_s: f64,
+    pub tau_out_s: f64,
+    /// Closest distance of the section to the predicted centre, m.
+    pub closest_m: f64,
+    /// observed_at + τ_in − lead margin.
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub start: OffsetDateTime,
+    /// observed_at + τ_out + hold (for a dissipated vortex, at most observed_at + hold).
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub end: OffsetDateTime,
+}
+
+/// One affected section.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SectionAssessment {
+    pub section_id: String,
+    pub section_name: String,
+    pub line: DataVersion,
+    pub line_speed_kmh: f64,
+    pub window: SectionWindow,
+    pub evaluation: SectionEvaluation,
+    /// The rolling stock versions the evaluation used.
+    pub rolling_stock: Vec<DataVersion>,
+}
+
+/// A section near the corridor where a standing train would be safe.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HoldingPlace {
+    pub section_id: String,
+    pub section_name: String,
+    pub line_id: String,
+    /// Closest distance to the predicted centre over the horizon, m.
+    pub closest_m: f64,
+}
+
+/// Everything a track gives.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TrackAssessment {
+    /// V_d, None when the track has no V_max.
+    pub design_wind_speed_ms: Option<f64>,
+    pub corridor: CorridorReport,
+    pub sections: Vec<SectionAssessment>,
+    pub holding_places: Vec<HoldingPlace>,
+}
+
+/// The radius at which V_t(r) + V_m falls below the wind of concern
+/// (`operations.md` §2.2), for r ≥ R_c where every profile decreases. When
+/// the translation alone reaches the wind of concern, the radius where the
+/// swirl falls to 10 % of its maximum is used instead, and said.
+pub fn wind_radius(
+    model: VortexModel,
+    core_radius_m: f64,
+    v_tmax: f64,
+    v_m: f64,
+    wind_of_concern: f64,
+) -> (f64, Option<String>) {
+    let (target, note) = if v_m >= wind_of_concern {
+        (
+            0.1 * v_tmax,
+            Some(format!(
+                "the translation speed {v_m} m/s alone reaches the wind of concern; the wind radius is where the swirl falls to 10 % of its maximum"
+            )),
+        )
+    } else {
+        (wind_of_concern - v_m, None)
+    };
+    if v_tmax <= target {
+        return (0.0, note);
+    }
+    // V̂ decreases from 1 at s = 1; bisection on s (to 1e-9 relative).
+    let f = |s: f64| v_tmax * model.v_hat(s) - target;
+    let (mut lo, mut hi) = (1.0, 2.0);
+    while f(hi) > 0.0 && hi < 1e7 {
+        lo = hi;
+        hi *= 2.0;
+    }
+    while hi - lo > 1e-9 * hi {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    (hi * core_radius_m, note)
+}
+
+/// Assess `track` against `network`. The track has been validated.
+pub fn assess(track: &VortexTrack, network: &Network, config: &DecisionConfig) -> TrackAssessment {
+    let frame = LocalFrame::new(track.centre.into());
+    let path = predicted_path(track, &frame);
+    let design = track.design_wind_speed(config.vmax_uncertainty);
+    let (corridor, report) = corridor_for(track, design, config);
+    let mut report = report;
+    report.path = if track.path.is_empty() {
+        "straight extrapolation of the motion".into()
+    } else {
+        format!("{} predicted points", track.path.len())
+    };
+
+    let sections: Vec<(&LineSnapshot, &Section)> = network
+        .lines
+        .iter()
+        .flat_map(|l| l.line.features.iter().map(move |s| (l, s)))
+        .collect();
+    let index = SectionIndex::build(
+        sections
+            .iter()
+            .map(|(_, s)| s.geometry.coordinates.as_slice()),
+    );
+    let reach = corridor.max_radius() + config.holding_search_m;
+    let candidates = index.within(&search_box(track.centre.into(), &path, &corridor, reach));
+
+    let wider = Corridor {
+        position_uncertainty_m: corridor.position_uncertainty_m + config.holding_search_m,
+        ..corridor
+    };
+    let mut affected = Vec::new();
+    let mut holding = Vec::new();
+    for i in candidates {
+        let (line, section) = sections[i];
+        let polyline: Vec<Enu> = section
+            .geometry
+            .coordinates
+            .iter()
+            .map(|[lon, lat]| {
+                frame.project(LatLon {
+                    lat_deg: *lat,
+                    lon_deg: *lon,
+                })
+            })
+            .collect();
+        let stock = resolve_stock(section, network);
+        if let Some(p) = passage(&path, &corridor, &polyline) {
+            let versions = stock_versions(section, network);
+            affected.push(section_assessment(
+                track, line, section, &p, &stock, versions, design, config,
+            ));
+        } else if let Some(p) = passage(&path, &wider, &polyline)
+            && design.is_some_and(|v_d| standing_safe(&section.properties, &stock, v_d, config))
+        {
+            holding.push(HoldingPlace {
+                section_id: section.id.clone(),
+                section_name: section.properties.name.clone(),
+                line_id: line.version.id.clone(),
+                closest_m: p.closest_m,
+            });
+        }
+    }
+    TrackAssessment {
+        design_wind_speed_ms: design,
+        corridor: report,
+        sections: affected,
+        holding_places: holding,
+    }
+}
+
+fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath {
+    let start = Enu::default();
+    let speed = track.motion.speed_ms;
+    let heading = track.motion.heading_deg.to_radians();
+    if track.path.is_empty() {
+        return PredictedPath::straight(start, speed, heading);
+    }
+    let mut points = vec![(0.0, start)];
+    points.extend(track.path.iter().map(|p| {
+        let tau = (p.at - track.observed_at).as_seconds_f64();
+        (
+            tau,
+            frame.project(LatLon {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+            }),
+        )
+    }));
+    PredictedPath::through(
+        points,
+        Enu::new(speed * heading.sin(), speed * heading.cos()),
+    )
+}
+
+fn corridor_for(
+    track: &VortexTrack,
+    design: Option<f64>,
+    config: &DecisionConfig,
+) -> (Corridor, CorridorReport) {
+    let mut notes = Vec::new();
+    let sizing = design.unwrap_or_else(|| {
+        notes.push(format!(
+            "no v_max_ms: corridor sized for {} m/s and every section in it is STOP",
+            config.unknown_vmax_design_ms
+        ));
+        config.unknown_vmax_design_ms
+    });
+    let model = track.model.unwrap_or(config.default_model);
+    let core_radius = track.core_radius_m.unwrap_or(config.default_core_radius_m);
+    let v_m = track.motion.speed_ms;
+    let (r_wind, note) = wind_radius(
+        model,
+        core_radius,
+        (sizing - v_m).max(0.0),
+        v_m,
+        config.wind_of_concern_ms,
+    );
+    notes.extend(note);
+    let corridor = Corridor {
+        horizon_s: config.horizon_s,
+        wind_radius_m: r_wind,
+        position_uncertainty_m: config.position_uncertainty_m,
+        uncertainty_growth_ms: config.uncertainty_growth_ms,
+    };
+    let report = CorridorReport {
+        horizon_s: config.horizon_s,
+        sizing_wind_ms: sizing,
+        model,
+        core_radius_m: core_radius,
+        wind_radius_m: r_wind,
+        position_uncertainty_m: config.position_uncertainty_m,
+        uncertainty_growth_ms: config.uncertainty_growth_ms,
+        max_radius_m: corridor.max_radius(),
+        path: String::new(),
+        notes,
+    };
+    (corridor, report)
+}
+
+/// A [lon, lat] box that holds every disc of the corridor widened by
+/// `reach`, from path samples every 100 s or less (conservative: degree
+/// lengths at the box's most poleward latitude, 5 % margin).
+fn search_box(
+    centre: LatLon,
+    path: &PredictedPath,
+    corridor: &Corridor,
+    reach: f64,
+) -> [[f64; 2]; 2] {
+    let steps = (corridor.horizon_s / 100.0).ceil().max(1.0) as usize;
+    let (mut e0, mut e1, mut n0, mut n1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for k in 0..=steps {
+        let tau = corridor.horizon_s * k as f64 / steps as f64;
+        let p = path.at(tau);
+        e0 = e0.min(p.east);
+        e1 = e1.max(p.east);
+        n0 = n0.min(p.north);
+        n1 = n1.max(p.north);
+    }
+    // between samples the centre moves at most max_speed × 100 s / 2
+    let slack = 1.05 * (reach + path.max_speed() * corridor.horizon_s / steps as f64);
+    let lat_extent = (n0.abs().max(n1.abs()) + slack) / 111_000.0;
+    let (m_lat, m_lon) = metres_per_degree(centre.lat_deg.abs() + lat_extent);
+    [
+        [
+            centre.lon_deg + (e0 - slack) / m_lon,
+            centre.lat_deg + (n0 - slack) / m_lat,
+        ],
+        [
+            centre.lon_deg + (e1 + slack) / m_lon,
+            centre.lat_deg + (n1 + slack) / m_lat,
+        ],
+    ]
+}
+
+fn resolve_stock(section: &Section, network: &Network) -> Vec<(String, Option<RollingStock>)> {
+    section
+        .properties
+        .rolling_stock
+        .iter()
+        .map(|id| {
+            (
+                id.clone(),
+                network.rolling_stock.get(id).map(|(_, v)| v.clone()),
+            )
+        })
+        .collect()
+}
+
+/// The stored versions of the rolling stock a section names (missing ones are absent).
+fn stock_versions(section: &Section, network: &Network) -> Vec<DataVersion> {
+    section
+        .properties
+        .rolling_stock
+        .iter()
+        .filter_map(|id| network.rolling_stock.get(id).map(|(v, _)| v.clone()))
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn section_assessment(
+    track: &VortexTrack,
+    line: &LineSnapshot,
+    section: &Section,
+    p: &Passage,
+    stock: &[(String, Option<RollingStock>)],
+    versions: Vec<DataVersion>,
+    design: Option<f64>,
+    config: &DecisionConfig,
+) -> SectionAssessment {
+    let seconds = Duration::seconds_f64;
+    let mut end = track.observed_at + seconds(p.tau_out_s + config.hold_s);
+    if track.status == TrackStatus::Dissipated {
+        end = end.min(track.observed_at + seconds(config.hold_s));
+    }
+    let window = SectionWindow {
+        tau_in_s: p.tau_in_s,
+        tau_out_s: p.tau_out_s,
+        closest_m: p.closest_m,
+        start: truncate_ms(track.observed_at + seconds(p.tau_in_s - config.lead_margin_s)),
+        end: truncate_ms(end),
+    };
+    let mut evaluation = evaluate_section(&section.properties, stock, design, config);
+    if track.status == TrackStatus::Dissipated {
+        evaluation.reasons.push(format!(
+            "the vortex has dissipated: the window ends at most {} s after the observation",
+            config.hold_s
+        ));
+    }
+    SectionAssessment {
+        section_id: section.id.clone(),
+        section_name: section.properties.name.clone(),
+        line: line.version.clone(),
+        line_speed_kmh: section.properties.line_speed_kmh,
+        window,
+        evaluation,
+        rolling_stock: versions,
+    }
+}
+
+/// Times are kept to the millisecond (both databases store that exactly).
+fn truncate_ms(t: OffsetDateTime) -> OffsetDateTime {
+    t.replace_nanosecond(t.nanosecond() / 1_000_000 * 1_000_000)
+        .unwrap_or(t)
+}

@@ -1,0 +1,229 @@
+//! The assessment of the shipped sample tracks against the shipped sample
+//! line, with expectations worked out independently from `operations.md`.
+
+use std::collections::BTreeMap;
+use tornado_guard::ops::assess::{DataVersion, LineSnapshot, Network, assess, wind_radius};
+use tornado_guard::ops::config::DecisionConfig;
+use tornado_guard::ops::evaluate::Recommendation;
+use tornado_guard::ops::line::Line;
+use tornado_guard::ops::track::VortexTrack;
+use tornado_guard::physics::rolling_stock::RollingStock;
+use tornado_guard::physics::vortex::VortexModel;
+
+fn version(id: &str) -> DataVersion {
+    DataVersion {
+        id: id.into(),
+        version: 1,
+        content_hash: "test".into(),
+    }
+}
+
+fn network() -> Network {
+    let line: Line = serde_json::from_str(include_str!("../data/lines/coastal-line.json")).unwrap();
+    let mut rolling_stock = BTreeMap::new();
+    for text in [
+        include_str!("../data/rolling-stock/commuter-lead-car.json"),
+        include_str!("../data/rolling-stock/shinkansen-car.json"),
+    ] {
+        let v = RollingStock::from_json(text).unwrap();
+        rolling_stock.insert(v.id.clone(), (version(&v.id), v));
+    }
+    Network {
+        lines: vec![LineSnapshot {
+            version: version("coastal"),
+            line,
+        }],
+        rolling_stock,
+    }
+}
+
+fn track(text: &str) -> VortexTrack {
+    let t: VortexTrack = serde_json::from_str(text).unwrap();
+    t.validate().unwrap();
+    t
+}
+
+/// Distance in metres between two WGS84 points on the mean sphere
+/// (haversine): an independent check of the corridor geometry, good to
+/// about 0.3 % over these distances.
+fn haversine(a: (f64, f64), b: (f64, f64)) -> f64 {
+    let r = 6_371_008.8;
+    let (p1, p2) = (a.0.to_radians(), b.0.to_radians());
+    let dp = p2 - p1;
+    let dl = (b.1 - a.1).to_radians();
+    let h = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
+    2.0 * r * h.sqrt().asin()
+}
+
+/// Rankine outside the core: V_t = V_tmax R_c / r, so V_t + V_m = w at
+/// r = R_c V_tmax / (w − V_m).
+#[test]
+fn wind_radius_closed_form_for_rankine() {
+    let (r, note) = wind_radius(VortexModel::Rankine, 40.0, 20.0, 10.0, 15.0);
+    assert!((r - 40.0 * 20.0 / 5.0).abs() < 1e-6, "{r}");
+    assert!(note.is_none());
+    let (r, _) = wind_radius(VortexModel::Rankine, 40.0, 4.0, 10.0, 15.0);
+    assert_eq!(r, 0.0, "the vortex never reaches the wind of concern");
+}
+
+/// A point `d` metres east of `p` on the mean sphere (along the parallel,
+/// which over a few km differs from the rhumb line by centimetres).
+fn east_of(p: (f64, f64), d: f64) -> (f64, f64) {
+    (
+        p.0,
+        p.1 + (d / (6_371_008.8 * p.0.to_radians().cos())).to_degrees(),
+    )
+}
+
+/// crossing-bridge: V_max 32 m/s → V_d = 35.2 m/s; the vortex moves due
+/// east at 14 m/s toward the bridge CL-05. Independently of the service's
+/// geometry: step τ by 1 s, move the centre east on the sphere, take the
+/// haversine distance to the bridge (its vertices, densified to 10 m) and
+/// compare with r(τ) = r_wind + 500 + 3τ. The service's window must agree to
+/// a few seconds, and a bridge on this line is at least RESTRICT at V_d.
+#[test]
+fn crossing_bridge_affects_the_bridge() {
+    let c = DecisionConfig::default();
+    let t = track(include_str!("../data/tracks/crossing-bridge.json"));
+    let a = assess(&t, &network(), &c);
+    assert!((a.design_wind_speed_ms.unwrap() - 35.2).abs() < 1e-12);
+    let bridge = a
+        .sections
+        .iter()
+        .find(|s| s.section_id == "CL-05")
+        .expect("the bridge is affected");
+    let line: Line = serde_json::from_str(include_str!("../data/lines/coastal-line.json")).unwrap();
+    let coords = &line
+        .features
+        .iter()
+        .find(|s| s.id == "CL-05")
+        .unwrap()
+        .geometry
+        .coordinates;
+    let mut dense = Vec::new();
+    for w in coords.windows(2) {
+        for k in 0..10 {
+            let f = k as f64 / 10.0;
+            dense.push((
+                w[0][1] + f * (w[1][1] - w[0][1]),
+                w[0][0] + f * (w[1][0] - w[0][0]),
+            ));
+        }
+    }
+    let r_wind = a.corridor.wind_radius_m;
+    let inside: Vec<f64> = (0..=900)
+        .map(f64::from)
+        .filter(|&tau| {
+            let centre = east_of((t.centre.lat_deg, t.centre.lon_deg), 14.0 * tau);
+            let d = dense
+                .iter()
+                .map(|q| haversine(centre, *q))
+                .fold(f64::INFINITY, f64::min);
+            d <= r_wind + 500.0 + 3.0 * tau
+        })
+        .collect();
+    let (tau_in, tau_out) = (inside[0], *inside.last().unwrap());
+    assert!(
+        (bridge.window.tau_in_s - tau_in).abs() <= 5.0,
+        "{} vs {tau_in}",
+        bridge.window.tau_in_s
+    );
+    assert!(
+        (bridge.window.tau_out_s - tau_out).abs() <= 5.0,
+        "{} vs {tau_out}",
+        bridge.window.tau_out_s
+    );
+    let start = t.observed_at + time::Duration::seconds_f64(bridge.window.tau_in_s - 120.0);
+    assert!((bridge.window.start - start).whole_milliseconds().abs() <= 1);
+    assert_ne!(bridge.evaluation.recommendation, Recommendation::Continue);
+    // The tunnel, if reached, is sheltered.
+    for s in a.sections.iter().filter(|s| s.section_id == "CL-10") {
+        assert_eq!(s.evaluation.recommendation, Recommendation::Continue);
+    }
+    // Every affected section's closest distance is within the widest disc.
+    for s in &a.sections {
+        assert!(s.window.closest_m <= a.corridor.max_radius_m + 1.0);
+    }
+}
+
+/// missing: 25 km west of the line moving west; the widest disc is
+/// r_wind + 500 + 3 × 900 m, far less than 25 km: nothing is affected.
+#[test]
+fn missing_affects_nothing() {
+    let a = assess(
+        &track(include_str!("../data/tracks/missing.json")),
+        &network(),
+        &DecisionConfig::default(),
+    );
+    assert!(a.corridor.max_radius_m < 10_000.0);
+    assert!(
+        a.sections.is_empty(),
+        "{:?}",
+        a.sections.iter().map(|s| &s.section_id).collect::<Vec<_>>()
+    );
+}
+
+/// parallel: about 3 km west of the line, moving north along it at 12 m/s,
+/// with a predicted path. The disc r(τ) = r_wind + 500 + 3τ reaches 3 km
+/// only at τ ≈ (2500 − r_wind)/3 ≈ 12 min, when the vortex is about 9 km
+/// further north: the sections abreast of the start (CL-11, CL-12) are not
+/// reached, the ones near km 25–28 are. The design wind is the track's upper
+/// bound (33 m/s).
+#[test]
+fn parallel_reaches_the_sections_alongside() {
+    let a = assess(
+        &track(include_str!("../data/tracks/parallel.json")),
+        &network(),
+        &DecisionConfig::default(),
+    );
+    assert_eq!(a.design_wind_speed_ms, Some(33.0));
+    let ids: Vec<&str> = a.sections.iter().map(|s| s.section_id.as_str()).collect();
+    assert!(ids.contains(&"CL-14") && ids.contains(&"CL-15"), "{ids:?}");
+    assert!(
+        !ids.contains(&"CL-11") && !ids.contains(&"CL-12"),
+        "{ids:?}"
+    );
+    let first_entry = a
+        .sections
+        .iter()
+        .map(|s| s.window.tau_in_s)
+        .fold(f64::INFINITY, f64::min);
+    let expected = (3000.0 - 500.0 - a.corridor.wind_radius_m) / 3.0;
+    assert!(
+        (first_entry - expected).abs() < 120.0,
+        "{first_entry} vs about {expected}"
+    );
+}
+
+/// dissipating: windows end no later than observation + hold.
+#[test]
+fn dissipating_windows_end_after_the_hold() {
+    let c = DecisionConfig::default();
+    let t = track(include_str!("../data/tracks/dissipating.json"));
+    let a = assess(&t, &network(), &c);
+    assert!(!a.sections.is_empty());
+    for s in &a.sections {
+        assert!(s.window.end <= t.observed_at + time::Duration::seconds_f64(c.hold_s));
+    }
+}
+
+/// operations.md §5: without V_max every reached section is STOP, saying why.
+#[test]
+fn no_vmax_stops_every_reached_section() {
+    let mut t = track(include_str!("../data/tracks/crossing-bridge.json"));
+    t.v_max_ms = None;
+    let a = assess(&t, &network(), &DecisionConfig::default());
+    assert!(!a.sections.is_empty());
+    for s in &a.sections {
+        if s.section_id == "CL-10" {
+            continue; // the tunnel is sheltered whatever the wind
+        }
+        assert_eq!(
+            s.evaluation.recommendation,
+            Recommendation::Stop,
+            "{}",
+            s.section_id
+        );
+        assert!(s.evaluation.reasons.iter().any(|r| r.contains("v_max_ms")));
+    }
+}
