@@ -3,31 +3,43 @@
 
 use crate::api::{self, metrics::HttpMetrics, state::AppState};
 use crate::config::ServiceConfig;
+use crate::ops::config::DecisionConfig;
 use crate::store::{self, Store, redact_url};
 use std::future::Future;
 use std::sync::Arc;
 use tokio::net::TcpListener;
 
 /// Open the database, apply migrations, and build the state.
-pub async fn prepare(config: ServiceConfig, database_url: &str) -> anyhow::Result<AppState> {
+pub async fn prepare(
+    config: ServiceConfig,
+    decisions: DecisionConfig,
+    database_url: &str,
+) -> anyhow::Result<AppState> {
     config.validate().map_err(anyhow::Error::msg)?;
+    decisions.validate().map_err(anyhow::Error::msg)?;
     let store = store::connect(database_url).await?;
     store.migrate().await?;
     tracing::info!(
         database_url = %redact_url(database_url),
         backend = ?store.backend(),
         config = %serde_json::to_string(&config)?,
+        decisions = %serde_json::to_string(&decisions)?,
         "effective configuration"
     );
-    Ok(state_for(store, config))
+    Ok(state_for(store, config, decisions))
 }
 
 /// The application state over an open store.
-pub fn state_for(store: Arc<dyn Store>, config: ServiceConfig) -> AppState {
+pub fn state_for(
+    store: Arc<dyn Store>,
+    config: ServiceConfig,
+    decisions: DecisionConfig,
+) -> AppState {
     AppState {
         store,
         metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
+        decisions: Arc::new(decisions),
     }
 }
 

@@ -123,3 +123,17 @@ pub async fn get_decision(
         .ok_or_else(|| ApiError::not_found(format!("no decision {id}")))?;
     Ok(Json(DecisionView::from_stored(&d)?))
 }
+
+/// Fill in the chain hashes of decisions named by id.
+pub async fn fill_audit_hashes<'a>(
+    store: &dyn crate::store::Store,
+    slots: impl Iterator<Item = (Uuid, &'a mut String)>,
+) -> Result<(), ApiError> {
+    for (id, hash) in slots {
+        let d = store.decision(id).await?.ok_or_else(|| {
+            ApiError::internal(&format!("decision {id} of a stored answer is missing"))
+        })?;
+        *hash = d.hash;
+    }
+    Ok(())
+}

@@ -18,6 +18,7 @@ pub mod problem;
 pub mod rolling_stock;
 pub mod state;
 pub mod tokens;
+pub mod tracks;
 
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
@@ -57,6 +58,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         audit::get_decision,
         audit::verify,
         physics::loads,
+        tracks::submit_track,
         metrics_text,
         openapi_json,
     ),
@@ -66,6 +68,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         (name = "health", description = "Liveness and readiness"),
         (name = "access", description = "Tokens and roles"),
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
+        (name = "decisions", description = "Vortex tracks in, STOP / RESTRICT / CONTINUE per section out"),
         (name = "audit", description = "Stored decisions and the hash chain"),
         (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
@@ -119,6 +122,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/decisions/{id}", get(audit::get_decision))
         .route("/v1/audit/verify", get(audit::verify))
         .route("/v1/physics/loads", post(physics::loads))
+        .route("/v1/vortex-tracks", post(tracks::submit_track))
         .fallback(not_found);
     routes
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))

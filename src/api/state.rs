@@ -2,6 +2,7 @@
 
 use crate::api::metrics::HttpMetrics;
 use crate::config::ServiceConfig;
+use crate::ops::config::DecisionConfig;
 use crate::store::Store;
 use std::sync::Arc;
 
@@ -11,4 +12,6 @@ pub struct AppState {
     pub store: Arc<dyn Store>,
     pub metrics: Arc<HttpMetrics>,
     pub config: Arc<ServiceConfig>,
+    /// The decision layer's configuration, recorded with every decision.
+    pub decisions: Arc<DecisionConfig>,
 }

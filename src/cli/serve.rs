@@ -9,6 +9,8 @@ pub struct ServeArgs {
     pub service: ServiceConfig,
     #[command(flatten)]
     pub database: DatabaseArgs,
+    #[command(flatten)]
+    pub decisions: crate::ops::config::DecisionConfig,
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
@@ -16,7 +18,9 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     super::runtime()?.block_on(async move {
         let grace = args.service.shutdown_grace();
         let listen = args.service.listen;
-        let state = crate::server::prepare(args.service, &args.database.database_url).await?;
+        let state =
+            crate::server::prepare(args.service, args.decisions, &args.database.database_url)
+                .await?;
         let listener = tokio::net::TcpListener::bind(listen).await?;
         tracing::info!(address = %listener.local_addr()?, "listening");
         let store = state.store.clone();

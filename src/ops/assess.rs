@@ -11,13 +11,13 @@ use crate::ops::section_index::SectionIndex;
 use crate::ops::track::{TrackStatus, VortexTrack};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vortex::VortexModel;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use time::{Duration, OffsetDateTime};
 use utoipa::ToSchema;
 
 /// A stored version of a document, as a decision cites it.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct DataVersion {
     pub id: String,
     pub version: i64,
@@ -39,7 +39,7 @@ pub struct Network {
 }
 
 /// The corridor of a track, as computed.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CorridorReport {
     pub horizon_s: f64,
     /// The wind speed the corridor was sized for: V_d, or the configured
@@ -60,7 +60,7 @@ pub struct CorridorReport {
 }
 
 /// When a section is inside the corridor, and its decision window.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SectionWindow {
     /// First and last lead time inside the moving disc, s after observation.
     pub tau_in_s: f64,
@@ -78,7 +78,7 @@ pub struct SectionWindow {
 }
 
 /// One affected section.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SectionAssessment {
     pub section_id: String,
     pub section_name: String,
@@ -91,7 +91,7 @@ pub struct SectionAssessment {
 }
 
 /// A section near the corridor where a standing train would be safe.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct HoldingPlace {
     pub section_id: String,
     pub section_name: String,
@@ -101,7 +101,7 @@ pub struct HoldingPlace {
 }
 
 /// Everything a track gives.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct TrackAssessment {
     /// V_d, None when the track has no V_max.
     pub design_wind_speed_ms: Option<f64>,

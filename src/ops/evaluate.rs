@@ -12,12 +12,12 @@ use crate::ops::line::SectionProperties;
 use crate::physics::coefficients::Structure;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{self, DValue, RtriCase, SafeSpeedOutcome, WindSide};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use utoipa::ToSchema;
 
 /// What trains may do in a section during its window.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(tag = "recommendation", rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum Recommendation {
     /// No train may be in the section; trains outside are held outside.
@@ -69,7 +69,7 @@ impl Recommendation {
 }
 
 /// The curvature a result was computed for.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Curvature {
     /// None on straight track.
     pub radius_m: Option<f64>,
@@ -77,7 +77,7 @@ pub struct Curvature {
 }
 
 /// The RTRI result for one rolling stock type in one section.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct StockResult {
     pub rolling_stock_id: String,
     #[serde(flatten)]
@@ -130,7 +130,7 @@ impl StockResult {
 }
 
 /// The recommendation for a section with the results it rests on.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SectionEvaluation {
     #[serde(flatten)]
     pub recommendation: Recommendation,

@@ -331,6 +331,29 @@ pub trait Store: Send + Sync + 'static {
         limit: i64,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
+    /// The newest observation time stored for a vortex, at or before `at`
+    /// (None for `at`: the newest of all).
+    async fn newest_scan(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        at: Option<OffsetDateTime>,
+    ) -> Result<Option<OffsetDateTime>, StoreError>;
+
+    /// Recommendations and escalations for a section whose window covers `at`
+    /// (window_start ≤ at < window_end), in chain order.
+    async fn section_decisions_covering(
+        &self,
+        section_id: &str,
+        at: OffsetDateTime,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// The release of a decision, if any.
+    async fn release_of(
+        &self,
+        decision_id: Uuid,
+    ) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
+
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);
 }

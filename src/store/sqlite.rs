@@ -453,6 +453,62 @@ impl Store for SqliteStore {
         .collect()
     }
 
+    async fn newest_scan(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        at: Option<OffsetDateTime>,
+    ) -> Result<Option<OffsetDateTime>, StoreError> {
+        let newest: Option<OffsetDateTime> = match at {
+            None => sqlx::query_scalar(
+                "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ?",
+            )
+            .bind(radar_id)
+            .bind(vortex_id)
+            .fetch_one(&self.pool)
+            .await?,
+            Some(at) => sqlx::query_scalar(
+                "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? AND observed_at <= ?",
+            )
+            .bind(radar_id)
+            .bind(vortex_id)
+            .bind(at)
+            .fetch_one(&self.pool)
+            .await?,
+        };
+        Ok(newest)
+    }
+
+    async fn section_decisions_covering(
+        &self,
+        section_id: &str,
+        at: OffsetDateTime,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE section_id = ? \
+             AND kind IN ('recommendation', 'escalation') AND window_start <= ? AND window_end > ? ORDER BY seq"
+        )))
+        .bind(section_id)
+        .bind(at)
+        .bind(at)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
+    }
+
+    async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends = ? ORDER BY seq LIMIT 1"
+        )))
+        .bind(decision_id.to_string())
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| decision_from_row(&row))
+        .transpose()
+    }
+
     async fn close(&self) {
         self.pool.close().await;
     }
