@@ -132,17 +132,26 @@ pub struct Submission<'a> {
     pub at: OffsetDateTime,
 }
 
-/// The audit record of one section's decision.
-fn decision_record(
-    id: Uuid,
-    track: &VortexTrack,
-    track_hash: &str,
-    section: &SectionAssessment,
-    corridor: &CorridorReport,
+/// What every decision of one track shares.
+struct TrackContext<'a> {
+    track: &'a VortexTrack,
+    track_hash: &'a str,
+    corridor: &'a CorridorReport,
     design_wind: Option<f64>,
-    config: &DecisionConfig,
-    who: &Submission<'_>,
-) -> Value {
+    config: &'a DecisionConfig,
+    who: &'a Submission<'a>,
+}
+
+/// The audit record of one section's decision.
+fn decision_record(id: Uuid, section: &SectionAssessment, ctx: &TrackContext<'_>) -> Value {
+    let TrackContext {
+        track,
+        track_hash,
+        corridor,
+        design_wind,
+        config,
+        who,
+    } = ctx;
     let e = &section.evaluation;
     json!({
         "id": id.to_string(),
@@ -258,22 +267,19 @@ pub async fn submit_track(
         at: now,
     };
     let ids: Vec<Uuid> = assessment.sections.iter().map(|_| Uuid::new_v4()).collect();
+    let ctx = TrackContext {
+        track: &track,
+        track_hash: &track_hash,
+        corridor: &assessment.corridor,
+        design_wind: assessment.design_wind_speed_ms,
+        config: &config,
+        who: &who,
+    };
     let records: Vec<Value> = assessment
         .sections
         .iter()
         .zip(&ids)
-        .map(|(s, id)| {
-            decision_record(
-                *id,
-                &track,
-                &track_hash,
-                s,
-                &assessment.corridor,
-                assessment.design_wind_speed_ms,
-                &config,
-                &who,
-            )
-        })
+        .map(|(s, id)| decision_record(*id, s, &ctx))
         .collect();
     let mut response = TrackResponse {
         radar_id: track.radar_id.clone(),

@@ -467,7 +467,6 @@ impl Store for PostgresStore {
         )))
         .bind(section_id)
         .bind(at)
-        
         .fetch_all(&self.pool)
         .await?
         .iter()
