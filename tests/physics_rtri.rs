@@ -378,6 +378,43 @@ fn worst_direction_matches_brute_force() {
     }
 }
 
+/// The worst-direction search (coarse grid with pruning, golden section) is
+/// no higher than U_cr computed independently at every 1° direction on every
+/// wind side, for both shipped vehicles, straight and canted track.
+#[test]
+fn worst_direction_is_below_every_grid_direction() {
+    let shinkansen = RollingStock::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/shinkansen-car.json"
+    )))
+    .unwrap();
+    for (vehicle, speeds) in [
+        (commuter(), &[0.0, 25.0, 70.0, 120.0][..]),
+        (shinkansen, &[0.0, 200.0, 320.0][..]),
+    ] {
+        for section in [Section::STRAIGHT, Section::curve(400.0, 0.105)] {
+            let c = RtriCase::new(&vehicle, Structure::Flat, section).unwrap();
+            for &v in speeds {
+                let worst = c.worst_direction(kmh(v), 1.0);
+                let u_worst = worst.critical_wind.speed_ms().unwrap();
+                for &side in section.wind_sides() {
+                    for beta in 0..=180 {
+                        let u = c
+                            .critical_wind_speed(f64::from(beta), kmh(v), side, 1.0)
+                            .speed_ms()
+                            .unwrap_or(f64::INFINITY);
+                        assert!(
+                            u_worst <= u + 2.0 * WIND_TOLERANCE_MS,
+                            "{} {section:?} V {v}: worst {u_worst} above {u} at {beta}° {side:?}",
+                            vehicle.id
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
 // ------------------------------------------------------------- safe speed
 
 /// Crossing check of two search paths: at the wind speed equal to the worst

@@ -172,52 +172,60 @@ impl RtriCase {
     /// The minimum of U_cr over β ∈ [0°, 180°] and over the section's wind
     /// sides: 1° grid, then golden section on the grid minimum's neighbours.
     pub fn worst_direction(&self, train_speed_ms: f64, d_limit: f64) -> WorstDirection {
-        let mut best: Option<WorstDirection> = None;
-        for &side in self.section().wind_sides() {
+        let sides = self.section().wind_sides();
+        let mut best = WorstDirection {
+            critical_wind: CriticalWind::AboveSearchRange {
+                upper_ms: MAX_WIND_MS,
+            },
+            direction_deg: 90.0,
+            wind_side: sides[0],
+            grid_direction_deg: 90.0,
+        };
+        for &side in sides {
             let candidate = if self.at_limit_without_wind(train_speed_ms, side, d_limit) {
-                WorstDirection {
+                Some(WorstDirection {
                     critical_wind: CriticalWind::AtLimitWithoutWind,
                     direction_deg: 90.0,
                     wind_side: side,
                     grid_direction_deg: 90.0,
-                }
+                })
             } else {
-                self.worst_direction_on_side(train_speed_ms, side, d_limit)
+                let bound = best.critical_wind.ordering_ms();
+                self.worst_direction_on_side(train_speed_ms, side, d_limit, bound)
             };
-            if best.is_none_or(|b| {
-                candidate.critical_wind.ordering_ms() < b.critical_wind.ordering_ms()
-            }) {
-                best = Some(candidate);
+            if let Some(c) = candidate
+                && c.critical_wind.ordering_ms() < best.critical_wind.ordering_ms()
+            {
+                best = c;
             }
         }
-        best.expect("a section has at least one wind side")
+        best
     }
 
     /// One wind side: U_cr on the 1° grid to [`COARSE_TOLERANCE_MS`]; every
     /// grid point that could be the grid's minimum at full precision (within
     /// twice the coarse tolerance of it) is a candidate, and each run of
     /// adjacent candidates is refined by golden section on the run widened
-    /// by 1° each side, with roots to [`WIND_TOLERANCE_MS`].
+    /// by 1° each side, with roots to [`WIND_TOLERANCE_MS`]. `None` when no
+    /// direction has U_cr below `bound` (another side's minimum, or +∞).
     fn worst_direction_on_side(
         &self,
         train_speed_ms: f64,
         side: WindSide,
         d_limit: f64,
-    ) -> WorstDirection {
-        let grid = self.critical_grid(train_speed_ms, side, d_limit);
-        let (k_min, min) = grid.iter().map(CriticalWind::ordering_ms).enumerate().fold(
-            (0, f64::INFINITY),
-            |b, (k, u)| if u < b.1 { (k, u) } else { b },
-        );
+        bound: f64,
+    ) -> Option<WorstDirection> {
+        let grid = self.critical_grid(train_speed_ms, side, d_limit, bound);
+        let (k_min, min) =
+            grid.iter()
+                .map(grid_key)
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (k, u)| if u < b.1 { (k, u) } else { b },
+                );
         if !min.is_finite() {
-            return WorstDirection {
-                critical_wind: CriticalWind::AboveSearchRange {
-                    upper_ms: MAX_WIND_MS,
-                },
-                direction_deg: 90.0,
-                wind_side: side,
-                grid_direction_deg: 90.0,
-            };
+            return None;
         }
         let threshold = min + 2.0 * COARSE_TOLERANCE_MS;
         candidate_runs(&grid, threshold)
@@ -227,12 +235,12 @@ impl RtriCase {
                     k_min
                 } else {
                     (first..=last)
-                        .min_by(|&a, &b| grid[a].ordering_ms().total_cmp(&grid[b].ordering_ms()))
+                        .min_by(|&a, &b| grid_key(&grid[a]).total_cmp(&grid_key(&grid[b])))
                         .expect("a run is not empty")
                 };
                 self.refine_direction(
                     k,
-                    grid[k].ordering_ms(),
+                    grid_key(&grid[k]),
                     (first, last),
                     train_speed_ms,
                     side,
@@ -246,7 +254,6 @@ impl RtriCase {
                     a
                 }
             })
-            .expect("the grid minimum is a candidate")
     }
 
     /// U_cr to full precision at grid point `k` and golden section on the
@@ -299,33 +306,74 @@ impl RtriCase {
         result
     }
 
-    /// U_cr to [`COARSE_TOLERANCE_MS`] at every grid direction 0°, 1°, …,
-    /// 180°, each root started from a linear extrapolation of the two
-    /// previous ones.
+    /// U_cr to [`COARSE_TOLERANCE_MS`] on the 1° grid, scanned from 90°
+    /// down to 0° and from 91° up to 180°, each root started from an
+    /// extrapolation of the previous ones. A direction where D is still below
+    /// the limit at the current candidate threshold (the lowest U_cr so far,
+    /// or `bound`, plus twice the coarse tolerance) has, D being monotone in
+    /// U there, a higher U_cr and cannot be a candidate: it costs one
+    /// evaluation and is left `None`.
     fn critical_grid(
         &self,
         train_speed_ms: f64,
         side: WindSide,
         d_limit: f64,
-    ) -> Vec<CriticalWind> {
+        bound: f64,
+    ) -> Vec<Option<CriticalWind>> {
         let n = (180.0 / GRID_STEP_DEG) as usize + 1;
-        let mut out: Vec<CriticalWind> = Vec::with_capacity(n);
-        let mut estimates: Vec<f64> = Vec::with_capacity(n);
-        for k in 0..n {
-            let guess = extrapolate(&estimates);
-            let beta = k as f64 * GRID_STEP_DEG;
-            let (c, estimate) = self.critical_with_guess(
-                beta,
-                train_speed_ms,
-                side,
-                d_limit,
-                guess,
-                2.0 * COARSE_TOLERANCE_MS,
-            );
-            out.push(c);
-            estimates.push(estimate);
+        let centre = n / 2;
+        let mut grid: Vec<Option<CriticalWind>> = vec![None; n];
+        let mut lowest = bound;
+        let mut centre_estimate = Vec::new();
+        for run in [
+            (0..=centre).rev().collect::<Vec<_>>(),
+            (centre + 1..n).collect(),
+        ] {
+            let mut history: Vec<f64> = std::mem::take(&mut centre_estimate);
+            for k in run {
+                let beta = k as f64 * GRID_STEP_DEG;
+                let threshold = lowest + 2.0 * COARSE_TOLERANCE_MS;
+                if threshold < MAX_WIND_MS
+                    && self.below_limit(beta, threshold, train_speed_ms, side, d_limit)
+                {
+                    history.clear();
+                    continue;
+                }
+                let (c, estimate) = self.critical_with_guess(
+                    beta,
+                    train_speed_ms,
+                    side,
+                    d_limit,
+                    extrapolate(&history),
+                    2.0 * COARSE_TOLERANCE_MS,
+                );
+                lowest = lowest.min(c.ordering_ms());
+                grid[k] = Some(c);
+                history.push(estimate);
+                if k == centre {
+                    centre_estimate = vec![estimate];
+                }
+            }
         }
-        out
+        grid
+    }
+
+    /// D < limit at wind speed `u` from direction `beta`.
+    fn below_limit(
+        &self,
+        beta: f64,
+        u: f64,
+        train_speed_ms: f64,
+        side: WindSide,
+        d_limit: f64,
+    ) -> bool {
+        let c = Condition {
+            wind_speed_ms: u,
+            direction_deg: beta,
+            train_speed_ms,
+            wind_side: side,
+        };
+        self.d(&c) < d_limit
     }
 
     /// The highest D over β ∈ [0°, 180°] and the section's wind sides at wind
@@ -387,11 +435,16 @@ impl RtriCase {
     }
 }
 
+/// A grid point's U_cr for ordering: +∞ when it was ruled out.
+fn grid_key(c: &Option<CriticalWind>) -> f64 {
+    c.map_or(f64::INFINITY, |c| c.ordering_ms())
+}
+
 /// Runs `(first, last)` of adjacent grid points at or below `threshold`.
-fn candidate_runs(grid: &[CriticalWind], threshold: f64) -> Vec<(usize, usize)> {
+fn candidate_runs(grid: &[Option<CriticalWind>], threshold: f64) -> Vec<(usize, usize)> {
     let mut runs: Vec<(usize, usize)> = Vec::new();
     for (k, c) in grid.iter().enumerate() {
-        if c.ordering_ms() > threshold {
+        if grid_key(c) > threshold {
             continue;
         }
         match runs.last_mut() {
