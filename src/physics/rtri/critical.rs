@@ -172,7 +172,7 @@ impl RtriCase {
     /// The minimum of U_cr over β ∈ [0°, 180°] and over the section's wind
     /// sides: 1° grid, then golden section on the grid minimum's neighbours.
     pub fn worst_direction(&self, train_speed_ms: f64, d_limit: f64) -> WorstDirection {
-        let sides = self.section().wind_sides();
+        let sides = self.sides_worst_first(train_speed_ms);
         let mut best = WorstDirection {
             critical_wind: CriticalWind::AboveSearchRange {
                 upper_ms: MAX_WIND_MS,
@@ -181,7 +181,7 @@ impl RtriCase {
             wind_side: sides[0],
             grid_direction_deg: 90.0,
         };
-        for &side in sides {
+        for side in sides {
             let candidate = if self.at_limit_without_wind(train_speed_ms, side, d_limit) {
                 Some(WorstDirection {
                     critical_wind: CriticalWind::AtLimitWithoutWind,
@@ -200,6 +200,27 @@ impl RtriCase {
             }
         }
         best
+    }
+
+    /// The section's wind sides, the one with the higher D in a 30 m/s
+    /// crosswind first, so that its minimum bounds the search on the other.
+    fn sides_worst_first(&self, train_speed_ms: f64) -> Vec<WindSide> {
+        let mut sides: Vec<(WindSide, f64)> = self
+            .section()
+            .wind_sides()
+            .iter()
+            .map(|&side| {
+                let probe = Condition {
+                    wind_speed_ms: 30.0,
+                    direction_deg: 90.0,
+                    train_speed_ms,
+                    wind_side: side,
+                };
+                (side, self.d(&probe))
+            })
+            .collect();
+        sides.sort_by(|a, b| b.1.total_cmp(&a.1));
+        sides.into_iter().map(|(side, _)| side).collect()
     }
 
     /// One wind side: U_cr on the 1° grid to [`COARSE_TOLERANCE_MS`]; every
