@@ -16,11 +16,6 @@ impl Bracket {
     pub fn midpoint(&self) -> f64 {
         0.5 * (self.below + self.at_or_above)
     }
-
-    /// |at_or_above − below|.
-    pub fn width(&self) -> f64 {
-        (self.at_or_above - self.below).abs()
-    }
 }
 
 /// Brent's method (R. P. Brent, *Algorithms for Minimization without
@@ -165,7 +160,8 @@ mod tests {
             1e-6,
         );
         let root = 2f64.cbrt();
-        assert!(br.width() <= 1e-6 + 1e-12, "width {}", br.width());
+        let width = (br.at_or_above - br.below).abs();
+        assert!(width <= 1e-6 + 1e-12, "width {width}");
         assert!(f(br.below) < 0.0 && f(br.at_or_above) >= 0.0);
         assert!((br.midpoint() - root).abs() <= 0.5e-6);
         assert!((br.estimate - root).abs() <= (br.midpoint() - root).abs() + 1e-15);
@@ -187,7 +183,7 @@ mod tests {
         };
         let br = brent_root(f, (0.0, f(0.0)), (150.0, f(150.0)), 1e-6);
         let root = 37.0 + 0.01 / 0.2;
-        assert!(br.width() <= 1e-6 + 1e-12);
+        assert!((br.at_or_above - br.below).abs() <= 1e-6 + 1e-12);
         assert!((br.midpoint() - root).abs() <= 0.5e-6, "{}", br.midpoint());
     }
 

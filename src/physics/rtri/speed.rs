@@ -84,6 +84,11 @@ impl RtriCase {
     /// safe step even where D is not monotone in v), plus the exact limiting
     /// speed by Brent's method to [`SPEED_TOLERANCE_KMH`]. The caller applies
     /// its own minimum (`restrict_min`).
+    ///
+    /// # Panics
+    ///
+    /// If `step_kmh` is not a positive number or `line_speed_kmh` is negative
+    /// or not finite (programming errors: these are configuration constants).
     pub fn safe_speed(
         &self,
         wind_speed_ms: f64,
@@ -91,6 +96,14 @@ impl RtriCase {
         line_speed_kmh: f64,
         step_kmh: f64,
     ) -> SafeSpeed {
+        assert!(
+            step_kmh.is_finite() && step_kmh > 0.0,
+            "safe_speed: step_kmh must be > 0, got {step_kmh}"
+        );
+        assert!(
+            line_speed_kmh.is_finite() && line_speed_kmh >= 0.0,
+            "safe_speed: line_speed_kmh must be >= 0, got {line_speed_kmh}"
+        );
         let check = |v: f64| self.speed_check(wind_speed_ms, v, d_limit);
         let mut checks = vec![check(line_speed_kmh)];
         let mut outcome = SafeSpeedOutcome::NoSafeSpeed;
