@@ -180,6 +180,36 @@ fn rigid_equation_overturns_at_closed_form_speed_without_wind() {
     assert!((d - vibration - 1.0).abs() <= 1e-9, "D = {d}");
 }
 
+/// Structures (reference-data.md §3: embankment C_S, C_M ×1.4, C_L ×1.2;
+/// bridge C_S, C_M ×1.6, C_L ×1.0; cutting ×0.6 for all three): U_cr at 90°
+/// orders bridge < embankment < flat < cutting, and for the rigid standing
+/// car, where U_cr² ∝ 1/(b C_L + H C_M), the cutting's U_cr is the flat
+/// one's / √0.6.
+#[test]
+fn structures_order_the_critical_wind_speed() {
+    let v = commuter();
+    let at90 = |structure, suspension| {
+        let c = RtriCase::new(&v, structure, Section::STRAIGHT)
+            .unwrap()
+            .with_suspension(suspension);
+        root(c.critical_wind_speed(90.0, 0.0, WindSide::Straight, 1.0))
+    };
+    let flexible = SuspensionModel::Flexible;
+    let u: Vec<f64> = [
+        Structure::Bridge,
+        Structure::Embankment,
+        Structure::Flat,
+        Structure::Cutting,
+    ]
+    .into_iter()
+    .map(|s| at90(s, flexible))
+    .collect();
+    assert!(u.windows(2).all(|w| w[0] < w[1]), "{u:?}");
+    let rigid = SuspensionModel::Rigid;
+    let ratio = at90(Structure::Cutting, rigid) / at90(Structure::Flat, rigid);
+    assert!((ratio - 1.0 / 0.6f64.sqrt()).abs() <= 1e-7, "{ratio}");
+}
+
 // ------------------------------------------------------------- terms & cases
 
 /// The reported terms reproduce D by eq. (9) and the loads by their
@@ -534,7 +564,9 @@ fn request_validation_names_fields() {
 }
 
 /// The curve report runs 0 … max speed and its U_cr at 90° matches the
-/// validation.md §3 row 1 figures at 0, 40 and 120 km/h.
+/// validation.md §3 row 1 figures at 0, 40 and 120 km/h; on straight track
+/// the worst-direction U_cr falls with speed, as validation.md §3 row 2 does
+/// (44.93 / 40.71 / 33.77 / 31.25 m/s).
 #[test]
 fn characteristic_wind_curve() {
     let vehicle = commuter();
