@@ -350,6 +350,51 @@ fn tail_wind_is_not_monotone_but_u_cr_is_the_first_crossing() {
     }
 }
 
+/// Worse at high speed: the shipped Shinkansen car on a bridge at 320 km/h
+/// with β = 152° has D(U) rising to a local maximum at U ≈ 84.4 m/s
+/// (D ≈ 0.8656), dipping by 4e-4 over about 1 m/s (the yaw angle passes the
+/// 70° peak of the coefficient table) and rising again (found by scanning D
+/// over U for β in 91°–179°). For a limit between the local maximum and the
+/// following minimum there are three roots in [0, 150] m/s; U_cr must be the
+/// first: D stays below the limit on a 0.05 m/s scan up to it.
+#[test]
+fn critical_wind_is_the_first_of_several_crossings() {
+    let v = RollingStock::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/shinkansen-car.json"
+    )))
+    .unwrap();
+    let c = RtriCase::new(&v, Structure::Bridge, Section::STRAIGHT).unwrap();
+    let d = |u: f64| c.d(&at(u, 152.0, 320.0, WindSide::Straight));
+    let profile: Vec<f64> = (0..15000).map(|i| d(f64::from(i) * 0.01)).collect();
+    let peak = (1..profile.len() - 1)
+        .find(|&i| profile[i] > profile[i - 1] && profile[i] > profile[i + 1])
+        .expect("a local maximum");
+    let valley = (peak + 1..profile.len() - 1)
+        .find(|&i| profile[i] < profile[i - 1] && profile[i] <= profile[i + 1])
+        .expect("a local minimum after it");
+    let limit = 0.5 * (profile[peak] + profile[valley]);
+    let crossings = profile
+        .windows(2)
+        .filter(|w| (w[0] < limit) != (w[1] < limit))
+        .count();
+    assert_eq!(
+        crossings, 3,
+        "peak {} valley {}",
+        profile[peak], profile[valley]
+    );
+    let u_cr = root(c.critical_wind_speed(152.0, kmh(320.0), WindSide::Straight, limit));
+    assert!(
+        u_cr < f64::from(peak as u32) * 0.01,
+        "{u_cr} is not the first crossing"
+    );
+    let mut u = 0.0;
+    while u < u_cr - 1e-3 {
+        assert!(d(u) < limit, "D({u}) = {} below U_cr = {u_cr}", d(u));
+        u += 0.05;
+    }
+}
+
 // ------------------------------------------------------- solver tolerances
 
 /// The U_cr bracket really changes sign and is no wider than 2e-6 m/s, so
@@ -452,7 +497,8 @@ fn worst_direction_is_below_every_grid_direction() {
 #[test]
 fn safe_speed_inverts_the_critical_wind_speed() {
     let c = case(Section::STRAIGHT);
-    let u = root(c.worst_direction(kmh(100.0), 1.0).critical_wind);
+    // just above the root, so that 100 km/h itself is (barely) unsafe
+    let u = root(c.worst_direction(kmh(100.0), 1.0).critical_wind) + 1e-5;
     let s = c.safe_speed(u, 1.0, 120.0, 5.0);
     let SafeSpeedOutcome::Restricted {
         speed_kmh,
@@ -463,7 +509,10 @@ fn safe_speed_inverts_the_critical_wind_speed() {
         panic!("{:?}", s.outcome);
     };
     assert_eq!(speed_kmh, 95.0);
-    assert!((exact_speed_kmh - 100.0).abs() < 1e-3, "{exact_speed_kmh}");
+    assert!(
+        exact_speed_kmh < 100.0 && exact_speed_kmh > 100.0 - 1e-3,
+        "{exact_speed_kmh}"
+    );
     assert!(hi - lo <= 1e-6 + 1e-9);
     assert_eq!(s.allowed_speed_kmh(), Some(95.0));
 }

@@ -14,6 +14,8 @@ pub const WIND_TOLERANCE_MS: f64 = 1e-6;
 /// Width of the final golden-section bracket of the worst direction (degrees);
 /// the spec asks for the direction to 0.05°.
 pub const DIRECTION_TOLERANCE_DEG: f64 = 0.01;
+/// Step of the first-crossing scan of U_cr without a guess (m/s).
+pub const SCAN_STEP_MS: f64 = 0.5;
 /// Tolerance of U_cr on the direction grid, before refinement (m/s).
 pub const COARSE_TOLERANCE_MS: f64 = 1e-2;
 /// Direction grid step (degrees).
@@ -132,7 +134,10 @@ impl RtriCase {
     /// extrapolating to the next direction), starting from an optional
     /// guess: a bracket
     /// around the guess, grown (×4) until D crosses the limit, then closed
-    /// by Brent's method. Without a guess the bracket is [0, 150] m/s.
+    /// by Brent's method. Without a guess the first crossing is searched:
+    /// D is stepped up from 0 in [`SCAN_STEP_MS`] steps to the first step
+    /// at or above the limit (D is not monotone in U everywhere, see
+    /// [`first_crossing`]).
     fn critical_with_guess(
         &self,
         direction_deg: f64,
@@ -154,7 +159,7 @@ impl RtriCase {
         };
         let (lo, hi) = match guess {
             Some(g) => grow_bracket(&f, g),
-            None => ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS))),
+            None => first_crossing(&f),
         };
         if lo.1 >= 0.0 {
             (CriticalWind::AtLimitWithoutWind, 0.0)
@@ -275,6 +280,29 @@ impl RtriCase {
                     a
                 }
             })
+            .map(|best| self.confirm_first_crossing(best, train_speed_ms, d_limit))
+    }
+
+    /// The refinement brackets roots near its neighbours' roots; re-solve the
+    /// winner's direction by the first-crossing scan and keep the lower U_cr.
+    fn confirm_first_crossing(
+        &self,
+        mut best: WorstDirection,
+        train_speed_ms: f64,
+        d_limit: f64,
+    ) -> WorstDirection {
+        let (first, _) = self.critical_with_guess(
+            best.direction_deg,
+            train_speed_ms,
+            best.wind_side,
+            d_limit,
+            None,
+            2.0 * WIND_TOLERANCE_MS,
+        );
+        if first.ordering_ms() < best.critical_wind.ordering_ms() {
+            best.critical_wind = first;
+        }
+        best
     }
 
     /// U_cr to full precision at grid point `k` and golden section on the
@@ -501,6 +529,32 @@ fn extrapolate(previous: &[f64]) -> Option<Guess> {
 
 type Point = (f64, f64);
 
+/// The first step `(u − 0.5, u)` of a scan from 0 m/s in [`SCAN_STEP_MS`]
+/// steps where f changes sign, or `(0, f(0))` twice if f(0) ≥ 0, or the last
+/// step below 150 m/s if f never reaches 0.
+///
+/// Why a scan: D is not monotone in U for tail-quarter winds on a running
+/// train (the tail component first cancels the running wind): D(U) rises,
+/// dips and rises again, so a bracket [0, 150] can hold three roots for a
+/// limit just below a local maximum (D ≈ 0.8656 at U ≈ 84.4 m/s, dipping by
+/// 4e-4 over about 1 m/s, for the shipped Shinkansen car on a bridge at
+/// 320 km/h, β = 152°). The scan returns the first crossing unless D crosses
+/// the limit twice within one step.
+fn first_crossing(f: &impl Fn(f64) -> f64) -> (Point, Point) {
+    let mut lo = (0.0, f(0.0));
+    if lo.1 >= 0.0 {
+        return (lo, lo);
+    }
+    loop {
+        let x = (lo.0 + SCAN_STEP_MS).min(MAX_WIND_MS);
+        let p = (x, f(x));
+        if p.1 >= 0.0 || x >= MAX_WIND_MS {
+            return (lo, p);
+        }
+        lo = p;
+    }
+}
+
 /// A bracket of `f` from a guess: [g − h, g + h] (within [0, 150] m/s),
 /// moved outward with steps growing ×4 until f changes sign or an end of
 /// the range is reached. Returns `(lower, upper)`; the caller checks the
@@ -509,7 +563,7 @@ fn grow_bracket(f: &impl Fn(f64) -> f64, g: Guess) -> (Point, Point) {
     let lo_x = (g.speed_ms - g.half_width_ms).max(0.0);
     let hi_x = (g.speed_ms + g.half_width_ms).min(MAX_WIND_MS);
     if lo_x >= hi_x {
-        return ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS)));
+        return first_crossing(f);
     }
     let (mut lo, mut hi) = ((lo_x, f(lo_x)), (hi_x, f(hi_x)));
     let mut step = 4.0 * (hi_x - lo_x);
