@@ -388,12 +388,18 @@ impl RtriCase {
                     history.clear();
                     continue;
                 }
+                // Without history: Brent on the whole range (the final
+                // result's root is confirmed by the first-crossing scan).
+                let whole_range = Guess {
+                    speed_ms: 0.5 * MAX_WIND_MS,
+                    half_width_ms: 0.5 * MAX_WIND_MS,
+                };
                 let (c, estimate) = self.critical_with_guess(
                     beta,
                     train_speed_ms,
                     side,
                     d_limit,
-                    extrapolate(&history),
+                    Some(extrapolate(&history).unwrap_or(whole_range)),
                     2.0 * COARSE_TOLERANCE_MS,
                 );
                 lowest = lowest.min(c.ordering_ms());
