@@ -26,7 +26,7 @@ const GRID_STEP_DEG: f64 = 1.0;
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum CriticalWind {
     /// D(U) reaches the limit at `speed_ms`; `bracket_ms` is the final
-    /// bracket, D(bracket[0]) < limit ≤ D(bracket[1]).
+    /// bracket, `D(bracket[0]) < limit ≤ D(bracket[1])`.
     Root { speed_ms: f64, bracket_ms: [f64; 2] },
     /// D ≥ limit already without wind (e.g. too fast for the curve, or an
     /// unstable suspension): U_cr = 0.
