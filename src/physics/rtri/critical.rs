@@ -1,6 +1,8 @@
-//! Critical wind speed U_cr (root of D(U) = D_lim) and the worst wind
-//! direction (`physics.md` §7): root bracketed on [0, 150] m/s to 1e-6 m/s,
-//! minimum over β ∈ [0°, 180°] on a 1° grid refined by golden section.
+//! Critical wind speed U_cr (first root of D(U) = D_lim) and the worst wind
+//! direction (`physics.md` §7): the root on [0, 150] m/s to 1e-6 m/s (a
+//! 0.5 m/s scan for the first crossing, then Brent's method), the minimum
+//! over β ∈ [0°, 180°] on a 1° grid refined by golden section; and the
+//! highest D over directions at one wind speed.
 
 use super::equation::{Condition, DValue, RtriCase};
 use super::section::WindSide;
