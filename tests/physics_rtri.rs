@@ -759,3 +759,57 @@ proptest! {
         }
     }
 }
+
+/// The CLI prints exactly the library's report as JSON (what the HTTP API
+/// will return), and refuses bad input with the field named.
+#[test]
+fn cli_json_is_the_report() {
+    let vehicle = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/commuter-lead-car.json"
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
+        .args([
+            "rtri",
+            "--vehicle",
+            vehicle,
+            "--wind-speed",
+            "30",
+            "--train-speed-kmh",
+            "100",
+            "--curve-radius-m",
+            "400",
+            "--cant-m",
+            "0.105",
+            "--worst-direction",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let request: RtriRequest = serde_json::from_str(&request_json(
+        r#", "curve_radius_m": 400, "cant_m": 0.105, "worst_direction": true"#,
+    ))
+    .unwrap();
+    let expected = serde_json::to_value(request.run().unwrap()).unwrap();
+    assert_eq!(printed, expected);
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
+        .args([
+            "rtri",
+            "--vehicle",
+            vehicle,
+            "--wind-speed=-1",
+            "--train-speed-kmh",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("/wind_speed_ms"));
+}
