@@ -15,7 +15,7 @@ use tornado_guard::physics::rtri::classic::curve_overturning_speed_ms;
 use tornado_guard::physics::rtri::critical::WIND_TOLERANCE_MS;
 use tornado_guard::physics::rtri::report::{CurveRequest, RtriRequest};
 use tornado_guard::physics::rtri::{
-    Condition, CriticalWind, DValue, G, RtriCase, SafeSpeedOutcome, Section, Stage,
+    CaseError, Condition, CriticalWind, DValue, G, RtriCase, SafeSpeedOutcome, Section, Stage,
     SuspensionModel, SuspensionResponse, WindSide,
 };
 
@@ -302,6 +302,21 @@ fn unstable_suspension_is_explicit() {
     let json = serde_json::to_value(e).unwrap();
     assert_eq!(json["d"], "infinity");
     assert_eq!(json["terms"]["suspension"]["state"], "unstable");
+    // Non-physical data never reach the equation.
+    let mut bad = commuter();
+    bad.body_mass_kg = -1.0;
+    assert!(matches!(
+        RtriCase::new(&bad, Structure::Flat, Section::STRAIGHT),
+        Err(CaseError::InvalidVehicle(_))
+    ));
+    assert!(matches!(
+        RtriCase::new(&commuter(), Structure::Tunnel, Section::STRAIGHT),
+        Err(CaseError::NoCoefficients { .. })
+    ));
+    assert!(matches!(
+        RtriCase::new(&commuter(), Structure::Flat, Section::curve(0.0, 0.0)),
+        Err(CaseError::InvalidSection(_))
+    ));
     // The primary stage: roll stiffness 8·0.01e6·1² = 80 kN·m is below
     // W_B (h_B − h₁) + 2 m_T g (h_T − h₁) ≈ 192 kN·m.
     let mut p = commuter();

@@ -5,7 +5,7 @@
 use super::section::{Section, WindSide};
 use super::yaw_table::YawTable;
 use super::{AIR_DENSITY_KG_M3, G};
-use crate::physics::coefficients::{CoefficientSet, Structure};
+use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::rolling_stock::RollingStock;
 use serde::{Deserialize, Serialize};
 
@@ -18,14 +18,26 @@ pub enum SuspensionModel {
     Rigid,
 }
 
-/// Why an RTRI case cannot be set up.
+/// Why an RTRI case cannot be set up (the decision layer answers STOP).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CaseError {
+    #[error("invalid vehicle: {}", join(.0))]
+    InvalidVehicle(Vec<FieldError>),
+    #[error("invalid section: {}", join(.0))]
+    InvalidSection(Vec<FieldError>),
     #[error("vehicle `{vehicle}` has no aerodynamic coefficient set for structure `{structure}`")]
     NoCoefficients {
         vehicle: String,
         structure: Structure,
     },
+}
+
+fn join(errors: &[FieldError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// A vehicle on one structure and section, prepared for repeated evaluation
@@ -231,13 +243,22 @@ struct Loading {
 }
 
 impl RtriCase {
-    /// Prepare `vehicle` (already validated) on `structure` and `section`
-    /// (already validated), flexible suspension, ρ = 1.225 kg/m³.
+    /// Prepare `vehicle` on `structure` and `section`, flexible suspension,
+    /// ρ = 1.225 kg/m³. The vehicle and the section are validated here, so
+    /// every case evaluates on physical data.
     pub fn new(
         vehicle: &RollingStock,
         structure: Structure,
         section: Section,
     ) -> Result<Self, CaseError> {
+        let errors = vehicle.validate();
+        if !errors.is_empty() {
+            return Err(CaseError::InvalidVehicle(errors));
+        }
+        let errors = section.validate(vehicle.contact_half_distance_m);
+        if !errors.is_empty() {
+            return Err(CaseError::InvalidSection(errors));
+        }
         let set = vehicle
             .coefficients(structure)
             .ok_or_else(|| CaseError::NoCoefficients {

@@ -219,7 +219,7 @@ fn build_case(
     air_density: f64,
 ) -> RtriCase {
     RtriCase::new(vehicle, structure, section)
-        .expect("validated: the vehicle has a set for the structure")
+        .expect("validated: the vehicle, the section and the set for the structure")
         .with_air_density(air_density)
 }
 

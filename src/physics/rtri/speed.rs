@@ -2,9 +2,11 @@
 //! the highest speed in steps (5 km/h) with D at the worst wind direction
 //! below the limit, and the exact speed where that D reaches the limit.
 
+use super::MODEL_NAME;
 use super::critical::WorstD;
 use super::equation::RtriCase;
 use super::solve::brent_root;
+use crate::physics::MODEL_VERSION;
 use serde::Serialize;
 
 /// Tolerance of the exact limiting speed (km/h).
@@ -40,6 +42,9 @@ pub enum SafeSpeedOutcome {
 /// The safe-speed answer with the checks it is based on (highest first).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SafeSpeed {
+    /// "RTRI detailed equation (reconstructed)".
+    pub model: &'static str,
+    pub model_version: &'static str,
     pub wind_speed_ms: f64,
     pub d_limit: f64,
     pub line_speed_kmh: f64,
@@ -125,6 +130,8 @@ impl RtriCase {
             }
         }
         SafeSpeed {
+            model: MODEL_NAME,
+            model_version: MODEL_VERSION,
             wind_speed_ms,
             d_limit,
             line_speed_kmh,
