@@ -564,6 +564,37 @@ fn safe_speed_steps() {
     );
 }
 
+/// On the canted curve (R = 400 m, 105 mm) D_HBN is not monotone in the
+/// running speed: the wind toward the inner rail governs at low speed (the
+/// cant adds to it, the centrifugal force relieves it) and the wind toward
+/// the outer rail at high speed. At U = 37.33 m/s and D_lim = 1, 40 km/h is
+/// unsafe while 50–70 km/h are safe; the downward scan must still return the
+/// highest safe step below the 80 km/h line speed, every step above it being
+/// unsafe.
+#[test]
+fn safe_speed_on_a_curve_is_the_highest_safe_step() {
+    let c = case(Section::curve(400.0, 0.105));
+    let s = c.safe_speed(37.33, 1.0, 80.0, 5.0);
+    let SafeSpeedOutcome::Restricted {
+        speed_kmh,
+        exact_speed_kmh,
+        ..
+    } = s.outcome
+    else {
+        panic!("{:?}", s.outcome);
+    };
+    assert!(c.speed_check(37.33, speed_kmh, 1.0).safe);
+    let mut v = speed_kmh + 5.0;
+    while v <= 80.0 {
+        assert!(!c.speed_check(37.33, v, 1.0).safe, "{v} km/h is safe too");
+        v += 5.0;
+    }
+    assert!((speed_kmh..speed_kmh + 5.0).contains(&exact_speed_kmh));
+    let slower = c.speed_check(37.33, 40.0, 1.0);
+    assert!(!slower.safe && slower.worst.wind_side == WindSide::TowardInnerRail);
+    assert_eq!(speed_kmh, 70.0);
+}
+
 // ----------------------------------------------------------- requests
 
 fn request_json(extra: &str) -> String {
