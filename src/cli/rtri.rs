@@ -4,7 +4,9 @@
 
 use crate::physics::coefficients::{FieldError, Structure};
 use crate::physics::rolling_stock::RollingStock;
-use crate::physics::rtri::report::{CaseInfo, CurveReport, CurveRequest, RtriReport, RtriRequest};
+use crate::physics::rtri::report::{
+    CaseInfo, CurvePoint, CurveReport, CurveRequest, DirectionMode, RtriReport, RtriRequest,
+};
 use crate::physics::rtri::{
     AIR_DENSITY_KG_M3, CriticalWind, DValue, Displacements, SuspensionResponse, WindSide,
 };
@@ -205,8 +207,8 @@ fn point_table(r: &RtriReport) -> String {
         r.wind_speed_ms,
         r.direction_deg,
         match r.direction_mode {
-            crate::physics::rtri::report::DirectionMode::Given => "given",
-            crate::physics::rtri::report::DirectionMode::WorstForD => "worst for D",
+            DirectionMode::Given => "given",
+            DirectionMode::WorstForD => "worst for D",
         },
         r.train_speed_kmh,
         side_name(r.wind_side),
@@ -328,13 +330,12 @@ fn curve_table(r: &CurveReport) -> String {
 /// Draw U_cr (at 90° and at the worst direction) against running speed.
 fn plot_curve(r: &CurveReport, path: &Path) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    let series =
-        |f: fn(&crate::physics::rtri::report::CurvePoint) -> Option<f64>| -> Vec<(f64, f64)> {
-            r.points
-                .iter()
-                .filter_map(|p| f(p).map(|u| (p.train_speed_kmh, u)))
-                .collect()
-        };
+    let series = |f: fn(&CurvePoint) -> Option<f64>| -> Vec<(f64, f64)> {
+        r.points
+            .iter()
+            .filter_map(|p| f(p).map(|u| (p.train_speed_kmh, u)))
+            .collect()
+    };
     let at90 = series(|p| p.critical_wind_speed_90_ms);
     let worst = series(|p| p.critical_wind_speed_ms);
     let u_max = at90.iter().chain(&worst).map(|p| p.1).fold(10.0, f64::max);

@@ -332,13 +332,11 @@ impl RtriRequest {
             self.air_density_kg_m3,
         );
         let v = self.train_speed_kmh / 3.6;
-        let (direction_deg, mode) = match self.direction_deg {
-            _ if self.worst_direction => (
-                case.worst_d(self.wind_speed_ms, v).direction_deg,
-                DirectionMode::WorstForD,
-            ),
-            Some(beta) => (beta, DirectionMode::Given),
-            None => (90.0, DirectionMode::Given),
+        let (direction_deg, mode) = if self.worst_direction {
+            let worst = case.worst_d(self.wind_speed_ms, v);
+            (worst.direction_deg, DirectionMode::WorstForD)
+        } else {
+            (self.direction_deg.unwrap_or(90.0), DirectionMode::Given)
         };
         let evaluations: Vec<_> = case
             .section()
