@@ -15,7 +15,7 @@ use tornado_guard::physics::rtri::classic::curve_overturning_speed_ms;
 use tornado_guard::physics::rtri::critical::WIND_TOLERANCE_MS;
 use tornado_guard::physics::rtri::report::{CurveRequest, RtriRequest};
 use tornado_guard::physics::rtri::{
-    Condition, CriticalWind, DValue, G, RtriCase, SafeSpeedOutcome, Section, Stage,
+    CaseError, Condition, CriticalWind, DValue, G, RtriCase, SafeSpeedOutcome, Section, Stage,
     SuspensionModel, SuspensionResponse, WindSide,
 };
 
@@ -180,6 +180,36 @@ fn rigid_equation_overturns_at_closed_form_speed_without_wind() {
     assert!((d - vibration - 1.0).abs() <= 1e-9, "D = {d}");
 }
 
+/// Structures (reference-data.md §3: embankment C_S, C_M ×1.4, C_L ×1.2;
+/// bridge C_S, C_M ×1.6, C_L ×1.0; cutting ×0.6 for all three): U_cr at 90°
+/// orders bridge < embankment < flat < cutting, and for the rigid standing
+/// car, where U_cr² ∝ 1/(b C_L + H C_M), the cutting's U_cr is the flat
+/// one's / √0.6.
+#[test]
+fn structures_order_the_critical_wind_speed() {
+    let v = commuter();
+    let at90 = |structure, suspension| {
+        let c = RtriCase::new(&v, structure, Section::STRAIGHT)
+            .unwrap()
+            .with_suspension(suspension);
+        root(c.critical_wind_speed(90.0, 0.0, WindSide::Straight, 1.0))
+    };
+    let flexible = SuspensionModel::Flexible;
+    let u: Vec<f64> = [
+        Structure::Bridge,
+        Structure::Embankment,
+        Structure::Flat,
+        Structure::Cutting,
+    ]
+    .into_iter()
+    .map(|s| at90(s, flexible))
+    .collect();
+    assert!(u.windows(2).all(|w| w[0] < w[1]), "{u:?}");
+    let rigid = SuspensionModel::Rigid;
+    let ratio = at90(Structure::Cutting, rigid) / at90(Structure::Flat, rigid);
+    assert!((ratio - 1.0 / 0.6f64.sqrt()).abs() <= 1e-7, "{ratio}");
+}
+
 // ------------------------------------------------------------- terms & cases
 
 /// The reported terms reproduce D by eq. (9) and the loads by their
@@ -272,6 +302,21 @@ fn unstable_suspension_is_explicit() {
     let json = serde_json::to_value(e).unwrap();
     assert_eq!(json["d"], "infinity");
     assert_eq!(json["terms"]["suspension"]["state"], "unstable");
+    // Non-physical data never reach the equation.
+    let mut bad = commuter();
+    bad.body_mass_kg = -1.0;
+    assert!(matches!(
+        RtriCase::new(&bad, Structure::Flat, Section::STRAIGHT),
+        Err(CaseError::InvalidVehicle(_))
+    ));
+    assert!(matches!(
+        RtriCase::new(&commuter(), Structure::Tunnel, Section::STRAIGHT),
+        Err(CaseError::NoCoefficients { .. })
+    ));
+    assert!(matches!(
+        RtriCase::new(&commuter(), Structure::Flat, Section::curve(0.0, 0.0)),
+        Err(CaseError::InvalidSection(_))
+    ));
     // The primary stage: roll stiffness 8·0.01e6·1² = 80 kN·m is below
     // W_B (h_B − h₁) + 2 m_T g (h_T − h₁) ≈ 192 kN·m.
     let mut p = commuter();
@@ -317,6 +362,51 @@ fn tail_wind_is_not_monotone_but_u_cr_is_the_first_crossing() {
                 u += 0.05;
             }
         }
+    }
+}
+
+/// Worse at high speed: the shipped Shinkansen car on a bridge at 320 km/h
+/// with β = 152° has D(U) rising to a local maximum at U ≈ 84.4 m/s
+/// (D ≈ 0.8656), dipping by 4e-4 over about 1 m/s (the yaw angle passes the
+/// 70° peak of the coefficient table) and rising again (found by scanning D
+/// over U for β in 91°–179°). For a limit between the local maximum and the
+/// following minimum there are three roots in [0, 150] m/s; U_cr must be the
+/// first: D stays below the limit on a 0.05 m/s scan up to it.
+#[test]
+fn critical_wind_is_the_first_of_several_crossings() {
+    let v = RollingStock::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/shinkansen-car.json"
+    )))
+    .unwrap();
+    let c = RtriCase::new(&v, Structure::Bridge, Section::STRAIGHT).unwrap();
+    let d = |u: f64| c.d(&at(u, 152.0, 320.0, WindSide::Straight));
+    let profile: Vec<f64> = (0..15000).map(|i| d(f64::from(i) * 0.01)).collect();
+    let peak = (1..profile.len() - 1)
+        .find(|&i| profile[i] > profile[i - 1] && profile[i] > profile[i + 1])
+        .expect("a local maximum");
+    let valley = (peak + 1..profile.len() - 1)
+        .find(|&i| profile[i] < profile[i - 1] && profile[i] <= profile[i + 1])
+        .expect("a local minimum after it");
+    let limit = 0.5 * (profile[peak] + profile[valley]);
+    let crossings = profile
+        .windows(2)
+        .filter(|w| (w[0] < limit) != (w[1] < limit))
+        .count();
+    assert_eq!(
+        crossings, 3,
+        "peak {} valley {}",
+        profile[peak], profile[valley]
+    );
+    let u_cr = root(c.critical_wind_speed(152.0, kmh(320.0), WindSide::Straight, limit));
+    assert!(
+        u_cr < f64::from(peak as u32) * 0.01,
+        "{u_cr} is not the first crossing"
+    );
+    let mut u = 0.0;
+    while u < u_cr - 1e-3 {
+        assert!(d(u) < limit, "D({u}) = {} below U_cr = {u_cr}", d(u));
+        u += 0.05;
     }
 }
 
@@ -378,6 +468,43 @@ fn worst_direction_matches_brute_force() {
     }
 }
 
+/// The worst-direction search (coarse grid with pruning, golden section) is
+/// no higher than U_cr computed independently at every 1° direction on every
+/// wind side, for both shipped vehicles, straight and canted track.
+#[test]
+fn worst_direction_is_below_every_grid_direction() {
+    let shinkansen = RollingStock::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/shinkansen-car.json"
+    )))
+    .unwrap();
+    for (vehicle, speeds) in [
+        (commuter(), &[0.0, 25.0, 70.0, 120.0][..]),
+        (shinkansen, &[0.0, 200.0, 320.0][..]),
+    ] {
+        for section in [Section::STRAIGHT, Section::curve(400.0, 0.105)] {
+            let c = RtriCase::new(&vehicle, Structure::Flat, section).unwrap();
+            for &v in speeds {
+                let worst = c.worst_direction(kmh(v), 1.0);
+                let u_worst = worst.critical_wind.speed_ms().unwrap();
+                for &side in section.wind_sides() {
+                    for beta in 0..=180 {
+                        let u = c
+                            .critical_wind_speed(f64::from(beta), kmh(v), side, 1.0)
+                            .speed_ms()
+                            .unwrap_or(f64::INFINITY);
+                        assert!(
+                            u_worst <= u + 2.0 * WIND_TOLERANCE_MS,
+                            "{} {section:?} V {v}: worst {u_worst} above {u} at {beta}° {side:?}",
+                            vehicle.id
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
 // ------------------------------------------------------------- safe speed
 
 /// Crossing check of two search paths: at the wind speed equal to the worst
@@ -385,7 +512,8 @@ fn worst_direction_matches_brute_force() {
 #[test]
 fn safe_speed_inverts_the_critical_wind_speed() {
     let c = case(Section::STRAIGHT);
-    let u = root(c.worst_direction(kmh(100.0), 1.0).critical_wind);
+    // just above the root, so that 100 km/h itself is (barely) unsafe
+    let u = root(c.worst_direction(kmh(100.0), 1.0).critical_wind) + 1e-5;
     let s = c.safe_speed(u, 1.0, 120.0, 5.0);
     let SafeSpeedOutcome::Restricted {
         speed_kmh,
@@ -396,7 +524,10 @@ fn safe_speed_inverts_the_critical_wind_speed() {
         panic!("{:?}", s.outcome);
     };
     assert_eq!(speed_kmh, 95.0);
-    assert!((exact_speed_kmh - 100.0).abs() < 1e-3, "{exact_speed_kmh}");
+    assert!(
+        exact_speed_kmh < 100.0 && exact_speed_kmh > 100.0 - 1e-3,
+        "{exact_speed_kmh}"
+    );
     assert!(hi - lo <= 1e-6 + 1e-9);
     assert_eq!(s.allowed_speed_kmh(), Some(95.0));
 }
@@ -431,6 +562,37 @@ fn safe_speed_steps() {
         c.safe_speed(60.0, 0.8, 120.0, 5.0).outcome,
         SafeSpeedOutcome::NoSafeSpeed
     );
+}
+
+/// On the canted curve (R = 400 m, 105 mm) D_HBN is not monotone in the
+/// running speed: the wind toward the inner rail governs at low speed (the
+/// cant adds to it, the centrifugal force relieves it) and the wind toward
+/// the outer rail at high speed. At U = 37.33 m/s and D_lim = 1, 40 km/h is
+/// unsafe while 50–70 km/h are safe; the downward scan must still return the
+/// highest safe step below the 80 km/h line speed, every step above it being
+/// unsafe.
+#[test]
+fn safe_speed_on_a_curve_is_the_highest_safe_step() {
+    let c = case(Section::curve(400.0, 0.105));
+    let s = c.safe_speed(37.33, 1.0, 80.0, 5.0);
+    let SafeSpeedOutcome::Restricted {
+        speed_kmh,
+        exact_speed_kmh,
+        ..
+    } = s.outcome
+    else {
+        panic!("{:?}", s.outcome);
+    };
+    assert!(c.speed_check(37.33, speed_kmh, 1.0).safe);
+    let mut v = speed_kmh + 5.0;
+    while v <= 80.0 {
+        assert!(!c.speed_check(37.33, v, 1.0).safe, "{v} km/h is safe too");
+        v += 5.0;
+    }
+    assert!((speed_kmh..speed_kmh + 5.0).contains(&exact_speed_kmh));
+    let slower = c.speed_check(37.33, 40.0, 1.0);
+    assert!(!slower.safe && slower.worst.wind_side == WindSide::TowardInnerRail);
+    assert_eq!(speed_kmh, 70.0);
 }
 
 // ----------------------------------------------------------- requests
@@ -497,7 +659,9 @@ fn request_validation_names_fields() {
 }
 
 /// The curve report runs 0 … max speed and its U_cr at 90° matches the
-/// validation.md §3 row 1 figures at 0, 40 and 120 km/h.
+/// validation.md §3 row 1 figures at 0, 40 and 120 km/h; on straight track
+/// the worst-direction U_cr falls with speed, as validation.md §3 row 2 does
+/// (44.93 / 40.71 / 33.77 / 31.25 m/s).
 #[test]
 fn characteristic_wind_curve() {
     let vehicle = commuter();
@@ -640,4 +804,58 @@ proptest! {
             prop_assert!(false, "no root at β = {}, V = {}", beta, v);
         }
     }
+}
+
+/// The CLI prints exactly the library's report as JSON (what the HTTP API
+/// will return), and refuses bad input with the field named.
+#[test]
+fn cli_json_is_the_report() {
+    let vehicle = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/rolling-stock/commuter-lead-car.json"
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
+        .args([
+            "rtri",
+            "--vehicle",
+            vehicle,
+            "--wind-speed",
+            "30",
+            "--train-speed-kmh",
+            "100",
+            "--curve-radius-m",
+            "400",
+            "--cant-m",
+            "0.105",
+            "--worst-direction",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let request: RtriRequest = serde_json::from_str(&request_json(
+        r#", "curve_radius_m": 400, "cant_m": 0.105, "worst_direction": true"#,
+    ))
+    .unwrap();
+    let expected = serde_json::to_value(request.run().unwrap()).unwrap();
+    assert_eq!(printed, expected);
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
+        .args([
+            "rtri",
+            "--vehicle",
+            vehicle,
+            "--wind-speed=-1",
+            "--train-speed-kmh",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("/wind_speed_ms"));
 }

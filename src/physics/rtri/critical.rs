@@ -1,6 +1,8 @@
-//! Critical wind speed U_cr (root of D(U) = D_lim) and the worst wind
-//! direction (`physics.md` §7): root bracketed on [0, 150] m/s to 1e-6 m/s,
-//! minimum over β ∈ [0°, 180°] on a 1° grid refined by golden section.
+//! Critical wind speed U_cr (first root of D(U) = D_lim) and the worst wind
+//! direction (`physics.md` §7): the root on [0, 150] m/s to 1e-6 m/s (a
+//! 0.5 m/s scan for the first crossing, then Brent's method), the minimum
+//! over β ∈ [0°, 180°] on a 1° grid refined by golden section; and the
+//! highest D over directions at one wind speed.
 
 use super::equation::{Condition, DValue, RtriCase};
 use super::section::WindSide;
@@ -14,6 +16,8 @@ pub const WIND_TOLERANCE_MS: f64 = 1e-6;
 /// Width of the final golden-section bracket of the worst direction (degrees);
 /// the spec asks for the direction to 0.05°.
 pub const DIRECTION_TOLERANCE_DEG: f64 = 0.01;
+/// Step of the first-crossing scan of U_cr without a guess (m/s).
+pub const SCAN_STEP_MS: f64 = 0.5;
 /// Tolerance of U_cr on the direction grid, before refinement (m/s).
 pub const COARSE_TOLERANCE_MS: f64 = 1e-2;
 /// Direction grid step (degrees).
@@ -24,7 +28,7 @@ const GRID_STEP_DEG: f64 = 1.0;
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum CriticalWind {
     /// D(U) reaches the limit at `speed_ms`; `bracket_ms` is the final
-    /// bracket, D(bracket[0]) < limit ≤ D(bracket[1]).
+    /// bracket, `D(bracket[0]) < limit ≤ D(bracket[1])`.
     Root { speed_ms: f64, bracket_ms: [f64; 2] },
     /// D ≥ limit already without wind (e.g. too fast for the curve, or an
     /// unstable suspension): U_cr = 0.
@@ -132,7 +136,10 @@ impl RtriCase {
     /// extrapolating to the next direction), starting from an optional
     /// guess: a bracket
     /// around the guess, grown (×4) until D crosses the limit, then closed
-    /// by Brent's method. Without a guess the bracket is [0, 150] m/s.
+    /// by Brent's method. Without a guess the first crossing is searched:
+    /// D is stepped up from 0 in [`SCAN_STEP_MS`] steps to the first step
+    /// at or above the limit (D is not monotone in U everywhere, see
+    /// [`first_crossing`]).
     fn critical_with_guess(
         &self,
         direction_deg: f64,
@@ -154,7 +161,7 @@ impl RtriCase {
         };
         let (lo, hi) = match guess {
             Some(g) => grow_bracket(&f, g),
-            None => ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS))),
+            None => first_crossing(&f),
         };
         if lo.1 >= 0.0 {
             (CriticalWind::AtLimitWithoutWind, 0.0)
@@ -172,52 +179,81 @@ impl RtriCase {
     /// The minimum of U_cr over β ∈ [0°, 180°] and over the section's wind
     /// sides: 1° grid, then golden section on the grid minimum's neighbours.
     pub fn worst_direction(&self, train_speed_ms: f64, d_limit: f64) -> WorstDirection {
-        let mut best: Option<WorstDirection> = None;
-        for &side in self.section().wind_sides() {
+        let sides = self.sides_worst_first(train_speed_ms);
+        let mut best = WorstDirection {
+            critical_wind: CriticalWind::AboveSearchRange {
+                upper_ms: MAX_WIND_MS,
+            },
+            direction_deg: 90.0,
+            wind_side: sides[0],
+            grid_direction_deg: 90.0,
+        };
+        for side in sides {
             let candidate = if self.at_limit_without_wind(train_speed_ms, side, d_limit) {
-                WorstDirection {
+                Some(WorstDirection {
                     critical_wind: CriticalWind::AtLimitWithoutWind,
                     direction_deg: 90.0,
                     wind_side: side,
                     grid_direction_deg: 90.0,
-                }
+                })
             } else {
-                self.worst_direction_on_side(train_speed_ms, side, d_limit)
+                let bound = best.critical_wind.ordering_ms();
+                self.worst_direction_on_side(train_speed_ms, side, d_limit, bound)
             };
-            if best.is_none_or(|b| {
-                candidate.critical_wind.ordering_ms() < b.critical_wind.ordering_ms()
-            }) {
-                best = Some(candidate);
+            if let Some(c) = candidate
+                && c.critical_wind.ordering_ms() < best.critical_wind.ordering_ms()
+            {
+                best = c;
             }
         }
-        best.expect("a section has at least one wind side")
+        best
+    }
+
+    /// The section's wind sides, the one with the higher D in a 30 m/s
+    /// crosswind first, so that its minimum bounds the search on the other.
+    fn sides_worst_first(&self, train_speed_ms: f64) -> Vec<WindSide> {
+        let mut sides: Vec<(WindSide, f64)> = self
+            .section()
+            .wind_sides()
+            .iter()
+            .map(|&side| {
+                let probe = Condition {
+                    wind_speed_ms: 30.0,
+                    direction_deg: 90.0,
+                    train_speed_ms,
+                    wind_side: side,
+                };
+                (side, self.d(&probe))
+            })
+            .collect();
+        sides.sort_by(|a, b| b.1.total_cmp(&a.1));
+        sides.into_iter().map(|(side, _)| side).collect()
     }
 
     /// One wind side: U_cr on the 1° grid to [`COARSE_TOLERANCE_MS`]; every
     /// grid point that could be the grid's minimum at full precision (within
     /// twice the coarse tolerance of it) is a candidate, and each run of
     /// adjacent candidates is refined by golden section on the run widened
-    /// by 1° each side, with roots to [`WIND_TOLERANCE_MS`].
+    /// by 1° each side, with roots to [`WIND_TOLERANCE_MS`]. `None` when no
+    /// direction has U_cr below `bound` (another side's minimum, or +∞).
     fn worst_direction_on_side(
         &self,
         train_speed_ms: f64,
         side: WindSide,
         d_limit: f64,
-    ) -> WorstDirection {
-        let grid = self.critical_grid(train_speed_ms, side, d_limit);
-        let (k_min, min) = grid.iter().map(CriticalWind::ordering_ms).enumerate().fold(
-            (0, f64::INFINITY),
-            |b, (k, u)| if u < b.1 { (k, u) } else { b },
-        );
+        bound: f64,
+    ) -> Option<WorstDirection> {
+        let grid = self.critical_grid(train_speed_ms, side, d_limit, bound);
+        let (k_min, min) =
+            grid.iter()
+                .map(grid_key)
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (k, u)| if u < b.1 { (k, u) } else { b },
+                );
         if !min.is_finite() {
-            return WorstDirection {
-                critical_wind: CriticalWind::AboveSearchRange {
-                    upper_ms: MAX_WIND_MS,
-                },
-                direction_deg: 90.0,
-                wind_side: side,
-                grid_direction_deg: 90.0,
-            };
+            return None;
         }
         let threshold = min + 2.0 * COARSE_TOLERANCE_MS;
         candidate_runs(&grid, threshold)
@@ -227,12 +263,12 @@ impl RtriCase {
                     k_min
                 } else {
                     (first..=last)
-                        .min_by(|&a, &b| grid[a].ordering_ms().total_cmp(&grid[b].ordering_ms()))
+                        .min_by(|&a, &b| grid_key(&grid[a]).total_cmp(&grid_key(&grid[b])))
                         .expect("a run is not empty")
                 };
                 self.refine_direction(
                     k,
-                    grid[k].ordering_ms(),
+                    grid_key(&grid[k]),
                     (first, last),
                     train_speed_ms,
                     side,
@@ -246,7 +282,29 @@ impl RtriCase {
                     a
                 }
             })
-            .expect("the grid minimum is a candidate")
+            .map(|best| self.confirm_first_crossing(best, train_speed_ms, d_limit))
+    }
+
+    /// The refinement brackets roots near its neighbours' roots; re-solve the
+    /// winner's direction by the first-crossing scan and keep the lower U_cr.
+    fn confirm_first_crossing(
+        &self,
+        mut best: WorstDirection,
+        train_speed_ms: f64,
+        d_limit: f64,
+    ) -> WorstDirection {
+        let (first, _) = self.critical_with_guess(
+            best.direction_deg,
+            train_speed_ms,
+            best.wind_side,
+            d_limit,
+            None,
+            2.0 * WIND_TOLERANCE_MS,
+        );
+        if first.ordering_ms() < best.critical_wind.ordering_ms() {
+            best.critical_wind = first;
+        }
+        best
     }
 
     /// U_cr to full precision at grid point `k` and golden section on the
@@ -299,33 +357,80 @@ impl RtriCase {
         result
     }
 
-    /// U_cr to [`COARSE_TOLERANCE_MS`] at every grid direction 0°, 1°, …,
-    /// 180°, each root started from a linear extrapolation of the two
-    /// previous ones.
+    /// U_cr to [`COARSE_TOLERANCE_MS`] on the 1° grid, scanned from 90°
+    /// down to 0° and from 91° up to 180°, each root started from an
+    /// extrapolation of the previous ones. A direction where D is still below
+    /// the limit at the current candidate threshold (the lowest U_cr so far,
+    /// or `bound`, plus twice the coarse tolerance) has, D being monotone in
+    /// U there, a higher U_cr and cannot be a candidate: it costs one
+    /// evaluation and is left `None`.
     fn critical_grid(
         &self,
         train_speed_ms: f64,
         side: WindSide,
         d_limit: f64,
-    ) -> Vec<CriticalWind> {
+        bound: f64,
+    ) -> Vec<Option<CriticalWind>> {
         let n = (180.0 / GRID_STEP_DEG) as usize + 1;
-        let mut out: Vec<CriticalWind> = Vec::with_capacity(n);
-        let mut estimates: Vec<f64> = Vec::with_capacity(n);
-        for k in 0..n {
-            let guess = extrapolate(&estimates);
-            let beta = k as f64 * GRID_STEP_DEG;
-            let (c, estimate) = self.critical_with_guess(
-                beta,
-                train_speed_ms,
-                side,
-                d_limit,
-                guess,
-                2.0 * COARSE_TOLERANCE_MS,
-            );
-            out.push(c);
-            estimates.push(estimate);
+        let centre = n / 2;
+        let mut grid: Vec<Option<CriticalWind>> = vec![None; n];
+        let mut lowest = bound;
+        let mut centre_estimate = Vec::new();
+        for run in [
+            (0..=centre).rev().collect::<Vec<_>>(),
+            (centre + 1..n).collect(),
+        ] {
+            let mut history: Vec<f64> = std::mem::take(&mut centre_estimate);
+            for k in run {
+                let beta = k as f64 * GRID_STEP_DEG;
+                let threshold = lowest + 2.0 * COARSE_TOLERANCE_MS;
+                if threshold < MAX_WIND_MS
+                    && self.below_limit(beta, threshold, train_speed_ms, side, d_limit)
+                {
+                    history.clear();
+                    continue;
+                }
+                // Without history: Brent on the whole range (the final
+                // result's root is confirmed by the first-crossing scan).
+                let whole_range = Guess {
+                    speed_ms: 0.5 * MAX_WIND_MS,
+                    half_width_ms: 0.5 * MAX_WIND_MS,
+                };
+                let (c, estimate) = self.critical_with_guess(
+                    beta,
+                    train_speed_ms,
+                    side,
+                    d_limit,
+                    Some(extrapolate(&history).unwrap_or(whole_range)),
+                    2.0 * COARSE_TOLERANCE_MS,
+                );
+                lowest = lowest.min(c.ordering_ms());
+                grid[k] = Some(c);
+                history.push(estimate);
+                if k == centre {
+                    centre_estimate = vec![estimate];
+                }
+            }
         }
-        out
+        grid
+    }
+
+    /// D < limit at wind speed `u` from direction `beta`.
+    fn below_limit(
+        &self,
+        beta: f64,
+        u: f64,
+        train_speed_ms: f64,
+        side: WindSide,
+        d_limit: f64,
+    ) -> bool {
+        let c = Condition {
+            wind_speed_ms: u,
+            direction_deg: beta,
+            train_speed_ms,
+            wind_side: side,
+        };
+        self.d(&c) < d_limit
     }
 
     /// The highest D over β ∈ [0°, 180°] and the section's wind sides at wind
@@ -387,11 +492,16 @@ impl RtriCase {
     }
 }
 
+/// A grid point's U_cr for ordering: +∞ when it was ruled out.
+fn grid_key(c: &Option<CriticalWind>) -> f64 {
+    c.map_or(f64::INFINITY, |c| c.ordering_ms())
+}
+
 /// Runs `(first, last)` of adjacent grid points at or below `threshold`.
-fn candidate_runs(grid: &[CriticalWind], threshold: f64) -> Vec<(usize, usize)> {
+fn candidate_runs(grid: &[Option<CriticalWind>], threshold: f64) -> Vec<(usize, usize)> {
     let mut runs: Vec<(usize, usize)> = Vec::new();
     for (k, c) in grid.iter().enumerate() {
-        if c.ordering_ms() > threshold {
+        if grid_key(c) > threshold {
             continue;
         }
         match runs.last_mut() {
@@ -427,6 +537,32 @@ fn extrapolate(previous: &[f64]) -> Option<Guess> {
 
 type Point = (f64, f64);
 
+/// The first step `(u − 0.5, u)` of a scan from 0 m/s in [`SCAN_STEP_MS`]
+/// steps where f changes sign, or `(0, f(0))` twice if f(0) ≥ 0, or the last
+/// step below 150 m/s if f never reaches 0.
+///
+/// Why a scan: D is not monotone in U for tail-quarter winds on a running
+/// train (the tail component first cancels the running wind): D(U) rises,
+/// dips and rises again, so a bracket [0, 150] can hold three roots for a
+/// limit just below a local maximum (D ≈ 0.8656 at U ≈ 84.4 m/s, dipping by
+/// 4e-4 over about 1 m/s, for the shipped Shinkansen car on a bridge at
+/// 320 km/h, β = 152°). The scan returns the first crossing unless D crosses
+/// the limit twice within one step.
+fn first_crossing(f: &impl Fn(f64) -> f64) -> (Point, Point) {
+    let mut lo = (0.0, f(0.0));
+    if lo.1 >= 0.0 {
+        return (lo, lo);
+    }
+    loop {
+        let x = (lo.0 + SCAN_STEP_MS).min(MAX_WIND_MS);
+        let p = (x, f(x));
+        if p.1 >= 0.0 || x >= MAX_WIND_MS {
+            return (lo, p);
+        }
+        lo = p;
+    }
+}
+
 /// A bracket of `f` from a guess: [g − h, g + h] (within [0, 150] m/s),
 /// moved outward with steps growing ×4 until f changes sign or an end of
 /// the range is reached. Returns `(lower, upper)`; the caller checks the
@@ -435,7 +571,7 @@ fn grow_bracket(f: &impl Fn(f64) -> f64, g: Guess) -> (Point, Point) {
     let lo_x = (g.speed_ms - g.half_width_ms).max(0.0);
     let hi_x = (g.speed_ms + g.half_width_ms).min(MAX_WIND_MS);
     if lo_x >= hi_x {
-        return ((0.0, f(0.0)), (MAX_WIND_MS, f(MAX_WIND_MS)));
+        return first_crossing(f);
     }
     let (mut lo, mut hi) = ((lo_x, f(lo_x)), (hi_x, f(hi_x)));
     let mut step = 4.0 * (hi_x - lo_x);

@@ -2,9 +2,11 @@
 //! the highest speed in steps (5 km/h) with D at the worst wind direction
 //! below the limit, and the exact speed where that D reaches the limit.
 
+use super::MODEL_NAME;
 use super::critical::WorstD;
 use super::equation::RtriCase;
 use super::solve::brent_root;
+use crate::physics::MODEL_VERSION;
 use serde::Serialize;
 
 /// Tolerance of the exact limiting speed (km/h).
@@ -40,6 +42,9 @@ pub enum SafeSpeedOutcome {
 /// The safe-speed answer with the checks it is based on (highest first).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SafeSpeed {
+    /// "RTRI detailed equation (reconstructed)".
+    pub model: &'static str,
+    pub model_version: &'static str,
     pub wind_speed_ms: f64,
     pub d_limit: f64,
     pub line_speed_kmh: f64,
@@ -84,6 +89,11 @@ impl RtriCase {
     /// safe step even where D is not monotone in v), plus the exact limiting
     /// speed by Brent's method to [`SPEED_TOLERANCE_KMH`]. The caller applies
     /// its own minimum (`restrict_min`).
+    ///
+    /// # Panics
+    ///
+    /// If `step_kmh` is not a positive number or `line_speed_kmh` is negative
+    /// or not finite (programming errors: these are configuration constants).
     pub fn safe_speed(
         &self,
         wind_speed_ms: f64,
@@ -91,6 +101,14 @@ impl RtriCase {
         line_speed_kmh: f64,
         step_kmh: f64,
     ) -> SafeSpeed {
+        assert!(
+            step_kmh.is_finite() && step_kmh > 0.0,
+            "safe_speed: step_kmh must be > 0, got {step_kmh}"
+        );
+        assert!(
+            line_speed_kmh.is_finite() && line_speed_kmh >= 0.0,
+            "safe_speed: line_speed_kmh must be >= 0, got {line_speed_kmh}"
+        );
         let check = |v: f64| self.speed_check(wind_speed_ms, v, d_limit);
         let mut checks = vec![check(line_speed_kmh)];
         let mut outcome = SafeSpeedOutcome::NoSafeSpeed;
@@ -112,6 +130,8 @@ impl RtriCase {
             }
         }
         SafeSpeed {
+            model: MODEL_NAME,
+            model_version: MODEL_VERSION,
             wind_speed_ms,
             d_limit,
             line_speed_kmh,
