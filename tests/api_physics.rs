@@ -149,3 +149,148 @@ async fn loads_endpoint_names_bad_fields() {
         401
     );
 }
+
+fn commuter() -> Value {
+    serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap()
+}
+
+/// validation.md §3: D(30 m/s, 90°, 120 km/h) = 0.8734 and U_cr(90°, 120 km/h)
+/// = 33.62 m/s for the shipped commuter car on flat ground; the endpoint gives
+/// the library's report exactly, with the vehicle inline or by stored id.
+#[tokio::test]
+async fn rtri_endpoint_matches_the_library_and_the_spec() {
+    let (app, token, _db) = app().await;
+    let request = json!({"vehicle": commuter(), "wind_speed_ms": 30.0, "train_speed_kmh": 120.0});
+    let r = app
+        .post("/v1/physics/rtri")
+        .bearer_auth(&token)
+        .json(&request)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_declared("POST", "/v1/physics/rtri", 200, Some("application/json"));
+    let served: Value = r.json().await.unwrap();
+    let expected: tornado_guard::physics::rtri::report::RtriRequest =
+        serde_json::from_value(request.clone()).unwrap();
+    assert_eq!(
+        served,
+        serde_json::to_value(expected.run().unwrap()).unwrap()
+    );
+    assert!(
+        (served["d"].as_f64().unwrap() - 0.8734).abs() < 5e-5,
+        "{}",
+        served["d"]
+    );
+    // U_cr at the worst direction 31.25 m/s at 67.2°, at 90° 33.62 m/s
+    assert!((served["critical_wind_speed_ms"].as_f64().unwrap() - 31.25).abs() < 5e-3);
+    assert!((served["worst_direction_deg"].as_f64().unwrap() - 67.2).abs() < 0.05);
+    assert!(
+        (served["critical_wind_speed_at_direction_ms"]
+            .as_f64()
+            .unwrap()
+            - 33.62)
+            .abs()
+            < 5e-3
+    );
+
+    // By stored id.
+    let admin = app.token(Role::Admin).await;
+    let r = app
+        .client
+        .put(app.url("/v1/rolling-stock/commuter-lead-car"))
+        .bearer_auth(&admin)
+        .json(&commuter())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let by_id =
+        json!({"vehicle_id": "commuter-lead-car", "wind_speed_ms": 30.0, "train_speed_kmh": 120.0});
+    let r: Value = app
+        .post("/v1/physics/rtri")
+        .bearer_auth(&token)
+        .json(&by_id)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(r, served);
+
+    // The characteristic curve.
+    let r = app
+        .post("/v1/physics/rtri/curve")
+        .bearer_auth(&token)
+        .json(&json!({"vehicle_id": "commuter-lead-car"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_declared(
+        "POST",
+        "/v1/physics/rtri/curve",
+        200,
+        Some("application/json"),
+    );
+    let curve: Value = r.json().await.unwrap();
+    let expected: tornado_guard::physics::rtri::report::CurveRequest =
+        serde_json::from_value(json!({"vehicle": commuter()})).unwrap();
+    assert_eq!(
+        curve,
+        serde_json::to_value(expected.run().unwrap()).unwrap()
+    );
+}
+
+#[tokio::test]
+async fn rtri_endpoint_names_bad_fields() {
+    let (app, token, _db) = app().await;
+    let post = |body: Value| {
+        app.post("/v1/physics/rtri")
+            .bearer_auth(&token)
+            .json(&body)
+            .send()
+    };
+    let r = post(json!({"vehicle": commuter(), "wind_speed_ms": -3.0, "train_speed_kmh": 120.0}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(
+        r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
+        "/wind_speed_ms"
+    );
+    let mut heavy = commuter();
+    heavy["body_mass_kg"] = json!(-1.0);
+    let r = post(json!({"vehicle": heavy, "wind_speed_ms": 30.0, "train_speed_kmh": 120.0}))
+        .await
+        .unwrap();
+    let body: Value = r.json().await.unwrap();
+    assert!(
+        body["errors"].to_string().contains("/vehicle/body_mass_kg"),
+        "{body}"
+    );
+    let r = post(json!({"vehicle_id": "ghost", "wind_speed_ms": 30.0, "train_speed_kmh": 120.0}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(
+        r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
+        "/vehicle_id"
+    );
+    let r = post(
+        json!({"vehicle": commuter(), "wind_speed_ms": 30.0, "train_speed_kmh": 120.0, "gust": 1}),
+    )
+    .await
+    .unwrap();
+    assert_eq!(r.status(), 422);
+    let r = app
+        .post("/v1/physics/rtri")
+        .bearer_auth(&token)
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 415);
+    assert_declared("POST", "/v1/physics/rtri", 422, Some(PROBLEM));
+}

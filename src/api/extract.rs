@@ -22,9 +22,7 @@ where
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        if !has_json_content_type(&req) {
-            return Err(unsupported_media_type());
-        }
+        require_json(req.headers())?;
         let bytes = Bytes::from_request(req, state)
             .await
             .map_err(body_rejection)?;
@@ -32,8 +30,17 @@ where
     }
 }
 
-fn has_json_content_type(req: &Request) -> bool {
-    req.headers()
+/// 415 unless the body is declared as JSON (`application/json` or `+json`).
+pub fn require_json(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
+    if has_json_content_type(headers) {
+        Ok(())
+    } else {
+        Err(unsupported_media_type())
+    }
+}
+
+fn has_json_content_type(headers: &axum::http::HeaderMap) -> bool {
+    headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.split(';').next())

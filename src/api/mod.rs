@@ -58,6 +58,8 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         audit::get_decision,
         audit::verify,
         physics::loads,
+        physics::rtri,
+        physics::rtri_curve,
         tracks::submit_track,
         metrics_text,
         openapi_json,
@@ -122,6 +124,8 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/decisions/{id}", get(audit::get_decision))
         .route("/v1/audit/verify", get(audit::verify))
         .route("/v1/physics/loads", post(physics::loads))
+        .route("/v1/physics/rtri", post(physics::rtri))
+        .route("/v1/physics/rtri/curve", post(physics::rtri_curve))
         .route("/v1/vortex-tracks", post(tracks::submit_track))
         .fallback(not_found);
     routes

@@ -4,12 +4,20 @@
 
 use crate::api::auth::Caller;
 use crate::api::extract::ApiJson;
+use crate::api::extract::parse_json;
 use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::state::AppState;
 use crate::physics::coefficients::{CoefficientSet, FieldError};
 use crate::physics::encounter::Encounter;
 use crate::physics::load_series::{DEFAULT_DT, LoadSeries, load_series};
+use crate::physics::rolling_stock::RollingStock;
+use crate::physics::rtri::report::{CurveReport, CurveRequest, RtriReport, RtriRequest};
+use crate::store::{MasterKind, Store};
 use axum::Json;
+use axum::body::Bytes;
+use axum::extract::State;
 use serde::Deserialize;
+use serde_json::Value;
 use std::sync::LazyLock;
 use utoipa::ToSchema;
 
@@ -93,4 +101,115 @@ pub async fn loads(
     .await?
     .map_err(|e| physics_problems(e, "/encounter"))?;
     Ok(Json(series))
+}
+
+/// Resolve `vehicle_id` (a stored rolling stock type) into an inline
+/// `vehicle`, so that RTRI requests can name stored data or carry their own.
+async fn with_vehicle(store: &dyn Store, mut body: Value) -> Result<Value, ApiError> {
+    let Some(object) = body.as_object_mut() else {
+        return Ok(body);
+    };
+    let Some(id) = object.remove("vehicle_id") else {
+        return Ok(body);
+    };
+    let problem = |detail: String| {
+        ApiError::validation(vec![FieldProblem {
+            pointer: "/vehicle_id".into(),
+            detail,
+        }])
+    };
+    let id = id
+        .as_str()
+        .ok_or_else(|| problem("must be a string".into()))?
+        .to_string();
+    if object.contains_key("vehicle") {
+        return Err(problem(
+            "give either `vehicle` or `vehicle_id`, not both".into(),
+        ));
+    }
+    let record = store
+        .current_master(MasterKind::RollingStock, &id)
+        .await?
+        .ok_or_else(|| problem(format!("no rolling stock `{id}` is stored")))?;
+    let vehicle: RollingStock =
+        serde_json::from_str(&record.body).map_err(|e| ApiError::internal(&e))?;
+    object.insert(
+        "vehicle".into(),
+        serde_json::to_value(vehicle).map_err(|e| ApiError::internal(&e))?,
+    );
+    Ok(body)
+}
+
+/// Parse an RTRI request body, resolving `vehicle_id`.
+async fn rtri_body<T: serde::de::DeserializeOwned>(
+    store: &dyn Store,
+    bytes: &[u8],
+) -> Result<T, ApiError> {
+    let value: Value = parse_json(bytes)?;
+    let value = with_vehicle(store, value).await?;
+    parse_json(&serde_json::to_vec(&value).map_err(|e| ApiError::internal(&e))?)
+}
+
+/// A JSON body with the right media type, as raw bytes.
+fn json_bytes(headers: &axum::http::HeaderMap, body: Bytes) -> Result<Bytes, ApiError> {
+    crate::api::extract::require_json(headers)?;
+    Ok(body)
+}
+
+/// The RTRI detailed equation (reconstructed, `physics.md` §7): D with every
+/// term, U_cr and the worst direction; the same result as `tornado-guard
+/// rtri --format json`. The vehicle is given inline (`vehicle`) or by the id
+/// of a stored rolling stock type (`vehicle_id`).
+#[utoipa::path(post, path = "/v1/physics/rtri", tag = "physics",
+    security(("bearer" = [])),
+    request_body(content = RtriRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
+    responses(
+        (status = 200, description = "D with its terms, U_cr and the worst direction", body = RtriReport),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Database unavailable (for `vehicle_id`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn rtri(
+    _caller: Caller,
+    State(state): State<AppState>,
+    headers: axum::http::HeaderMap,
+    body: Bytes,
+) -> Result<Json<RtriReport>, ApiError> {
+    let request: RtriRequest =
+        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
+    let report = blocking(move || request.run())
+        .await?
+        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
+    Ok(Json(report))
+}
+
+/// The characteristic wind curve: U_cr against running speed, from 0 to the
+/// vehicle's maximum; the same result as `tornado-guard rtri curve --format json`.
+#[utoipa::path(post, path = "/v1/physics/rtri/curve", tag = "physics",
+    security(("bearer" = [])),
+    request_body(content = CurveRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
+    responses(
+        (status = 200, description = "U_cr against running speed", body = CurveReport),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Database unavailable (for `vehicle_id`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn rtri_curve(
+    _caller: Caller,
+    State(state): State<AppState>,
+    headers: axum::http::HeaderMap,
+    body: Bytes,
+) -> Result<Json<CurveReport>, ApiError> {
+    let request: CurveRequest =
+        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
+    let report = blocking(move || request.run())
+        .await?
+        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
+    Ok(Json(report))
 }

@@ -24,7 +24,7 @@ pub const COARSE_TOLERANCE_MS: f64 = 1e-2;
 const GRID_STEP_DEG: f64 = 1.0;
 
 /// The critical wind speed at one direction, or why there is none.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum CriticalWind {
     /// D(U) reaches the limit at `speed_ms`; `bracket_ms` is the final
@@ -61,7 +61,7 @@ impl CriticalWind {
 }
 
 /// The lowest critical wind speed over wind directions (and wind sides).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WorstDirection {
     pub critical_wind: CriticalWind,
     /// β of the minimum (degrees from the heading).
@@ -72,7 +72,7 @@ pub struct WorstDirection {
 }
 
 /// The highest D over wind directions (and wind sides) at one wind speed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WorstD {
     pub d: DValue,
     pub direction_deg: f64,

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// Whether the car-body and bogie displacement through the suspension is
 /// modelled (the detailed equation) or the car is rigid (for comparison).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SuspensionModel {
     Flexible,
@@ -101,7 +101,7 @@ impl TrackGeometry {
 /// One evaluation point: wind speed U, the direction β it comes from
 /// (degrees from the heading, 0 head wind, 90 from the windward side,
 /// 180 tail wind), train speed V and wind side.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Condition {
     pub wind_speed_ms: f64,
     pub direction_deg: f64,
@@ -128,6 +128,26 @@ impl DValue {
     }
 }
 
+/// In the API contract: a number, or the string `"infinity"`.
+impl utoipa::PartialSchema for DValue {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Type};
+        OneOfBuilder::new()
+            .item(ObjectBuilder::new().schema_type(Type::Number))
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some(["infinity"])),
+            )
+            .description(Some(
+                "D, or \"infinity\" when the suspension is statically unstable",
+            ))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for DValue {}
+
 /// Serialised as the number, or the string `"infinity"` when unstable.
 impl Serialize for DValue {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -139,7 +159,7 @@ impl Serialize for DValue {
 }
 
 /// The suspension stage whose roll equilibrium has no stable solution.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// Eq. (4): n₂ k_z2 b₂² − W_B (h_B − h₂) ≤ 0.
@@ -149,7 +169,7 @@ pub enum Stage {
 }
 
 /// Displacements of eq. (3)–(7) and the overturning moment of eq. (8).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Displacements {
     /// y₂, secondary lateral shift (toward leeward positive).
     pub secondary_lateral_m: f64,
@@ -168,7 +188,7 @@ pub struct Displacements {
 }
 
 /// The suspension's part of the result.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "state", rename_all = "snake_case")]
 pub enum SuspensionResponse {
     /// Rigid car: no displacement.
@@ -188,7 +208,7 @@ pub enum SuspensionResponse {
 }
 
 /// Every intermediate term of one evaluation, SI units, signs toward leeward.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Terms {
     /// U_r.
     pub relative_wind_speed_ms: f64,
@@ -222,7 +242,7 @@ pub struct Terms {
 }
 
 /// D with the terms it was computed from.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Evaluation {
     pub condition: Condition,
     pub d: DValue,

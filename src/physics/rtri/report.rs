@@ -29,7 +29,7 @@ fn default_step_kmh() -> f64 {
 const MAX_WIND_INPUT_MS: f64 = super::critical::MAX_WIND_MS;
 
 /// D with its terms and U_cr for one vehicle, structure, section and point.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RtriRequest {
     pub vehicle: RollingStock,
@@ -59,7 +59,7 @@ pub struct RtriRequest {
 }
 
 /// The characteristic wind curve: U_cr against running speed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CurveRequest {
     pub vehicle: RollingStock,
@@ -79,7 +79,7 @@ pub struct CurveRequest {
 }
 
 /// What every result says about its model and data.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct CaseInfo {
     /// "RTRI detailed equation (reconstructed)".
     pub model: &'static str,
@@ -97,14 +97,14 @@ pub struct CaseInfo {
 }
 
 /// D on one wind side.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SideD {
     pub wind_side: WindSide,
     pub d: DValue,
 }
 
 /// How the direction of `d` was chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DirectionMode {
     /// As requested (default 90°).
@@ -114,7 +114,7 @@ pub enum DirectionMode {
 }
 
 /// The same point by the rigid car and by Kunieda's formula.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Comparison {
     /// Detailed equation with rigid suspension, same direction and side.
     pub rigid_d: DValue,
@@ -124,7 +124,7 @@ pub struct Comparison {
 }
 
 /// Result of an [`RtriRequest`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RtriReport {
     #[serde(flatten)]
     pub info: CaseInfo,
@@ -153,7 +153,7 @@ pub struct RtriReport {
 }
 
 /// One point of the characteristic wind curve.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct CurvePoint {
     pub train_speed_kmh: f64,
     /// U_cr at β = 90° (worse side).
@@ -165,7 +165,7 @@ pub struct CurvePoint {
 }
 
 /// Result of a [`CurveRequest`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct CurveReport {
     #[serde(flatten)]
     pub info: CaseInfo,

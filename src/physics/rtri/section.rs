@@ -5,7 +5,7 @@ use crate::physics::coefficients::FieldError;
 use serde::{Deserialize, Serialize};
 
 /// Plain-track geometry of a section. Straight track has no radius and no cant.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Section {
     /// Curve radius R in m; the sign (curve direction) does not matter here
@@ -16,7 +16,7 @@ pub struct Section {
 }
 
 /// The side the wind blows toward, relative to the curve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum WindSide {
     /// Straight track: both sides are mirror images.

@@ -13,7 +13,7 @@ use serde::Serialize;
 pub const SPEED_TOLERANCE_KMH: f64 = 1e-6;
 
 /// D at the worst direction at one running speed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SpeedCheck {
     pub train_speed_kmh: f64,
     pub worst: WorstD,
@@ -22,7 +22,7 @@ pub struct SpeedCheck {
 }
 
 /// What the search found.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "outcome", rename_all = "snake_case")]
 pub enum SafeSpeedOutcome {
     /// D < limit at the line speed itself.
@@ -40,7 +40,7 @@ pub enum SafeSpeedOutcome {
 }
 
 /// The safe-speed answer with the checks it is based on (highest first).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SafeSpeed {
     /// "RTRI detailed equation (reconstructed)".
     pub model: &'static str,
