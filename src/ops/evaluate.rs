@@ -316,6 +316,8 @@ fn evaluate_case(
             Recommendation::Stop
         }
     };
+    let recommendation =
+        slower_speeds_safe(&case, v_d, line_speed, recommendation, config, &mut reasons);
     if line_speed < section.line_speed_kmh {
         reasons.push(format!(
             "evaluated at the type's maximum speed {line_speed} km/h"
@@ -361,6 +363,46 @@ fn evaluate_case(
         ],
     );
     result
+}
+
+/// A permitted speed must be safe for every train running at or below it,
+/// not only at it: on canted curves D_HBN is not monotone in the running
+/// speed (the cant helps at some speeds and not at others), so a speed that
+/// is safe can lie above one that is not. Every 5 km/h step from the
+/// restriction minimum up to the permitted speed is checked; the permitted
+/// speed is lowered below the first unsafe step, or the section is STOP when
+/// the restriction minimum itself is unsafe.
+fn slower_speeds_safe(
+    case: &RtriCase,
+    v_d: f64,
+    line_speed: f64,
+    recommendation: Recommendation,
+    config: &DecisionConfig,
+    reasons: &mut Vec<String>,
+) -> Recommendation {
+    let top = match recommendation {
+        Recommendation::Continue => line_speed,
+        Recommendation::Restrict { speed_kmh } => speed_kmh,
+        Recommendation::Stop => return recommendation,
+    };
+    let step = config.speed_step_kmh;
+    let mut v = (config.restrict_min_kmh / step).ceil() * step;
+    let mut highest_safe: Option<f64> = None;
+    while v < top {
+        if !case.speed_check(v_d, v, config.d_ops).safe {
+            reasons.push(format!(
+                "D_HBN ≥ {} at {v} km/h, below the otherwise safe {top} km/h: slower trains would be at risk",
+                config.d_ops
+            ));
+            return match highest_safe {
+                Some(speed_kmh) => Recommendation::Restrict { speed_kmh },
+                None => Recommendation::Stop,
+            };
+        }
+        highest_safe = Some(v);
+        v += step;
+    }
+    recommendation
 }
 
 /// An unstable suspension or a non-finite D never yields CONTINUE or RESTRICT.
@@ -545,5 +587,50 @@ mod tests {
         let straight = evaluate_section(&section(Structure::Flat, 85.0), &stock(), Some(30.0), &c);
         assert!(e.recommendation.severity_cmp(&straight.recommendation) != Ordering::Less);
         assert!(e.rolling_stock[0].curvature.is_some());
+    }
+
+    /// On R 400 m / 105 mm at V_d = 31.9 m/s (a V_max of 29 m/s), D_HBN is
+    /// below 0.8 at 70 km/h but not at 35 km/h (computed with this code): the
+    /// plain downward search would permit 70 km/h and endanger a train
+    /// running at 35. The permitted speed must be safe at every step from the
+    /// restriction minimum up to it.
+    #[test]
+    fn permitted_speed_is_safe_for_slower_trains_too() {
+        let c = DecisionConfig::default();
+        let mut s = section(Structure::Flat, 120.0);
+        s.curves = vec![CurvePiece {
+            km_start: None,
+            km_end: None,
+            radius_m: 400.0,
+            cant_m: 0.105,
+        }];
+        let case = RtriCase::new(
+            &commuter(),
+            Structure::Flat,
+            rtri::Section::curve(400.0, 0.105),
+        )
+        .unwrap();
+        let u = 31.9;
+        let e = evaluate_section(&s, &stock(), Some(u), &c);
+        match e.recommendation {
+            Recommendation::Stop => {}
+            Recommendation::Restrict { speed_kmh } => {
+                let mut v = c.restrict_min_kmh;
+                while v <= speed_kmh {
+                    assert!(
+                        case.speed_check(u, v, c.d_ops).safe,
+                        "unsafe at {v} km/h under RESTRICT {speed_kmh}"
+                    );
+                    v += c.speed_step_kmh;
+                }
+            }
+            Recommendation::Continue => panic!("CONTINUE at {u} m/s on this curve"),
+        }
+        // and the plain safe-speed search alone would have allowed more
+        let plain = case
+            .safe_speed(u, c.d_ops, 120.0, 5.0)
+            .allowed_speed_kmh()
+            .unwrap_or(0.0);
+        assert!(e.recommendation.speed_kmh().unwrap_or(0.0) <= plain);
     }
 }
