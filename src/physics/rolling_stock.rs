@@ -4,6 +4,7 @@
 //! Field names follow `reference-data.md` §1: SI units, unit-suffixed names.
 
 use crate::physics::coefficients::{CoefficientSet, Structure};
+use crate::physics::vehicle::parameters::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -83,4 +84,7 @@ pub struct RollingStock {
     pub vibration: Vibration,
     /// Aerodynamic coefficient sets keyed by structure.
     pub aerodynamics: BTreeMap<Structure, CoefficientSet>,
+    /// Extra parameters of the 42-DOF model; `vehicle-model.md` §3 defaults when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<DynamicParameters>,
 }

@@ -1,0 +1,184 @@
+//! Static equilibrium, solved by Newton's method (`vehicle-model.md` §2:
+//! "solved, not guessed"). Unknowns: the 42 coordinates with all velocities
+//! zero; residual: force and moment (track axes) on each body. The Jacobian
+//! is the central-difference one; the Newton step uses an SVD
+//! pseudo-inverse, because a standing car on rolling wheels has one neutral
+//! direction (the whole car rolling along the track), and a backtracking
+//! line search.
+
+use super::bodies::{Coords, N_BODIES, N_DOF, State};
+use super::{GRAVITY, Loads, Snapshot, Vehicle, VehicleError};
+use nalgebra::SMatrix;
+
+/// Newton iteration limit and tolerances.
+const MAX_ITERATIONS: usize = 60;
+/// Residual tolerance relative to the car's weight W.
+const RELATIVE_TOLERANCE: f64 = 1e-11;
+/// A Newton step below this (m, rad), or a step without descent, with a
+/// residual below LOOSE_TOLERANCE × W is converged to the round-off and
+/// saturation floor (a wheel whose creep force is saturated has no tangent
+/// stiffness left; the floor is then a fraction of a newton in a wheelset's
+/// spin moment). The residual is reported with the equilibrium.
+const STEP_TOLERANCE: f64 = 1e-13;
+const LOOSE_TOLERANCE: f64 = 1e-6;
+/// Forward-difference step for the Jacobian (m or rad), at most a tenth of
+/// the static wheel overlap P₀/k_H so that no wheel lifts during the differencing.
+fn fd_step(vehicle: &Vehicle) -> f64 {
+    (0.1 * vehicle.design_wheel_load() / vehicle.parameters().contact.normal_stiffness_n_per_m)
+        .min(1e-7)
+}
+
+/// A solved equilibrium.
+#[derive(Debug, Clone)]
+pub struct Equilibrium {
+    pub state: State,
+    pub snapshot: Snapshot,
+    pub iterations: usize,
+    /// Largest residual force or moment component at the solution (N, N·m).
+    pub residual: f64,
+}
+
+impl Equilibrium {
+    /// The eight wheel loads P (N).
+    pub fn wheel_loads(&self) -> [f64; 8] {
+        self.snapshot.contacts.map(|c| c.normal)
+    }
+}
+
+/// Generalised residual: per body, force then moment about its CG (track axes).
+pub fn residual(vehicle: &Vehicle, q: &Coords, loads: &Loads) -> Coords {
+    let snap = vehicle.evaluate(&state_of(q), loads);
+    let mut r = Coords::zeros();
+    for k in 0..N_BODIES {
+        let w = &snap.wrenches[k];
+        for i in 0..3 {
+            r[6 * k + i] = w.force[i];
+            r[6 * k + 3 + i] = w.torque[i];
+        }
+    }
+    r
+}
+
+/// A state at rest at coordinates q.
+pub fn state_of(q: &Coords) -> State {
+    let mut s = State::zeros();
+    s.fixed_rows_mut::<N_DOF>(0).copy_from(q);
+    s
+}
+
+/// Central-difference Jacobian ∂r/∂q.
+pub fn jacobian(vehicle: &Vehicle, q: &Coords, loads: &Loads) -> SMatrix<f64, N_DOF, N_DOF> {
+    let mut j = SMatrix::<f64, N_DOF, N_DOF>::zeros();
+    let h = fd_step(vehicle);
+    for c in 0..N_DOF {
+        let (mut qp, mut qm) = (*q, *q);
+        qp[c] += h;
+        qm[c] -= h;
+        let col = (residual(vehicle, &qp, loads) - residual(vehicle, &qm, loads)) / (2.0 * h);
+        j.set_column(c, &col);
+    }
+    j
+}
+
+/// Solve from the design geometry; if Newton fails, by load continuation
+/// (the loads applied in 2, 4, … 64 equal increments, each solved from the last).
+pub fn solve(vehicle: &Vehicle, loads: &Loads) -> Result<Equilibrium, VehicleError> {
+    let mut result = solve_from(vehicle, loads, &Coords::zeros());
+    let mut increments = 2;
+    while result.is_err() && increments <= 64 {
+        result = continuation(vehicle, loads, increments);
+        increments *= 2;
+    }
+    result
+}
+
+fn continuation(
+    vehicle: &Vehicle,
+    loads: &Loads,
+    increments: usize,
+) -> Result<Equilibrium, VehicleError> {
+    let mut q = Coords::zeros();
+    let mut last = None;
+    for n in 1..=increments {
+        let eq = solve_from(vehicle, &loads.scaled(n as f64 / increments as f64), &q)?;
+        q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
+        last = Some(eq);
+    }
+    last.ok_or(VehicleError::Equilibrium {
+        residual: f64::NAN,
+        iterations: 0,
+    })
+}
+
+/// Solve from an initial guess of the coordinates.
+pub fn solve_from(
+    vehicle: &Vehicle,
+    loads: &Loads,
+    guess: &Coords,
+) -> Result<Equilibrium, VehicleError> {
+    let weight: f64 = vehicle.masses().iter().sum::<f64>() * GRAVITY;
+    let tol = RELATIVE_TOLERANCE * weight;
+    let mut q = *guess;
+    let mut r = residual(vehicle, &q, loads);
+    let mut norm = r.amax();
+    for it in 0..MAX_ITERATIONS {
+        if !norm.is_finite() {
+            break;
+        }
+        if norm <= tol {
+            return Ok(Equilibrium {
+                state: state_of(&q),
+                snapshot: vehicle.evaluate(&state_of(&q), loads),
+                iterations: it,
+                residual: norm,
+            });
+        }
+        let jac = jacobian(vehicle, &q, loads);
+        let svd = jac.svd(true, true);
+        let eps = 1e-12 * svd.singular_values.max();
+        let Ok(step) = svd.solve(&(-r), eps) else {
+            break;
+        };
+        if step.amax() < STEP_TOLERANCE && norm <= LOOSE_TOLERANCE * weight {
+            // converged to round-off (stiff cases: the residual cannot fall further)
+            return Ok(Equilibrium {
+                state: state_of(&q),
+                snapshot: vehicle.evaluate(&state_of(&q), loads),
+                iterations: it,
+                residual: norm,
+            });
+        }
+        let mut alpha = 1.0;
+        loop {
+            let q_try = q + step * alpha;
+            let r_try = residual(vehicle, &q_try, loads);
+            let n_try = r_try.amax();
+            if n_try < norm {
+                q = q_try;
+                r = r_try;
+                norm = n_try;
+                break;
+            }
+            alpha *= 0.5;
+            if alpha < 1e-3 {
+                // no descent left: round-off floor (converged if small) or failure
+                if norm <= LOOSE_TOLERANCE * weight {
+                    return Ok(Equilibrium {
+                        state: state_of(&q),
+                        snapshot: vehicle.evaluate(&state_of(&q), loads),
+                        iterations: it,
+                        residual: norm,
+                    });
+                }
+                return Err(VehicleError::Equilibrium {
+                    residual: norm,
+                    iterations: it,
+                });
+            }
+        }
+    }
+    Err(VehicleError::Equilibrium {
+        residual: norm,
+        iterations: MAX_ITERATIONS,
+    })
+}

@@ -1,0 +1,491 @@
+//! The 42-DOF vehicle dynamics model (`vehicle-model.md`): one car body, two
+//! bogie frames and four wheelsets, free rigid bodies joined by
+//! moment-consistent spring–damper elements, on straight level track, with
+//! unilateral wheel–rail contact, saturated and low-speed-regularised creep
+//! and flange contact. Loads are gravity and a time-dependent aerodynamic
+//! wrench on the car body ([`Loads`], `physics.md` §4).
+//!
+//! - [`parameters`]: the parameter set and its defaults (§3).
+//! - [`bodies`]: state layout, kinematics, Newton–Euler equations.
+//! - [`suspension`], [`contact`]: force elements.
+//! - [`equilibrium`]: the static equilibrium (Newton), [`modes`]: eigen-analysis,
+//!   [`integrate`]: RK4 and the implicit trapezoidal verification integrator.
+
+pub mod bodies;
+pub mod contact;
+pub mod equilibrium;
+pub mod integrate;
+pub mod modes;
+pub mod parameters;
+pub mod suspension;
+
+use bodies::{Kinematics, N_BODIES, N_DOF, State, Wrench, accelerations, angle_rates};
+use contact::{ContactForce, ContactOptions, Running, Wheel};
+use nalgebra::Vector3;
+use parameters::{ModelParameters, ParameterError};
+use suspension::{AntiRollBar, BumpStop, Element, ElementState};
+
+/// Standard gravity g (m/s²), the value of `reference-data.md` V1.
+pub const GRAVITY: f64 = 9.80665;
+
+/// Aerodynamic loads on the car body, in N and N·m, at the coefficient set's
+/// moment reference point (the track centreline at height
+/// [`Vehicle::with_load_reference_height`] above rail, default rail level;
+/// x at the car centre). Signs (`physics.md` §1, §4): `f_s` toward the car's
+/// left (+y), `f_l` up; `m_r` rolls the car toward its left (the leeward side
+/// of a wind from the right), i.e. it is −M_x; `m_y` and `m_z` are the
+/// right-handed moments about +y (left) and +z (up): `m_y` = Σ −ξ dF_L,
+/// `m_z` = Σ ξ dF_S. Same shape as the aerodynamic module's `Loads`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    pub f_s: f64,
+    pub f_l: f64,
+    pub m_r: f64,
+    pub m_y: f64,
+    pub m_z: f64,
+}
+
+impl Loads {
+    /// The loads multiplied by `factor` (ramps).
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            f_s: self.f_s * factor,
+            f_l: self.f_l * factor,
+            m_r: self.m_r * factor,
+            m_y: self.m_y * factor,
+            m_z: self.m_z * factor,
+        }
+    }
+
+    /// The loads of the mirror image y → −y (wind from the other side).
+    pub fn mirrored(&self) -> Self {
+        Self {
+            f_s: -self.f_s,
+            f_l: self.f_l,
+            m_r: -self.m_r,
+            m_y: self.m_y,
+            m_z: -self.m_z,
+        }
+    }
+}
+
+/// A time-dependent load input: `Fn(f64) -> Loads` closures implement it.
+pub trait LoadInput {
+    fn loads(&self, t: f64) -> Loads;
+}
+
+impl<F: Fn(f64) -> Loads + ?Sized> LoadInput for F {
+    fn loads(&self, t: f64) -> Loads {
+        self(t)
+    }
+}
+
+/// A numerical failure: never a D (`vehicle-model.md` §2). The decision
+/// layer maps it to STOP with the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VehicleError {
+    #[error("invalid vehicle parameters: {0}")]
+    Parameters(#[from] ParameterError),
+    #[error("non-finite state at t = {t} s")]
+    NonFinite { t: f64 },
+    #[error("runaway at t = {t} s: {what} = {value} exceeds the model's range {limit}")]
+    Runaway {
+        t: f64,
+        what: &'static str,
+        value: f64,
+        limit: f64,
+    },
+    #[error(
+        "static equilibrium did not converge: residual {residual} after {iterations} Newton iterations"
+    )]
+    Equilibrium { residual: f64, iterations: usize },
+    #[error("implicit integrator: Newton failed at t = {t} s (update {update})")]
+    Newton { t: f64, update: f64 },
+    #[error("invalid simulation settings: {0}")]
+    Settings(String),
+}
+
+/// Model switches for the verification cases; everything on by default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelOptions {
+    /// All dampers, including the contact damping c_H.
+    pub dampers: bool,
+    pub contact: ContactOptions,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            dampers: true,
+            contact: ContactOptions::default(),
+        }
+    }
+}
+
+/// Everything the force evaluation produced at one state (outputs).
+#[derive(Debug, Clone, Copy)]
+pub struct Snapshot {
+    pub wrenches: [Wrench; N_BODIES],
+    pub contacts: [ContactForce; 8],
+    /// The two bump stops (front, rear bogie): lateral deflection and contact.
+    pub stops: [ElementState; 2],
+    /// Power of the forces that do not derive from the model's potential
+    /// energy: the moment-consistency couples of the elements and the
+    /// cone's lateral normal-force component acting at rail level (W).
+    /// With dampers and creep off, d/dt (kinetic + potential) equals it (V7).
+    pub non_potential_power: f64,
+}
+
+/// Wheel index: 2 × wheelset + (0 left, 1 right).
+pub const fn wheel_index(wheelset: usize, left: bool) -> usize {
+    2 * wheelset + if left { 0 } else { 1 }
+}
+
+/// The assembled model of one car.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    params: ModelParameters,
+    design: [Vector3<f64>; N_BODIES],
+    masses: [f64; N_BODIES],
+    inertias: [[f64; 3]; N_BODIES],
+    elements: Vec<Element>,
+    stops: [Element; 2],
+    anti_roll: Vec<AntiRollBar>,
+    wheels: [Wheel; 8],
+    options: ModelOptions,
+    running: Running,
+    load_reference_height: f64,
+}
+
+impl Vehicle {
+    /// Assemble the model at design geometry, standing (V = 0). The
+    /// suspension preloads and wheel overlaps follow from the statics of the
+    /// symmetric car (body load shared by the 4 air springs, each axle box
+    /// carrying ⅛ of the body and ¼ of its frame), so that design geometry is
+    /// the equilibrium; [`equilibrium`] then solves for it.
+    pub fn new(params: ModelParameters) -> Result<Self, VehicleError> {
+        let bodies = params.bodies();
+        let design = bodies.map(|b| Vector3::from(b.design_position));
+        let g = GRAVITY;
+        let f2 = params.body.mass * g / 4.0;
+        let f1 = (2.0 * f2 + params.frames[0].mass * g) / 4.0;
+        let p0 = f1 + params.wheelsets[0].mass * g / 2.0;
+        let mut elements = Vec::with_capacity(12);
+        for w in 0..4 {
+            let (iw, jf) = (bodies::wheelset(w), bodies::frame(w / 2));
+            for s in [1.0, -1.0] {
+                let x = design[iw] - design[jf];
+                let y = s * params.primary_half_spacing;
+                elements.push(Element {
+                    i: iw,
+                    j: jf,
+                    a_local: Vector3::new(0.0, y, params.primary_height - design[iw].z),
+                    b_local: Vector3::new(x.x, y, params.primary_height - design[jf].z),
+                    stiffness: Vector3::from(params.primary_stiffness),
+                    damping: Vector3::from(params.primary_damping),
+                    free_offset: Vector3::new(0.0, 0.0, f1 / params.primary_stiffness[2]),
+                    stop: None,
+                    bearing: true,
+                });
+            }
+        }
+        let secondary = |f: usize, y: f64, stiffness: Vector3<f64>, damping, offset, stop| {
+            let (i, j) = (bodies::frame(f), bodies::BODY);
+            let h = params.secondary_height;
+            Element {
+                i,
+                j,
+                a_local: Vector3::new(0.0, y, h - design[i].z),
+                b_local: Vector3::new(design[i].x, y, h - design[j].z),
+                stiffness,
+                damping,
+                free_offset: offset,
+                stop,
+                bearing: false,
+            }
+        };
+        for f in 0..2 {
+            for s in [1.0, -1.0] {
+                elements.push(secondary(
+                    f,
+                    s * params.secondary_half_spacing,
+                    Vector3::from(params.secondary_stiffness),
+                    Vector3::from(params.secondary_damping),
+                    Vector3::new(0.0, 0.0, f2 / params.secondary_stiffness[2]),
+                    None,
+                ));
+            }
+        }
+        let stop = BumpStop {
+            clearance: params.stopper_clearance,
+            stiffness: params.stopper_stiffness_per_bogie,
+        };
+        let stops = [0, 1].map(|f| {
+            secondary(
+                f,
+                0.0,
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Some(stop),
+            )
+        });
+        let anti_roll = if params.anti_roll_stiffness > 0.0 {
+            (0..2)
+                .map(|f| AntiRollBar {
+                    i: bodies::frame(f),
+                    j: bodies::BODY,
+                    stiffness: params.anti_roll_stiffness,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let wheels = std::array::from_fn(|n| {
+            let body = bodies::wheelset(n / 2);
+            Wheel {
+                body,
+                side: if n % 2 == 0 { 1.0 } else { -1.0 },
+                static_load: p0,
+                design: design[body],
+            }
+        });
+        Ok(Self {
+            masses: bodies.map(|b| b.mass),
+            inertias: bodies.map(|b| b.inertia),
+            design,
+            params,
+            elements,
+            stops,
+            anti_roll,
+            wheels,
+            options: ModelOptions::default(),
+            running: Running {
+                speed: 0.0,
+                spin: 0.0,
+            },
+            load_reference_height: 0.0,
+        })
+    }
+
+    /// The model of a rolling stock type (its `dynamics`, or the §3 defaults).
+    pub fn from_rolling_stock(
+        stock: &crate::physics::rolling_stock::RollingStock,
+    ) -> Result<Self, VehicleError> {
+        Self::new(ModelParameters::from_rolling_stock(stock)?)
+    }
+
+    /// Running at `speed` m/s (≥ 0) along +x; wheelsets spin at V / r₀.
+    pub fn with_speed(mut self, speed: f64) -> Result<Self, VehicleError> {
+        if !(speed.is_finite() && speed >= 0.0) {
+            return Err(VehicleError::Settings(format!(
+                "speed must be finite and ≥ 0, got {speed}"
+            )));
+        }
+        self.running = Running {
+            speed,
+            spin: speed / self.params.wheel_radius,
+        };
+        Ok(self)
+    }
+
+    /// Verification switches (V7).
+    pub fn with_options(mut self, options: ModelOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// Height above rail of the loads' moment reference point (on the track centreline).
+    pub fn with_load_reference_height(mut self, z: f64) -> Self {
+        self.load_reference_height = z;
+        self
+    }
+
+    pub fn parameters(&self) -> &ModelParameters {
+        &self.params
+    }
+
+    pub fn options(&self) -> ModelOptions {
+        self.options
+    }
+
+    pub fn speed(&self) -> f64 {
+        self.running.speed
+    }
+
+    /// Design CG positions of the bodies.
+    pub fn design_positions(&self) -> &[Vector3<f64>; N_BODIES] {
+        &self.design
+    }
+
+    pub fn masses(&self) -> &[f64; N_BODIES] {
+        &self.masses
+    }
+
+    pub fn inertias(&self) -> &[[f64; 3]; N_BODIES] {
+        &self.inertias
+    }
+
+    /// The design static wheel load used for the overlaps (W/8 for the symmetric car).
+    pub fn design_wheel_load(&self) -> f64 {
+        self.wheels[0].static_load
+    }
+
+    /// The static equilibrium under gravity alone (straight level track).
+    pub fn static_equilibrium(&self) -> Result<equilibrium::Equilibrium, VehicleError> {
+        equilibrium::solve(self, &Loads::default())
+    }
+
+    /// P₀,ij: the wheel loads of the gravity-only equilibrium (`physics.md` §6).
+    pub fn static_wheel_loads(&self) -> Result<[f64; 8], VehicleError> {
+        Ok(self.static_equilibrium()?.wheel_loads())
+    }
+
+    /// The design state: every body at design geometry, at rest.
+    pub fn design_state(&self) -> State {
+        State::zeros()
+    }
+
+    fn kinematics(&self, state: &State) -> [Kinematics; N_BODIES] {
+        std::array::from_fn(|k| Kinematics::of(state, k, &self.design[k]))
+    }
+
+    /// All forces at `state` under `loads` (track axes, moments about each CG).
+    pub fn evaluate(&self, state: &State, loads: &Loads) -> Snapshot {
+        let kin = self.kinematics(state);
+        self.evaluate_kinematics(&kin, loads)
+    }
+
+    fn evaluate_kinematics(&self, kin: &[Kinematics; N_BODIES], loads: &Loads) -> Snapshot {
+        let mut w = [Wrench::default(); N_BODIES];
+        for (k, wr) in w.iter_mut().enumerate() {
+            wr.force.z -= self.masses[k] * GRAVITY;
+        }
+        let dampers = self.options.dampers;
+        let mut power = 0.0;
+        for e in &self.elements {
+            power += e.apply(kin, &mut w, dampers).non_potential_power;
+        }
+        let stops = self.stops.map(|e| e.apply(kin, &mut w, false));
+        power += stops.iter().map(|s| s.non_potential_power).sum::<f64>();
+        for bar in &self.anti_roll {
+            bar.apply(kin, &mut w);
+        }
+        let (b, r0) = (self.params.contact_half_distance, self.params.wheel_radius);
+        let contacts = self.wheels.map(|wheel| {
+            let k = wheel.body;
+            let c = &self.params.contact;
+            wheel.apply(
+                c,
+                self.options.contact,
+                dampers,
+                self.running,
+                &kin[k],
+                b,
+                r0,
+                &mut w[k],
+            )
+        });
+        power += contacts.iter().map(|c| c.non_potential_power).sum::<f64>();
+        self.apply_loads(loads, &mut w[bodies::BODY]);
+        Snapshot {
+            wrenches: w,
+            contacts,
+            stops,
+            non_potential_power: power,
+        }
+    }
+
+    /// The aerodynamic wrench, carried by the body: at design geometry it
+    /// equals the given loads about the reference point O; its force acts
+    /// through the body's displaced CG with the moment
+    /// M = (−M_R, M_Y, M_Z) + (O − CG_design) × F. So the lift moves with the
+    /// body (as W_B = m_B g − F_L does in the RTRI equation, `physics.md` §7)
+    /// and the whole-car moment identity has the lift offset y_B − y_w (V3).
+    fn apply_loads(&self, loads: &Loads, w: &mut Wrench) {
+        let o = Vector3::new(0.0, 0.0, self.load_reference_height);
+        let f = Vector3::new(0.0, loads.f_s, loads.f_l);
+        w.force += f;
+        w.torque += Vector3::new(-loads.m_r, loads.m_y, loads.m_z)
+            + (o - self.design[bodies::BODY]).cross(&f);
+    }
+
+    // the body index addresses several parallel arrays (state, kinematics, masses)
+    #[allow(clippy::needless_range_loop)]
+    /// State derivative ẏ = f(y) under `loads`, and the snapshot it came from.
+    pub fn derivative(&self, state: &State, loads: &Loads) -> (State, Snapshot) {
+        let kin = self.kinematics(state);
+        let snap = self.evaluate_kinematics(&kin, loads);
+        let mut dy = State::zeros();
+        for k in 0..N_BODIES {
+            let c = 6 * k;
+            let angles = Vector3::new(state[c + 3], state[c + 4], state[c + 5]);
+            let w_body = Vector3::new(
+                state[N_DOF + c + 3],
+                state[N_DOF + c + 4],
+                state[N_DOF + c + 5],
+            );
+            let spin = if k >= bodies::wheelset(0) {
+                self.running.spin
+            } else {
+                0.0
+            };
+            let (a, dw) = accelerations(
+                self.masses[k],
+                &self.inertias[k],
+                &kin[k].r,
+                &w_body,
+                spin,
+                &snap.wrenches[k],
+            );
+            let rates = angle_rates(&angles, &w_body);
+            for i in 0..3 {
+                dy[c + i] = state[N_DOF + c + i];
+                dy[c + 3 + i] = rates[i];
+                dy[N_DOF + c + i] = a[i];
+                dy[N_DOF + c + 3 + i] = dw[i];
+            }
+        }
+        (dy, snap)
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    /// Total mechanical energy (kinetic + gravity + elastic), for V7. The
+    /// wheelset's nominal spin energy is constant and left out.
+    pub fn energy(&self, state: &State) -> f64 {
+        let kin = self.kinematics(state);
+        let mut e = 0.0;
+        for k in 0..N_BODIES {
+            let c = N_DOF + 6 * k;
+            let w = Vector3::new(state[c + 3], state[c + 4], state[c + 5]);
+            e += 0.5 * self.masses[k] * kin[k].v.norm_squared()
+                + 0.5 * w.component_mul(&w).dot(&Vector3::from(self.inertias[k]))
+                + self.masses[k] * GRAVITY * kin[k].p.z;
+        }
+        e += self
+            .elements
+            .iter()
+            .chain(&self.stops)
+            .map(|el| el.energy(&kin))
+            .sum::<f64>();
+        e += self
+            .anti_roll
+            .iter()
+            .map(|bar| bar.energy(&kin))
+            .sum::<f64>();
+        let (b, r0) = (self.params.contact_half_distance, self.params.wheel_radius);
+        e + self
+            .wheels
+            .iter()
+            .map(|wh| {
+                wh.energy(
+                    &self.params.contact,
+                    self.options.contact,
+                    &kin[wh.body],
+                    b,
+                    r0,
+                )
+            })
+            .sum::<f64>()
+    }
+}
