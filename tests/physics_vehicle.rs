@@ -542,3 +542,100 @@ fn v11_mirror_symmetry_dynamic() {
     }
     assert!((a.body_roll_max + b.body_roll_max).abs() < 1e-12);
 }
+
+/// A pulse: raised-cosine up over `rise` from t = 0.1 s, held `hold`, down over `rise`.
+fn pulse(l: Loads, rise: f64, hold: f64) -> impl Fn(f64) -> Loads {
+    move |t| {
+        let up = integrate::raised_cosine(t, 0.1, rise);
+        let down = integrate::raised_cosine(t, 0.1 + rise + hold, rise);
+        l.scaled(up - down)
+    }
+}
+
+/// V12: lift-off. A U = 33 m/s-equivalent pulse (0.25 s rise, 0.3 s hold)
+/// lifts the windward wheels (statically D ≈ 0.8 there; the dynamic
+/// amplification ≈ 1.5 of V10 takes it past 1) and the car comes back:
+/// D ≤ 1 everywhere, wheel loads never negative, lift-off reported with
+/// its duration, D = 1 exactly on a lifted wheel (`physics.md` §6,
+/// `vehicle-model.md` §4 V12). A diverging integrator (RK4 at h = 20 ms,
+/// beyond its stability limit ≈ 2.8/ω_max ≈ 2.3 ms for the 190 Hz contact
+/// mode) and an overturning load are errors, never a D.
+#[test]
+fn v12_lift_off() {
+    let v = commuter();
+    let input = pulse(v4_loads(33.0), 0.25, 0.3);
+    let r = run(&v, &input, Method::Rk4, 1e-4, 3.0)
+        .expect("simulation")
+        .response;
+    assert!(r.lifted_off(), "expected lift-off, D_max = {:?}", r.d_max);
+    for (i, w) in r.wheels.iter().enumerate() {
+        assert!(w.min_load >= 0.0, "wheel {i}: negative load {}", w.min_load);
+        assert!(
+            w.d_max <= 1.0 && w.d_max_filtered <= 1.0 + 1e-9,
+            "wheel {i}: D {} / {}",
+            w.d_max,
+            w.d_max_filtered
+        );
+        if !w.lift_offs.is_empty() {
+            assert_eq!(w.d_max, 1.0);
+            assert!(w.lift_off_duration > 0.0);
+            println!(
+                "V12 wheel {i}: {} lift-offs, {:.4} s in total",
+                w.lift_offs.len(),
+                w.lift_off_duration
+            );
+        }
+    }
+    // back on the rails at the end
+    assert!(
+        r.final_loads.iter().all(|&p| p > 0.0),
+        "final loads {:?}",
+        r.final_loads
+    );
+
+    let diverging = run(
+        &v,
+        &ramped(v4_loads(15.0), 0.1, 0.5),
+        Method::Rk4,
+        0.02,
+        2.0,
+    );
+    assert!(
+        matches!(
+            diverging,
+            Err(VehicleError::NonFinite { .. } | VehicleError::Runaway { .. })
+        ),
+        "{diverging:?}"
+    );
+    let overturning = run(
+        &v,
+        &ramped(v4_loads(60.0), 0.1, 0.5),
+        Method::Rk4,
+        1e-4,
+        3.0,
+    );
+    assert!(
+        matches!(overturning, Err(VehicleError::Runaway { .. })),
+        "{:?}",
+        overturning.map(|s| s.response.d_max)
+    );
+}
+
+/// The `modes` command's report lists all 42 modes, ascending, with the
+/// named body modes of V6 among them.
+#[test]
+fn modes_command_report() {
+    let lines = tornado_guard::cli::modes::report(&commuter_stock()).expect("report");
+    assert_eq!(lines.len(), 1 + 42);
+    assert!(lines[0].starts_with("commuter-lead-car (representative)"));
+    for name in [
+        "body lower sway",
+        "body yaw",
+        "body upper sway",
+        "body bounce",
+        "body pitch",
+        "bogie bounce",
+    ] {
+        assert!(lines.iter().any(|l| l.contains(name)), "{name} missing");
+    }
+}

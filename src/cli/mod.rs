@@ -1,4 +1,6 @@
 //! Command-line interface: one file per subcommand.
+pub mod modes;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -17,6 +19,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the physical model version.
     ModelVersion,
+    /// Eigenfrequencies and mode names of a vehicle's 42-DOF model.
+    Modes(modes::ModesArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -26,6 +30,7 @@ pub fn run(cli: Cli) -> ExitCode {
             println!("{}", crate::physics::MODEL_VERSION);
             Ok(())
         }
+        Command::Modes(args) => modes::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,7 +3,9 @@
 //! 2nd-order Butterworth low-pass at 20 Hz on the wheel loads), per wheel,
 //! bogie-averaged (mean of a bogie's two wheels of one side, EN 14067-6
 //! style) and side-averaged (all four wheels of one side, comparable to the
-//! RTRI equation); lift-off events and durations; bump-stop contact; body
+//! RTRI equation); D ≤ 1 (a filtered load that undershoots below zero
+//! after a lift-off is taken as zero: "wheel lift" is reported by the
+//! lift-off events, not by D > 1); lift-off events and durations; bump-stop contact; body
 //! roll and lateral displacement. Both sides are tracked; the reported
 //! D_max is the worse side (the windward one).
 
@@ -222,7 +224,9 @@ impl ResponseTracker {
     }
 
     pub fn push(&mut self, s: &Sample) {
-        let filtered: [f64; 8] = std::array::from_fn(|i| self.filters[i].step(s.wheel_loads[i]));
+        // the filter's undershoot after a lift-off cannot make a load negative: D ≤ 1
+        let filtered: [f64; 8] =
+            std::array::from_fn(|i| self.filters[i].step(s.wheel_loads[i]).max(0.0));
         let d = d_of(&s.wheel_loads, &self.p0);
         let df = d_of(&filtered, &self.p0);
         for i in 0..8 {
