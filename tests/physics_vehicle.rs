@@ -639,3 +639,32 @@ fn modes_command_report() {
         assert!(lines.iter().any(|l| l.contains(name)), "{name} missing");
     }
 }
+
+/// Parameters the model cannot run with are rejected with the field named:
+/// a car without 8 axle boxes, a bump stop softer than the air springs
+/// (RTRI eq. 3 needs k_stop > n₂ k_y2), a non-positive mass.
+#[test]
+fn invalid_parameters_are_rejected() {
+    use tornado_guard::physics::vehicle::parameters::ParameterError;
+    let mut s = commuter_stock();
+    s.primary.count = 4;
+    assert!(matches!(
+        ModelParameters::from_rolling_stock(&s),
+        Err(ParameterError::Count { got: 4, .. })
+    ));
+    let mut s = commuter_stock();
+    s.secondary.stopper_stiffness_n_per_m = 0.5e6;
+    assert!(matches!(
+        ModelParameters::from_rolling_stock(&s),
+        Err(ParameterError::Stopper { .. })
+    ));
+    let mut s = commuter_stock();
+    s.body_mass_kg = f64::NAN;
+    assert!(matches!(
+        Vehicle::from_rolling_stock(&s),
+        Err(VehicleError::Parameters(ParameterError::NotPositive {
+            field: "body_mass_kg",
+            ..
+        }))
+    ));
+}

@@ -126,3 +126,26 @@ pub fn accelerations(
     let dw = (tau - w_body.cross(&h)).component_div(&i);
     (wrench.force / mass, dw)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The angle rates map the body angular velocity to dR/dt = R [ω]×
+    /// (rigid-body kinematics), checked by a finite difference of R.
+    #[test]
+    fn angle_rates_are_the_kinematics_of_rotation() {
+        let angles = Vector3::new(0.3, -0.2, 0.7);
+        let w = Vector3::new(0.4, -1.1, 0.25);
+        let dt = 1e-7;
+        let r = rotation(&angles);
+        let r1 = rotation(&(angles + angle_rates(&angles, &w) * dt));
+        let expected = r * w.cross_matrix();
+        let numeric = (r1 - r) / dt;
+        assert!(
+            (numeric - expected).norm() < 1e-6,
+            "{numeric} vs {expected}"
+        );
+        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
+    }
+}

@@ -141,7 +141,9 @@ impl Wheel {
         let mut force = cone + Vector3::new(0.0, 0.0, p);
         let (mut fx, mut fy) = (0.0, 0.0);
         if options.creep && p > 0.0 {
-            let scale = (p / self.static_load).powf(2.0 / 3.0);
+            // (P/P₀)^(2/3) as ∛((P/P₀)²): one cube root, cheaper than powf
+            let ratio = p / self.static_load;
+            let scale = (ratio * ratio).cbrt();
             let v_eff = running.speed.max(c.regularisation_speed_m_per_s);
             let slip = v_x + Vector3::new(running.speed, 0.0, 0.0);
             fx = -scale * c.longitudinal_creep_n * slip.x / v_eff;

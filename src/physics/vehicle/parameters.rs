@@ -417,3 +417,22 @@ impl ModelParameters {
         p
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Partial `dynamics` JSON keeps the §3 defaults for the fields it omits.
+    #[test]
+    fn dynamics_json_defaults() {
+        let d: DynamicParameters = serde_json::from_str(
+            r#"{"secondary_vertical_damping_n_s_per_m": 20000, "contact": {"friction": 0.25}}"#,
+        )
+        .expect("parses");
+        assert_eq!(d.secondary_vertical_damping_n_s_per_m, 20000.0);
+        assert_eq!(d.contact.friction, 0.25);
+        assert_eq!(d.contact.normal_stiffness_n_per_m, 1.0e9);
+        assert_eq!(d.body_inertia, DynamicParameters::default().body_inertia);
+        assert!(serde_json::from_str::<DynamicParameters>(r#"{"unknown": 1}"#).is_err());
+    }
+}
