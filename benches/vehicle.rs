@@ -12,7 +12,7 @@ use tornado_guard::physics::vehicle::integrate::{self, Method, Settings};
 use tornado_guard::physics::vehicle::{Loads, Vehicle};
 
 const DURATION_S: f64 = 20.0;
-const STEPS: [f64; 2] = [1e-3, 5e-4];
+const STEPS: [f64; 3] = [2e-3, 1e-3, 5e-4];
 
 fn vehicle() -> Vehicle {
     let stock: RollingStock =

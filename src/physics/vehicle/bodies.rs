@@ -50,10 +50,12 @@ pub fn rotation(angles: &Vector3<f64>) -> Matrix3<f64> {
 
 /// Tait–Bryan angle rates from body-axis angular velocity ω (ZYX kinematics):
 /// φ̇ = ω_x + (ω_y sin φ + ω_z cos φ) tan θ, θ̇ = ω_y cos φ − ω_z sin φ,
-/// ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ. Singular only at θ = ±90°.
-pub fn angle_rates(angles: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
-    let (sf, cf) = angles.x.sin_cos();
-    let (st, ct) = angles.y.sin_cos();
+/// ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ (singular only at θ = ±90°), with the
+/// sines and cosines read from R = R_z R_y R_x (no trigonometric calls): cos θ = √(R₂₁² + R₂₂²), sin φ = R₂₁/cos θ,
+/// cos φ = R₂₂/cos θ, sin θ = −R₂₀.
+pub fn angle_rates_from_rotation(r: &Matrix3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+    let ct = r[(2, 1)].hypot(r[(2, 2)]);
+    let (sf, cf, st) = (r[(2, 1)] / ct, r[(2, 2)] / ct, -r[(2, 0)]);
     let a = w.y * sf + w.z * cf;
     Vector3::new(w.x + a * st / ct, w.y * cf - w.z * sf, a / ct)
 }
@@ -131,6 +133,16 @@ pub fn accelerations(
 mod tests {
     use super::*;
 
+    /// Tait–Bryan angle rates from body-axis angular velocity ω (ZYX kinematics):
+    /// φ̇ = ω_x + (ω_y sin φ + ω_z cos φ) tan θ, θ̇ = ω_y cos φ − ω_z sin φ,
+    /// ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ. Singular only at θ = ±90°.
+    fn angle_rates(angles: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        let (sf, cf) = angles.x.sin_cos();
+        let (st, ct) = angles.y.sin_cos();
+        let a = w.y * sf + w.z * cf;
+        Vector3::new(w.x + a * st / ct, w.y * cf - w.z * sf, a / ct)
+    }
+
     /// The angle rates map the body angular velocity to dR/dt = R [ω]×
     /// (rigid-body kinematics), checked by a finite difference of R.
     #[test]
@@ -147,5 +159,7 @@ mod tests {
             "{numeric} vs {expected}"
         );
         assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
+        let from_r = angle_rates_from_rotation(&r, &w);
+        assert!((from_r - angle_rates(&angles, &w)).norm() < 1e-14);
     }
 }

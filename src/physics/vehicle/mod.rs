@@ -19,7 +19,9 @@ pub mod modes;
 pub mod parameters;
 pub mod suspension;
 
-use bodies::{Kinematics, N_BODIES, N_DOF, State, Wrench, accelerations, angle_rates};
+use bodies::{
+    Kinematics, N_BODIES, N_DOF, State, Wrench, accelerations, angle_rates_from_rotation,
+};
 use contact::{ContactForce, ContactOptions, Running, Wheel};
 use nalgebra::Vector3;
 use parameters::{ModelParameters, ParameterError};
@@ -419,7 +421,6 @@ impl Vehicle {
         let mut dy = State::zeros();
         for k in 0..N_BODIES {
             let c = 6 * k;
-            let angles = Vector3::new(state[c + 3], state[c + 4], state[c + 5]);
             let w_body = Vector3::new(
                 state[N_DOF + c + 3],
                 state[N_DOF + c + 4],
@@ -438,7 +439,7 @@ impl Vehicle {
                 spin,
                 &snap.wrenches[k],
             );
-            let rates = angle_rates(&angles, &w_body);
+            let rates = angle_rates_from_rotation(&kin[k].r, &w_body);
             for i in 0..3 {
                 dy[c + i] = state[N_DOF + c + i];
                 dy[c + 3 + i] = rates[i];
