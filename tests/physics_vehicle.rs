@@ -455,8 +455,10 @@ fn v9_second_integrator_agrees() {
         .expect("trapezoidal")
         .response;
     println!(
-        "V9 D_max side (filtered): RK4 {:.5}, trapezoidal {:.5}",
-        rk.d_max_filtered.side, tr.d_max_filtered.side
+        "V9 D_max side (filtered): RK4 {:.6}, trapezoidal {:.6}, abs diff {:.1e}",
+        rk.d_max_filtered.side,
+        tr.d_max_filtered.side,
+        (rk.d_max_filtered.side - tr.d_max_filtered.side).abs()
     );
     for (a, b) in [
         (rk.d_max_filtered.side, tr.d_max_filtered.side),

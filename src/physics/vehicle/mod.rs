@@ -138,11 +138,6 @@ pub struct Snapshot {
     pub non_potential_power: f64,
 }
 
-/// Wheel index: 2 × wheelset + (0 left, 1 right).
-pub const fn wheel_index(wheelset: usize, left: bool) -> usize {
-    2 * wheelset + if left { 0 } else { 1 }
-}
-
 /// The assembled model of one car.
 #[derive(Debug, Clone)]
 pub struct Vehicle {
@@ -341,11 +336,6 @@ impl Vehicle {
     /// P₀,ij: the wheel loads of the gravity-only equilibrium (`physics.md` §6).
     pub fn static_wheel_loads(&self) -> Result<[f64; 8], VehicleError> {
         Ok(self.static_equilibrium()?.wheel_loads())
-    }
-
-    /// The design state: every body at design geometry, at rest.
-    pub fn design_state(&self) -> State {
-        State::zeros()
     }
 
     fn kinematics(&self, state: &State) -> [Kinematics; N_BODIES] {

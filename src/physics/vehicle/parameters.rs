@@ -387,17 +387,6 @@ impl ModelParameters {
         })
     }
 
-    /// Total car mass m = m_B + 2 m_T.
-    pub fn total_mass(&self) -> f64 {
-        self.body.mass
-            + self
-                .frames
-                .iter()
-                .chain(&self.wheelsets)
-                .map(|b| b.mass)
-                .sum::<f64>()
-    }
-
     /// The seven bodies in state order: car body, frames 0–1, wheelsets 0–3.
     pub fn bodies(&self) -> [BodyData; 7] {
         let (f, w) = (&self.frames, &self.wheelsets);
