@@ -670,3 +670,29 @@ fn invalid_parameters_are_rejected() {
         }))
     ));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
+    /// V3 under arbitrary static loads (either side, with lift or
+    /// downforce, pitch and yaw moments, reference point up to 3 m): the
+    /// whole-car moment identity holds to 1e-6 of the overturning moment.
+    #[test]
+    fn v3_moment_identity_any_load(
+        f_s in -30e3..30e3f64,
+        f_l in -10e3..15e3f64,
+        lever in 1.0..2.5f64,
+        m_y in -40e3..40e3f64,
+        m_z in -60e3..60e3f64,
+        z_ref in 0.0..3.0f64,
+    ) {
+        // M_R about the reference point from a side force acting `lever` m above rail
+        let l = Loads { f_s, f_l, m_r: f_s * (lever - z_ref), m_y, m_z };
+        let v = commuter().with_load_reference_height(z_ref);
+        let eq = equilibrium::solve(&v, &l).expect("equilibrium");
+        let p = eq.wheel_loads();
+        let b = v.parameters().contact_half_distance;
+        let overturning = b * ((0..4).map(|w| p[2 * w] - p[2 * w + 1]).sum::<f64>()).abs();
+        let residual = external_roll_moment(&v, &eq, &l, z_ref);
+        proptest::prop_assert!(residual.abs() < 1e-6 * overturning.max(1.0), "residual {} of {}", residual, overturning);
+    }
+}

@@ -352,3 +352,46 @@ mod tests {
         assert!((f.step(3.0) - 3.0).abs() < 1e-12);
     }
 }
+
+#[cfg(test)]
+mod tracker_tests {
+    use super::*;
+
+    fn sample(t: f64, loads: [f64; 8]) -> Sample {
+        Sample {
+            t,
+            wheel_loads: loads,
+            body_roll: 0.0,
+            body_lateral: 0.0,
+            stop_deflection: [0.0; 2],
+            stop_contact: [false; 2],
+        }
+    }
+
+    /// A wheel load of zero between t = 1.0 and 1.5 s (sampled at 0.1 s) is
+    /// one lift-off of 0.5 s with D = 1; D of the others from 1 − P/P₀;
+    /// the side average is the mean of the side's four D (definition, `physics.md` §6).
+    #[test]
+    fn lift_off_interval_and_metrics() {
+        let p0 = [100.0; 8];
+        let mut tr = ResponseTracker::new(p0, 0.1, None);
+        for n in 0..30 {
+            let t = n as f64 * 0.1;
+            let mut l = [100.0, 60.0, 100.0, 80.0, 100.0, 80.0, 100.0, 80.0];
+            if (10..15).contains(&n) {
+                l[1] = 0.0;
+            }
+            tr.push(&sample(t, l));
+        }
+        let r = tr.finish();
+        assert_eq!(r.wheels[1].lift_offs.len(), 1);
+        let i = r.wheels[1].lift_offs[0];
+        assert!((i.start - 1.0).abs() < 1e-12 && (i.end - 1.5).abs() < 1e-12);
+        assert!((r.wheels[1].lift_off_duration - 0.5).abs() < 1e-12);
+        assert_eq!(r.wheels[1].d_max, 1.0);
+        assert!((r.sides[1].side - (1.0 + 0.2 * 3.0) / 4.0).abs() < 1e-12);
+        assert!((r.sides[1].bogie - 0.6).abs() < 1e-12);
+        assert_eq!(r.d_max.wheel, 1.0);
+        assert!(r.lifted_off());
+    }
+}
