@@ -54,7 +54,7 @@ pub fn rotation(angles: &Vector3<f64>) -> Matrix3<f64> {
 /// sines and cosines read from R = R_z R_y R_x (no trigonometric calls): cos θ = √(R₂₁² + R₂₂²), sin φ = R₂₁/cos θ,
 /// cos φ = R₂₂/cos θ, sin θ = −R₂₀.
 pub fn angle_rates_from_rotation(r: &Matrix3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
-    let ct = r[(2, 1)].hypot(r[(2, 2)]);
+    let ct = (r[(2, 1)] * r[(2, 1)] + r[(2, 2)] * r[(2, 2)]).sqrt();
     let (sf, cf, st) = (r[(2, 1)] / ct, r[(2, 2)] / ct, -r[(2, 0)]);
     let a = w.y * sf + w.z * cf;
     Vector3::new(w.x + a * st / ct, w.y * cf - w.z * sf, a / ct)

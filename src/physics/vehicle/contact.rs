@@ -155,7 +155,7 @@ impl Wheel {
                 fx -= kt * u.x;
                 fy -= kt * u.y;
             }
-            let beta = fx.hypot(fy);
+            let beta = (fx * fx + fy * fy).sqrt();
             if beta > 0.0 {
                 let ratio = she_saturation(beta, c.friction * p) / beta;
                 fx *= ratio;

@@ -148,12 +148,14 @@ pub fn rk4_step<L: LoadInput + ?Sized>(
     h: f64,
 ) -> (State, f64) {
     let mid = loads.loads(t + 0.5 * h);
-    let (k2, s2) = vehicle.derivative(&(y + k1.0 * (0.5 * h)), &mid);
-    let (k3, s3) = vehicle.derivative(&(y + k2 * (0.5 * h)), &mid);
-    let (k4, s4) = vehicle.derivative(&(y + k3 * h), &loads.loads(t + h));
-    let power = k1.1.non_potential_power
-        + 2.0 * (s2.non_potential_power + s3.non_potential_power)
-        + s4.non_potential_power;
+    let (mut k2, mut k3, mut k4) = (State::zeros(), State::zeros(), State::zeros());
+    let mut stage = y + k1.0 * (0.5 * h);
+    let p2 = vehicle.rate(&stage, &mid, &mut k2);
+    stage = y + k2 * (0.5 * h);
+    let p3 = vehicle.rate(&stage, &mid, &mut k3);
+    stage = y + k3 * h;
+    let p4 = vehicle.rate(&stage, &loads.loads(t + h), &mut k4);
+    let power = k1.1.non_potential_power + 2.0 * (p2 + p3) + p4;
     (
         y + (k1.0 + (k2 + k3) * 2.0 + k4) * (h / 6.0),
         power * h / 6.0,

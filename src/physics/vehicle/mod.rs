@@ -409,6 +409,28 @@ impl Vehicle {
         let kin = self.kinematics(state);
         let snap = self.evaluate_kinematics(&kin, loads);
         let mut dy = State::zeros();
+        self.fill_derivative(state, &kin, &snap, &mut dy);
+        (dy, snap)
+    }
+
+    /// ẏ into `dy`, returning only the non-potential power (RK4 stages: no
+    /// snapshot is copied out).
+    pub fn rate(&self, state: &State, loads: &Loads, dy: &mut State) -> f64 {
+        let kin = self.kinematics(state);
+        let snap = self.evaluate_kinematics(&kin, loads);
+        self.fill_derivative(state, &kin, &snap, dy);
+        snap.non_potential_power
+    }
+
+    // the body index addresses several parallel arrays (state, kinematics, masses)
+    #[allow(clippy::needless_range_loop)]
+    fn fill_derivative(
+        &self,
+        state: &State,
+        kin: &[Kinematics; N_BODIES],
+        snap: &Snapshot,
+        dy: &mut State,
+    ) {
         for k in 0..N_BODIES {
             let c = 6 * k;
             let w_body = Vector3::new(
@@ -437,7 +459,6 @@ impl Vehicle {
                 dy[N_DOF + c + 3 + i] = dw[i];
             }
         }
-        (dy, snap)
     }
 
     #[allow(clippy::needless_range_loop)]
