@@ -61,7 +61,7 @@ pub fn angle_rates_from_rotation(r: &Matrix3<f64>, w: &Vector3<f64>) -> Vector3<
 }
 
 /// Position, orientation and velocities of one body at one instant.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Kinematics {
     /// CG position in the track frame.
     pub p: Vector3<f64>,

@@ -339,7 +339,12 @@ impl Vehicle {
     }
 
     fn kinematics(&self, state: &State) -> [Kinematics; N_BODIES] {
-        std::array::from_fn(|k| Kinematics::of(state, k, &self.design[k]))
+        // a plain loop: array::from_fn copies each element through memmove
+        let mut kin = [Kinematics::default(); N_BODIES];
+        for (k, (slot, design)) in kin.iter_mut().zip(&self.design).enumerate() {
+            *slot = Kinematics::of(state, k, design);
+        }
+        kin
     }
 
     /// All forces at `state` under `loads` (track axes, moments about each CG).
@@ -358,26 +363,22 @@ impl Vehicle {
         for e in &self.elements {
             power += e.apply(kin, &mut w, dampers).non_potential_power;
         }
-        let stops = self.stops.map(|e| e.apply(kin, &mut w, false));
+        // plain loops rather than array::map, which copies through memmove
+        let mut stops = [ElementState::default(); 2];
+        for (slot, e) in stops.iter_mut().zip(&self.stops) {
+            *slot = e.apply(kin, &mut w, false);
+        }
         power += stops.iter().map(|s| s.non_potential_power).sum::<f64>();
         for bar in &self.anti_roll {
             bar.apply(kin, &mut w);
         }
         let (b, r0) = (self.params.contact_half_distance, self.params.wheel_radius);
-        let contacts = self.wheels.map(|wheel| {
+        let (c, options, running) = (&self.params.contact, self.options.contact, self.running);
+        let mut contacts = [ContactForce::default(); 8];
+        for (slot, wheel) in contacts.iter_mut().zip(&self.wheels) {
             let k = wheel.body;
-            let c = &self.params.contact;
-            wheel.apply(
-                c,
-                self.options.contact,
-                dampers,
-                self.running,
-                &kin[k],
-                b,
-                r0,
-                &mut w[k],
-            )
-        });
+            *slot = wheel.apply(c, options, dampers, running, &kin[k], b, r0, &mut w[k]);
+        }
         power += contacts.iter().map(|c| c.non_potential_power).sum::<f64>();
         self.apply_loads(loads, &mut w[bodies::BODY]);
         Snapshot {

@@ -65,7 +65,7 @@ pub struct Element {
 }
 
 /// What an element did at one instant (for the outputs).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ElementState {
     /// Relative displacement d = B − A (zero at design geometry).
     pub deflection: Vector3<f64>,
