@@ -44,6 +44,7 @@ fn d_max(v: &Vehicle, h: f64) -> f64 {
         duration: DURATION_S,
         average_from: None,
         trace_every: 0,
+        event_substeps: 1,
     };
     integrate::simulate(v, &eq.state, &loads, &settings)
         .expect("simulation")
@@ -75,6 +76,7 @@ fn bench(c: &mut Criterion) {
             duration: DURATION_S,
             average_from: None,
             trace_every: 0,
+            event_substeps: 1,
         };
         group.bench_function(format!("encounter_20s_rk4_h{}us", (h * 1e6) as u32), |b| {
             b.iter(|| {

@@ -307,6 +307,17 @@ fn run(
     step: f64,
     duration: f64,
 ) -> Result<integrate::Simulation, VehicleError> {
+    run_refined(v, input, method, step, duration, 1)
+}
+
+fn run_refined(
+    v: &Vehicle,
+    input: &dyn Fn(f64) -> Loads,
+    method: Method,
+    step: f64,
+    duration: f64,
+    event_substeps: usize,
+) -> Result<integrate::Simulation, VehicleError> {
     let eq = v.static_equilibrium()?;
     let settings = Settings {
         method,
@@ -314,6 +325,7 @@ fn run(
         duration,
         average_from: None,
         trace_every: 0,
+        event_substeps,
     };
     integrate::simulate(v, &eq.state, input, &settings)
 }
@@ -694,5 +706,34 @@ proptest::proptest! {
         let overturning = b * ((0..4).map(|w| p[2 * w] - p[2 * w + 1]).sum::<f64>()).abs();
         let residual = external_roll_moment(&v, &eq, &l, z_ref);
         proptest::prop_assert!(residual.abs() < 1e-6 * overturning.max(1.0), "residual {} of {}", residual, overturning);
+    }
+}
+
+/// Lift-off windows refined: the V12 pulse at h = 1 ms with steps near or in
+/// lift-off cut into 10 agrees with a uniform 0.1 ms run (the reference):
+/// side-averaged D_max (filtered) within 2e-3 and the lift-off duration of
+/// each windward wheel within 3 ms (the coarse run samples at 1 ms).
+#[test]
+fn lift_off_refinement_matches_fine_steps() {
+    let v = commuter();
+    let input = pulse(v4_loads(33.0), 0.25, 0.3);
+    let fine = run(&v, &input, Method::Rk4, 1e-4, 3.0)
+        .expect("fine")
+        .response;
+    let coarse = run_refined(&v, &input, Method::Rk4, 1e-3, 3.0, 10)
+        .expect("refined")
+        .response;
+    println!(
+        "refined: D side {:.5} vs {:.5}",
+        coarse.d_max_filtered.side, fine.d_max_filtered.side
+    );
+    assert!((coarse.d_max_filtered.side - fine.d_max_filtered.side).abs() < 2e-3);
+    for w in [1, 3, 5, 7] {
+        let (a, b) = (
+            coarse.wheels[w].lift_off_duration,
+            fine.wheels[w].lift_off_duration,
+        );
+        println!("refined: wheel {w} lift-off {a:.4} s vs {b:.4} s");
+        assert!((a - b).abs() < 3e-3, "wheel {w}: {a} vs {b}");
     }
 }

@@ -40,7 +40,15 @@ pub struct Settings {
     pub average_from: Option<f64>,
     /// Record a trace point every this many steps (0: no trace).
     pub trace_every: usize,
+    /// RK4 only: a step that starts with a wheel load below
+    /// [`REFINE_LOAD_FRACTION`] × P₀ (near or in a lift-off, where the
+    /// contact force is not smooth) is taken as this many equal sub-steps
+    /// (1: never refined). Deterministic: the choice depends on the state only.
+    pub event_substeps: usize,
 }
+
+/// Wheel-load fraction of P₀ below which an RK4 step is refined.
+pub const REFINE_LOAD_FRACTION: f64 = 0.1;
 
 impl Settings {
     pub fn rk4(step: f64, duration: f64) -> Self {
@@ -50,6 +58,7 @@ impl Settings {
             duration,
             average_from: None,
             trace_every: 0,
+            event_substeps: 1,
         }
     }
 
@@ -297,11 +306,26 @@ pub fn simulate<L: LoadInput + ?Sized>(
         }
         y = match settings.method {
             Method::Rk4 => {
-                let (y1, dw) = rk4_step(vehicle, loads, t, &y, (&f, &snap), h);
-                work += dw;
-                check_state(t + h, &y1)?;
-                (f, snap) = vehicle.derivative(&y1, &loads.loads(t + h));
-                y1
+                let near_event = snap
+                    .contacts
+                    .iter()
+                    .zip(&p0)
+                    .any(|(c, p)| c.normal < REFINE_LOAD_FRACTION * p);
+                let parts = if near_event {
+                    settings.event_substeps.max(1)
+                } else {
+                    1
+                };
+                let hs = h / parts as f64;
+                for j in 0..parts {
+                    let ts = t + j as f64 * hs;
+                    let (y1, dw) = rk4_step(vehicle, loads, ts, &y, (&f, &snap), hs);
+                    work += dw;
+                    check_state(ts + hs, &y1)?;
+                    (f, snap) = vehicle.derivative(&y1, &loads.loads(ts + hs));
+                    y = y1;
+                }
+                y
             }
             Method::Trapezoidal => {
                 let (y1, f1, s1) = implicit.step(vehicle, loads, t, &y, &f, h)?;
@@ -353,6 +377,7 @@ pub fn steady_d(
         duration,
         average_from: Some(duration - 1.0),
         trace_every: 0,
+        event_substeps: 1,
     };
     let input = |t: f64| loads.scaled(raised_cosine(t, 0.0, STEADY_RISE_S));
     let sim = simulate(vehicle, &eq.state, &input, &settings)?;
