@@ -1,4 +1,5 @@
 //! Command-line interface: one file per subcommand.
+pub mod modes;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -39,6 +40,8 @@ pub enum Command {
     /// wind speed and the worst wind direction; `rtri curve` for U_cr
     /// against running speed.
     Rtri(Box<rtri::RtriArgs>),
+    /// Eigenfrequencies and mode names of a vehicle's 42-DOF model.
+    Modes(modes::ModesArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> ExitCode {
         }
         Command::Loads(args) => loads::run(&args),
         Command::Rtri(args) => rtri::run(*args),
+        Command::Modes(args) => modes::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

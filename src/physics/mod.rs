@@ -8,8 +8,10 @@ pub mod aero;
 pub mod coefficients;
 pub mod encounter;
 pub mod load_series;
+pub mod response;
 pub mod rolling_stock;
 pub mod rtri;
+pub mod vehicle;
 pub mod vortex;
 
 /// Version of the physical model; recorded with every result.

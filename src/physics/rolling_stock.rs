@@ -11,6 +11,7 @@
 //! prefix, so existing files keep loading.
 
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
+use crate::physics::vehicle::parameters::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -94,6 +95,9 @@ pub struct RollingStock {
     pub vibration: Vibration,
     /// Aerodynamic coefficient sets keyed by structure.
     pub aerodynamics: BTreeMap<Structure, CoefficientSet>,
+    /// Extra parameters of the 42-DOF model; `vehicle-model.md` §3 defaults when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<DynamicParameters>,
 }
 
 /// Why a rolling stock file could not be used.
