@@ -16,7 +16,7 @@ const STEPS: [f64; 3] = [2e-3, 1e-3, 5e-4];
 
 fn vehicle() -> Vehicle {
     let stock: RollingStock =
-        serde_json::from_str(include_str!("../tests/fixtures/commuter-lead-car.json"))
+        serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json"))
             .expect("fixture");
     Vehicle::from_rolling_stock(&stock)
         .expect("vehicle")

@@ -1,7 +1,7 @@
 //! Verification of the 42-DOF vehicle model: tests V1–V12 of
 //! `vehicle-model.md` §4. Each test names where its expected value comes from.
 //! The vehicle is the commuter lead car of `reference-data.md` §1 (fixture
-//! `tests/fixtures/commuter-lead-car.json`) with the dynamic defaults of
+//! `data/rolling-stock/commuter-lead-car.json`) with the dynamic defaults of
 //! `vehicle-model.md` §3.
 
 use tornado_guard::physics::response::DMetrics;
@@ -13,7 +13,7 @@ use tornado_guard::physics::vehicle::parameters::ModelParameters;
 use tornado_guard::physics::vehicle::{GRAVITY, Loads, ModelOptions, Vehicle, VehicleError, modes};
 
 fn commuter_stock() -> RollingStock {
-    let text = include_str!("fixtures/commuter-lead-car.json");
+    let text = include_str!("../data/rolling-stock/commuter-lead-car.json");
     serde_json::from_str(text).expect("fixture parses")
 }
 

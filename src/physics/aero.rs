@@ -36,6 +36,28 @@ pub struct Loads {
 }
 
 impl Loads {
+    /// The loads multiplied by `factor` (ramps).
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            f_s: self.f_s * factor,
+            f_l: self.f_l * factor,
+            m_r: self.m_r * factor,
+            m_y: self.m_y * factor,
+            m_z: self.m_z * factor,
+        }
+    }
+
+    /// The loads of the mirror image y → −y (wind from the other side).
+    pub fn mirrored(&self) -> Self {
+        Self {
+            f_s: -self.f_s,
+            f_l: self.f_l,
+            m_r: -self.m_r,
+            m_y: self.m_y,
+            m_z: -self.m_z,
+        }
+    }
+
     /// The five components, in the order f_s, f_l, m_r, m_y, m_z.
     pub fn to_array(self) -> [f64; 5] {
         [self.f_s, self.f_l, self.m_r, self.m_y, self.m_z]

@@ -30,46 +30,10 @@ use suspension::{AntiRollBar, BumpStop, Element, ElementState};
 /// Standard gravity g (m/s²), the value of `reference-data.md` V1.
 pub const GRAVITY: f64 = 9.80665;
 
-/// Aerodynamic loads on the car body, in N and N·m, at the coefficient set's
-/// moment reference point (the track centreline at height
-/// [`Vehicle::with_load_reference_height`] above rail, default rail level;
-/// x at the car centre). Signs (`physics.md` §1, §4): `f_s` toward the car's
-/// left (+y), `f_l` up; `m_r` rolls the car toward its left (the leeward side
-/// of a wind from the right), i.e. it is −M_x; `m_y` and `m_z` are the
-/// right-handed moments about +y (left) and +z (up): `m_y` = Σ −ξ dF_L,
-/// `m_z` = Σ ξ dF_S. Same shape as the aerodynamic module's `Loads`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Loads {
-    pub f_s: f64,
-    pub f_l: f64,
-    pub m_r: f64,
-    pub m_y: f64,
-    pub m_z: f64,
-}
-
-impl Loads {
-    /// The loads multiplied by `factor` (ramps).
-    pub fn scaled(&self, factor: f64) -> Self {
-        Self {
-            f_s: self.f_s * factor,
-            f_l: self.f_l * factor,
-            m_r: self.m_r * factor,
-            m_y: self.m_y * factor,
-            m_z: self.m_z * factor,
-        }
-    }
-
-    /// The loads of the mirror image y → −y (wind from the other side).
-    pub fn mirrored(&self) -> Self {
-        Self {
-            f_s: -self.f_s,
-            f_l: self.f_l,
-            m_r: -self.m_r,
-            m_y: self.m_y,
-            m_z: -self.m_z,
-        }
-    }
-}
+/// The aerodynamic loads on the car body (`physics.md` §4), applied at the
+/// coefficient set's moment reference point on the track centreline (height
+/// [`Vehicle::with_load_reference_height`] above rail, default rail level).
+pub use crate::physics::aero::Loads;
 
 /// A time-dependent load input: `Fn(f64) -> Loads` closures implement it.
 pub trait LoadInput {
