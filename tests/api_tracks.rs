@@ -3,67 +3,11 @@
 
 mod common;
 
-use common::{TestApp, TestDb, assert_declared};
+use common::{TestApp, TestDb, assert_declared, load_sample_data, track_now};
 use serde_json::{Value, json};
-use time::OffsetDateTime;
-use time::format_description::well_known::Rfc3339;
 use tornado_guard::access::Role;
 
 const PROBLEM: &str = "application/problem+json";
-
-/// Load the shipped rolling stock and sample line as an administrator.
-async fn load_sample_data(app: &TestApp) {
-    let admin = app.token(Role::Admin).await;
-    for (id, text) in [
-        (
-            "commuter-lead-car",
-            include_str!("../data/rolling-stock/commuter-lead-car.json"),
-        ),
-        (
-            "shinkansen-car",
-            include_str!("../data/rolling-stock/shinkansen-car.json"),
-        ),
-    ] {
-        let body: Value = serde_json::from_str(text).unwrap();
-        let r = app
-            .client
-            .put(app.url(&format!("/v1/rolling-stock/{id}")))
-            .bearer_auth(&admin)
-            .json(&body)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(r.status(), 201);
-    }
-    let line: Value =
-        serde_json::from_str(include_str!("../data/lines/coastal-line.json")).unwrap();
-    let r = app
-        .client
-        .put(app.url("/v1/lines/coastal"))
-        .bearer_auth(&admin)
-        .json(&line)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201);
-}
-
-/// A shipped track moved in time so that it was observed `ago_s` seconds
-/// ago (its path moves with it).
-fn track_now(text: &str, ago_s: i64) -> Value {
-    let mut t: Value = serde_json::from_str(text).unwrap();
-    let parse = |v: &Value| OffsetDateTime::parse(v.as_str().unwrap(), &Rfc3339).unwrap();
-    let now =
-        OffsetDateTime::now_utc().replace_millisecond(0).unwrap() - time::Duration::seconds(ago_s);
-    let shift = now - parse(&t["observed_at"]);
-    t["observed_at"] = json!(now.format(&Rfc3339).unwrap());
-    if let Some(path) = t.get_mut("path").and_then(Value::as_array_mut) {
-        for p in path {
-            p["at"] = json!((parse(&p["at"]) + shift).format(&Rfc3339).unwrap());
-        }
-    }
-    t
-}
 
 on_both_backends!(
     crossing_track_is_assessed_stored_and_answered,

@@ -15,8 +15,10 @@ pub mod metrics;
 pub mod middleware;
 pub mod physics;
 pub mod problem;
+pub mod replay;
 pub mod rolling_stock;
 pub mod state;
+pub mod status;
 pub mod tokens;
 pub mod tracks;
 
@@ -61,6 +63,11 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         physics::rtri,
         physics::rtri_curve,
         tracks::submit_track,
+        status::get_section_status,
+        status::get_line_status,
+        status::release,
+        status::list_decisions,
+        replay::replay,
         metrics_text,
         openapi_json,
     ),
@@ -121,7 +128,12 @@ pub fn router(state: AppState) -> Router {
             "/v1/rolling-stock/{id}",
             get(rolling_stock::get_rolling_stock).put(rolling_stock::put_rolling_stock),
         )
+        .route("/v1/decisions", get(status::list_decisions))
         .route("/v1/decisions/{id}", get(audit::get_decision))
+        .route("/v1/decisions/{id}/release", post(status::release))
+        .route("/v1/decisions/{id}/replay", post(replay::replay))
+        .route("/v1/sections/{id}/status", get(status::get_section_status))
+        .route("/v1/status", get(status::get_line_status))
         .route("/v1/audit/verify", get(audit::verify))
         .route("/v1/physics/loads", post(physics::loads))
         .route("/v1/physics/rtri", post(physics::rtri))

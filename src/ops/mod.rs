@@ -8,6 +8,7 @@
 //! - [`corridor`]: predicted path, danger corridor, section windows.
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
+//! - [`status`]: the most restrictive active decision of a section at a time.
 //! - [`track`]: the vortex track as the dispatch system sends it.
 
 pub mod assess;
@@ -17,4 +18,5 @@ pub mod evaluate;
 pub mod geo;
 pub mod line;
 pub mod section_index;
+pub mod status;
 pub mod track;

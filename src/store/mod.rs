@@ -180,6 +180,21 @@ fn check_precondition(
     }
 }
 
+/// Filters of the decision list; every given field must match.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DecisionFilter {
+    pub section_id: Option<String>,
+    pub line_id: Option<String>,
+    pub radar_id: Option<String>,
+    pub vortex_id: Option<String>,
+    /// STOP, RESTRICT, CONTINUE or RELEASE.
+    pub recommendation: Option<String>,
+    /// Decisions created at or after this time.
+    pub from: Option<OffsetDateTime>,
+    /// Decisions created before this time.
+    pub to: Option<OffsetDateTime>,
+}
+
 /// A received vortex track and the response returned for it (idempotent
 /// retries return `response`).
 #[derive(Debug, Clone, PartialEq)]
@@ -353,6 +368,14 @@ pub trait Store: Send + Sync + 'static {
         &self,
         decision_id: Uuid,
     ) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
+
+    /// Up to `limit` decisions matching `filter` with seq > `after`, in chain order.
+    async fn list_decisions(
+        &self,
+        filter: &DecisionFilter,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

@@ -6,8 +6,9 @@
 //! SQLite serves one process well; several instances must share PostgreSQL.
 
 use super::{
-    Backend, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState, Store, StoreError,
-    TokenRecord, TrackReceipt, check_precondition, parse_role, prepare_decisions,
+    Backend, DecisionFilter, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState,
+    Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
+    prepare_decisions,
 };
 use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
 use async_trait::async_trait;
@@ -507,6 +508,42 @@ impl Store for SqliteStore {
         .await?
         .map(|row| decision_from_row(&row))
         .transpose()
+    }
+
+    async fn list_decisions(
+        &self,
+        filter: &DecisionFilter,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > "
+        ));
+        q.push_bind(after);
+        for (column, value) in [
+            ("section_id", &filter.section_id),
+            ("line_id", &filter.line_id),
+            ("radar_id", &filter.radar_id),
+            ("vortex_id", &filter.vortex_id),
+            ("recommendation", &filter.recommendation),
+        ] {
+            if let Some(v) = value {
+                q.push(format!(" AND {column} = ")).push_bind(v.clone());
+            }
+        }
+        if let Some(from) = filter.from {
+            q.push(" AND created_at >= ").push_bind(from);
+        }
+        if let Some(to) = filter.to {
+            q.push(" AND created_at < ").push_bind(to);
+        }
+        q.push(" ORDER BY seq LIMIT ").push_bind(limit);
+        q.build()
+            .fetch_all(&self.pool)
+            .await?
+            .iter()
+            .map(decision_from_row)
+            .collect()
     }
 
     async fn close(&self) {

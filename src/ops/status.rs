@@ -1,0 +1,132 @@
+//! A section's status at a time (`operations.md` §4): the most restrictive
+//! of the decisions that are active then, across all vortices.
+//!
+//! A decision is active at t when its window covers t, no newer scan of its
+//! vortex was observed by t (supersession), and no release of it was made by
+//! t. The caller gathers those facts from the store; this module decides.
+
+use crate::ops::evaluate::Recommendation;
+use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+use time::OffsetDateTime;
+use utoipa::ToSchema;
+use uuid::Uuid;
+
+/// One decision covering the queried time, with what the store knows of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct CoveringDecision {
+    pub decision_id: Uuid,
+    #[serde(flatten)]
+    pub recommendation: Recommendation,
+    pub radar_id: String,
+    pub vortex_id: String,
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub observed_at: OffsetDateTime,
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub window_start: OffsetDateTime,
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub window_end: OffsetDateTime,
+    pub governing_rolling_stock: Option<String>,
+    pub reasons: Vec<String>,
+    /// A newer scan of the vortex was observed by the queried time.
+    pub superseded: bool,
+    /// The decision was released by then (the release's id).
+    pub released_by: Option<Uuid>,
+}
+
+impl CoveringDecision {
+    pub fn is_active(&self) -> bool {
+        !self.superseded && self.released_by.is_none()
+    }
+}
+
+/// A vortex with active decisions whose newest scan is old.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StaleTrack {
+    pub radar_id: String,
+    pub vortex_id: String,
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub newest_scan_at: OffsetDateTime,
+    pub age_s: f64,
+}
+
+/// The status of one section at one time.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SectionStatus {
+    pub section_id: String,
+    pub line_id: String,
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub at: OffsetDateTime,
+    /// STOP, RESTRICT or CONTINUE from the governing decision; null when no
+    /// decision is active (tornado-guard restricts nothing there).
+    pub recommendation: Option<String>,
+    pub speed_kmh: Option<f64>,
+    /// The most restrictive active decision.
+    pub governing: Option<CoveringDecision>,
+    /// Every decision whose window covers the time, active or not.
+    pub covering: Vec<CoveringDecision>,
+    /// Vortices of active decisions whose newest scan is older than
+    /// `stale_after_s`: their decisions stand, but the track is not fresh.
+    pub stale_tracks: Vec<StaleTrack>,
+}
+
+/// The most restrictive active decision (the earliest of equals, in chain order).
+pub fn governing(covering: &[CoveringDecision]) -> Option<&CoveringDecision> {
+    covering
+        .iter()
+        .filter(|d| d.is_active())
+        .fold(None, |best, d| match best {
+            Some(b) if d.recommendation.severity_cmp(&b.recommendation) != Ordering::Greater => {
+                Some(b)
+            }
+            _ => Some(d),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn d(rec: Recommendation, superseded: bool, released: bool) -> CoveringDecision {
+        let t = OffsetDateTime::UNIX_EPOCH;
+        CoveringDecision {
+            decision_id: Uuid::new_v4(),
+            recommendation: rec,
+            radar_id: "R".into(),
+            vortex_id: "V".into(),
+            observed_at: t,
+            window_start: t,
+            window_end: t,
+            governing_rolling_stock: None,
+            reasons: vec![],
+            superseded,
+            released_by: released.then(Uuid::new_v4),
+        }
+    }
+
+    #[test]
+    fn the_most_restrictive_active_decision_governs() {
+        use Recommendation::*;
+        let c = vec![
+            d(Restrict { speed_kmh: 60.0 }, false, false),
+            d(Stop, true, false),
+            d(Restrict { speed_kmh: 40.0 }, false, false),
+            d(Stop, false, true),
+            d(Continue, false, false),
+        ];
+        assert_eq!(
+            governing(&c).unwrap().recommendation,
+            Restrict { speed_kmh: 40.0 }
+        );
+        assert!(
+            governing(&c[1..2]).is_none(),
+            "superseded decisions do not count"
+        );
+        assert!(governing(&[]).is_none());
+    }
+}

@@ -1,0 +1,467 @@
+//! Status over time, supersession, out-of-order scans, stale tracks, manual
+//! release, the decision list and replay, over HTTP on both backends.
+
+mod common;
+
+use common::{TestApp, TestDb, assert_declared, load_sample_data, track_now};
+use serde_json::{Value, json};
+use time::OffsetDateTime;
+use time::format_description::well_known::Rfc3339;
+use tornado_guard::access::Role;
+
+fn time_of(v: &Value) -> OffsetDateTime {
+    OffsetDateTime::parse(v.as_str().unwrap(), &Rfc3339).unwrap()
+}
+
+fn at(t: OffsetDateTime) -> String {
+    t.format(&Rfc3339).unwrap().replace('+', "%2B")
+}
+
+struct Scene {
+    app: TestApp,
+    dispatcher: String,
+    operator: String,
+    auditor: String,
+}
+
+async fn scene(db: &TestDb) -> Scene {
+    let app = TestApp::spawn(db).await;
+    load_sample_data(&app).await;
+    let dispatcher = app.token(Role::Dispatcher).await;
+    let operator = app.token(Role::Operator).await;
+    let auditor = app.token(Role::Auditor).await;
+    Scene {
+        app,
+        dispatcher,
+        operator,
+        auditor,
+    }
+}
+
+impl Scene {
+    async fn submit(&self, track: &Value) -> Value {
+        let r = self
+            .app
+            .post("/v1/vortex-tracks")
+            .bearer_auth(&self.dispatcher)
+            .json(track)
+            .send()
+            .await
+            .unwrap();
+        assert!(r.status().is_success(), "{}", r.status());
+        r.json().await.unwrap()
+    }
+
+    async fn status(&self, section: &str, t: Option<OffsetDateTime>) -> Value {
+        let q = t.map(|t| format!("?at={}", at(t))).unwrap_or_default();
+        let r = self
+            .app
+            .get(&format!("/v1/sections/{section}/status{q}"))
+            .bearer_auth(&self.operator)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200);
+        r.json().await.unwrap()
+    }
+}
+
+on_both_backends!(
+    status_over_time,
+    supersession_and_out_of_order,
+    release_ends_a_decision,
+    list_and_replay,
+    stale_tracks_are_flagged
+);
+
+/// Before the window: nothing; during: the stored recommendation; after: nothing.
+async fn status_over_time(db: &TestDb) {
+    let s = scene(db).await;
+    let answer = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            5,
+        ))
+        .await;
+    let bridge = answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == "CL-05")
+        .unwrap()
+        .clone();
+    let (start, end) = (
+        time_of(&bridge["window"]["start"]),
+        time_of(&bridge["window"]["end"]),
+    );
+    let during = s
+        .status("CL-05", Some(start + time::Duration::seconds(1)))
+        .await;
+    assert_declared(
+        "GET",
+        "/v1/sections/{id}/status",
+        200,
+        Some("application/json"),
+    );
+    assert_eq!(
+        during["recommendation"],
+        bridge["evaluation"]["recommendation"]
+    );
+    assert_eq!(during["governing"]["decision_id"], bridge["decision_id"]);
+    assert!(
+        s.status("CL-05", Some(start - time::Duration::seconds(1)))
+            .await["recommendation"]
+            .is_null()
+    );
+    assert!(
+        s.status("CL-05", Some(end)).await["recommendation"].is_null(),
+        "the window ends at its end"
+    );
+    // The line view has every section of the line in km order.
+    let r = s
+        .app
+        .get("/v1/status?line=coastal")
+        .bearer_auth(&s.operator)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let line: Value = r.json().await.unwrap();
+    let ids: Vec<&str> = line["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["section_id"].as_str().unwrap())
+        .collect();
+    assert_eq!(ids.len(), 20);
+    assert_eq!(ids[0], "CL-01");
+    let r = s
+        .app
+        .get("/v1/status?line=nowhere")
+        .bearer_auth(&s.operator)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 404);
+    // Admins do not read status; nobody without a token does.
+    let admin = s.app.token(Role::Admin).await;
+    assert_eq!(
+        s.app
+            .get("/v1/sections/CL-05/status")
+            .bearer_auth(&admin)
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        403
+    );
+    assert_eq!(
+        s.app
+            .get("/v1/sections/CL-05/status")
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        401
+    );
+}
+
+/// A newer scan supersedes the vortex's earlier decisions; an older scan
+/// received later is stored but supersedes nothing.
+async fn supersession_and_out_of_order(db: &TestDb) {
+    let s = scene(db).await;
+    let first = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            60,
+        ))
+        .await;
+    // The next scan: the vortex has weakened to 16 m/s (V_d 17.6 m/s).
+    let mut weaker = track_now(include_str!("../data/tracks/crossing-bridge.json"), 0);
+    weaker["v_max_ms"] = json!(16.0);
+    let second = s.submit(&weaker).await;
+    let bridge2 = second["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == "CL-05")
+        .unwrap()
+        .clone();
+    let now = OffsetDateTime::now_utc();
+    let st = s
+        .status(
+            "CL-05",
+            Some(now.max(time_of(&bridge2["window"]["start"])) + time::Duration::seconds(1)),
+        )
+        .await;
+    assert_eq!(
+        st["governing"]["decision_id"], bridge2["decision_id"],
+        "the newest scan governs: {st}"
+    );
+    let old_id = first["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == "CL-05")
+        .unwrap()["decision_id"]
+        .clone();
+    let old = st["covering"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["decision_id"] == old_id);
+    if let Some(old) = old {
+        assert_eq!(old["superseded"], true);
+    }
+    // An older scan arriving now: stored, flagged, and it governs nothing.
+    let late = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            30,
+        ))
+        .await;
+    assert_eq!(late["older_than_stored_scan"], true);
+    let st2 = s
+        .status(
+            "CL-05",
+            Some(now.max(time_of(&bridge2["window"]["start"])) + time::Duration::seconds(1)),
+        )
+        .await;
+    assert_eq!(st2["governing"]["decision_id"], bridge2["decision_id"]);
+}
+
+async fn release_ends_a_decision(db: &TestDb) {
+    let s = scene(db).await;
+    let answer = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            5,
+        ))
+        .await;
+    let bridge = answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == "CL-05")
+        .unwrap()
+        .clone();
+    let id = bridge["decision_id"].as_str().unwrap();
+    let during = time_of(&bridge["window"]["start"]).max(OffsetDateTime::now_utc())
+        + time::Duration::seconds(30);
+    assert!(!s.status("CL-05", Some(during)).await["recommendation"].is_null());
+    // Only dispatchers release, with a reason.
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/release"))
+        .bearer_auth(&s.operator)
+        .json(&json!({"reason": "x"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 403);
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/release"))
+        .bearer_auth(&s.dispatcher)
+        .json(&json!({"reason": " "}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/release"))
+        .bearer_auth(&s.dispatcher)
+        .json(&json!({"reason": "patrol confirmed the vortex passed"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    assert_declared(
+        "POST",
+        "/v1/decisions/{id}/release",
+        201,
+        Some("application/json"),
+    );
+    let release: Value = r.json().await.unwrap();
+    assert_eq!(release["record"]["kind"], "release");
+    assert_eq!(release["record"]["amends"], id);
+    let st = s.status("CL-05", Some(during)).await;
+    assert!(st["recommendation"].is_null(), "released: {st}");
+    let covering = st["covering"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["decision_id"] == id)
+        .unwrap()
+        .clone();
+    assert_eq!(covering["released_by"], release["record"]["id"]);
+    // Before the release was made, the decision still stood.
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/release"))
+        .bearer_auth(&s.dispatcher)
+        .json(&json!({"reason": "again"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 409);
+    let v: Value = s
+        .app
+        .get("/v1/audit/verify")
+        .bearer_auth(&s.auditor)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(v["status"], "intact");
+}
+
+async fn list_and_replay(db: &TestDb) {
+    let s = scene(db).await;
+    let answer = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            5,
+        ))
+        .await;
+    let n = answer["sections"].as_array().unwrap().len();
+    // Filters and cursor pagination.
+    let page: Value = s
+        .app
+        .get("/v1/decisions?section=CL-05")
+        .bearer_auth(&s.auditor)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_declared("GET", "/v1/decisions", 200, Some("application/json"));
+    assert_eq!(page["decisions"].as_array().unwrap().len(), 1);
+    let mut seen = 0;
+    let mut cursor = String::new();
+    loop {
+        let p: Value = s
+            .app
+            .get(&format!("/v1/decisions?vortex=V-0001&limit=2{cursor}"))
+            .bearer_auth(&s.auditor)
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        seen += p["decisions"].as_array().unwrap().len();
+        match p["next_cursor"].as_i64() {
+            Some(c) => cursor = format!("&cursor={c}"),
+            None => break,
+        }
+    }
+    assert_eq!(seen, n);
+    let r = s
+        .app
+        .get("/v1/decisions?recommendation=MAYBE")
+        .bearer_auth(&s.auditor)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(
+        r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
+        "/query/recommendation"
+    );
+    // Replay from the stored inputs is identical, for every decision.
+    for section in answer["sections"].as_array().unwrap() {
+        let id = section["decision_id"].as_str().unwrap();
+        let r = s
+            .app
+            .post(&format!("/v1/decisions/{id}/replay"))
+            .bearer_auth(&s.auditor)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200);
+        let report: Value = r.json().await.unwrap();
+        assert_eq!(report["identical"], true, "{report}");
+    }
+    assert_declared(
+        "POST",
+        "/v1/decisions/{id}/replay",
+        200,
+        Some("application/json"),
+    );
+    // Master data changed since: the replay still uses the stored versions.
+    let admin = s.app.token(Role::Admin).await;
+    let r = s
+        .app
+        .get("/v1/lines/coastal")
+        .bearer_auth(&admin)
+        .send()
+        .await
+        .unwrap();
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    let mut line: Value = r.json::<Value>().await.unwrap()["line"].clone();
+    line["features"][4]["properties"]["line_speed_kmh"] = json!(60.0);
+    let r = s
+        .app
+        .client
+        .put(s.app.url("/v1/lines/coastal"))
+        .bearer_auth(&admin)
+        .header("if-match", etag)
+        .json(&line)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let id = answer["sections"][0]["decision_id"].as_str().unwrap();
+    let report: Value = s
+        .app
+        .post(&format!("/v1/decisions/{id}/replay"))
+        .bearer_auth(&s.auditor)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(report["identical"], true);
+    // Operators may not replay.
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/replay"))
+        .bearer_auth(&s.operator)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 403);
+}
+
+/// A vortex whose newest scan is 5 minutes old (> 3 min) is flagged stale;
+/// its decisions still stand.
+async fn stale_tracks_are_flagged(db: &TestDb) {
+    let s = scene(db).await;
+    let answer = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            300,
+        ))
+        .await;
+    let bridge = answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == "CL-05")
+        .unwrap()
+        .clone();
+    let t = time_of(&bridge["window"]["start"]).max(OffsetDateTime::now_utc())
+        + time::Duration::seconds(1);
+    let st = s.status("CL-05", Some(t)).await;
+    assert!(!st["recommendation"].is_null());
+    let stale = st["stale_tracks"].as_array().unwrap();
+    assert_eq!(stale.len(), 1, "{st}");
+    assert_eq!(stale[0]["vortex_id"], "V-0001");
+    assert!(stale[0]["age_s"].as_f64().unwrap() >= 300.0);
+}
