@@ -15,6 +15,7 @@ pub mod audit;
 pub mod canonical;
 pub mod cli;
 pub mod config;
+pub mod demo;
 pub mod ops;
 pub mod physics;
 pub mod server;

@@ -11,6 +11,10 @@ pub struct ServeArgs {
     pub database: DatabaseArgs,
     #[command(flatten)]
     pub decisions: crate::ops::config::DecisionConfig,
+    /// Load the shipped sample line and rolling stock (idempotently), create
+    /// a token per role and print how to submit the sample tracks.
+    #[arg(long)]
+    pub demo: bool,
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
@@ -22,7 +26,15 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             crate::server::prepare(args.service, args.decisions, &args.database.database_url)
                 .await?;
         let listener = tokio::net::TcpListener::bind(listen).await?;
-        tracing::info!(address = %listener.local_addr()?, "listening");
+        let address = listener.local_addr()?;
+        if args.demo {
+            let data = crate::demo::load(state.store.as_ref()).await?;
+            println!(
+                "{}",
+                crate::demo::instructions(&data, &format!("http://{address}"))
+            );
+        }
+        tracing::info!(address = %address, "listening");
         let store = state.store.clone();
         crate::server::serve(
             listener,
