@@ -21,7 +21,7 @@ pub const MIN_STRIPS: usize = 20;
 /// `m_z = Σ ξ dF_S`, right-handed about ẑ (nose toward the left positive);
 /// `m_y = −Σ ξ dF_L`, right-handed about ŷ (the car's left): positive nose
 /// down, so a lift on the front half gives m_y < 0.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct Loads {
     /// F_S, N.
     pub f_s: f64,

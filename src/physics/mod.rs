@@ -11,6 +11,7 @@ pub mod load_series;
 pub mod response;
 pub mod rolling_stock;
 pub mod rtri;
+pub mod simulation;
 pub mod vehicle;
 pub mod vortex;
 

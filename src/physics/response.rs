@@ -284,6 +284,15 @@ impl ResponseTracker {
         self.last = Some(*s);
     }
 
+    /// Start the evaluation window: forget the extremes, events and averages
+    /// so far but keep the filters running (the settle phase before an
+    /// encounter warms the filters up without counting toward D_max).
+    pub fn start_window(&mut self) {
+        let fresh = Self::new(self.p0, 1.0, self.average_from);
+        let filters = self.filters;
+        *self = Self { filters, ..fresh };
+    }
+
     /// Close open intervals at the last sample and assemble the response.
     pub fn finish(mut self) -> Response {
         let t_end = self.last.map_or(0.0, |s| s.t);

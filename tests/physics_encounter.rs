@@ -1,0 +1,225 @@
+//! The encounter simulation of the 42-DOF model (`physics.md` §3, §6):
+//! a regression on the shipped Table 2 encounter, and properties that must
+//! hold whatever the numbers are.
+
+use tornado_guard::physics::coefficients::Structure;
+use tornado_guard::physics::encounter::Encounter;
+use tornado_guard::physics::rolling_stock::RollingStock;
+use tornado_guard::physics::simulation::{
+    EncounterError, EncounterResult, EncounterSettings, Side, simulate_encounter,
+};
+use tornado_guard::physics::vehicle::VehicleError;
+
+fn stock() -> RollingStock {
+    serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap()
+}
+
+fn table2() -> Encounter {
+    serde_json::from_str(include_str!("../data/encounters/table2.json")).unwrap()
+}
+
+fn run(encounter: &Encounter, settings: &EncounterSettings) -> EncounterResult {
+    simulate_encounter(&stock(), encounter, Structure::Flat, None, settings).unwrap()
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+/// Regression values: what this code gives for the shipped Table 2
+/// encounter (`validation.md` §2 Case A) with the shipped commuter lead car
+/// on flat ground, at the default step (1 ms, lift-off sub-steps of 0.1 ms),
+/// after the 42-DOF model passed V1–V12. They are not from the paper (it
+/// gives no D for this car); they pin the behaviour so that a change shows.
+/// The tolerance (1e-6) is far below the step error (|ΔD| ≈ 2e-4 against
+/// h/4) and far above rounding.
+#[test]
+fn table2_regression() {
+    let r = run(&table2(), &EncounterSettings::default());
+    let tol = 1e-6;
+    let f = r.d_max.filtered;
+    let u = r.d_max.unfiltered;
+    let pinned = [
+        ("d_max filtered wheel", f.wheel, REG_F_WHEEL),
+        ("d_max filtered bogie", f.bogie, REG_F_BOGIE),
+        ("d_max filtered side", f.side, REG_F_SIDE),
+        ("d_max unfiltered side", u.side, REG_U_SIDE),
+        ("d_s wheel", r.d_s.d.wheel, REG_DS_WHEEL),
+        ("d_s side", r.d_s.d.side, REG_DS_SIDE),
+        ("lift-off longest", r.lift_off.longest_s, REG_LIFT_LONGEST),
+        ("simulated_s", r.simulated_s, REG_SIMULATED),
+    ];
+    for (what, got, want) in pinned {
+        assert!(close(got, want, tol), "{what}: got {got}, pinned {want}");
+    }
+    // wheel lift: D = 1 exactly, the wording, on the windward (right) side
+    // of a wind from the right (F_S > 0 dominant)
+    assert_eq!(f.wheel, 1.0);
+    assert!(r.lift_off.occurred);
+    assert_eq!(r.lift_off.events.len(), REG_LIFT_EVENTS);
+    assert_eq!(r.lift_off.wording, Some("wheel lift"));
+    assert_eq!(r.d_max.side, Side::Right);
+    assert_eq!(r.d_s.wind_from, Side::Right);
+    assert!(r.lift_off.events.iter().all(|e| e.side == Side::Right));
+    let daf = r.daf.unwrap();
+    assert!(close(daf.wheel, f.wheel / r.d_s.d.wheel, 1e-15));
+    assert!(close(daf.side, f.side / r.d_s.d.side, 1e-15));
+    assert_eq!(r.strips, 20); // N = max(20, ⌈10 L / R_c⌉) = max(20, 7), physics.md §4
+    assert_eq!(r.settle_s, 15.0);
+    assert!(r.window.within_tolerance);
+    assert_eq!(r.window.x0, 1050.0); // 35 R_c: the 2 % far-field criterion, physics.md §3
+}
+
+const REG_F_WHEEL: f64 = 1.0;
+const REG_F_BOGIE: f64 = 1.0;
+const REG_F_SIDE: f64 = 0.980409312371648;
+const REG_U_SIDE: f64 = 0.9945349950624667;
+const REG_DS_WHEEL: f64 = 0.7687011900114168;
+const REG_DS_SIDE: f64 = 0.7650306295185586;
+/// Longest lift-off (axle 2, right), s, and the number of lift-off events
+/// (the front bogie's two right wheels bounce as they touch down).
+const REG_LIFT_LONGEST: f64 = 0.185;
+const REG_LIFT_EVENTS: usize = 10;
+/// Settle 15 s + the window 2 X₀ / V_r = 2 · 1050 m / 39.0989 m/s = 53.71 s.
+const REG_SIMULATED: f64 = 68.71;
+
+/// D ≤ 1 by definition with unilateral contact (`physics.md` §6): every
+/// wheel, filtered and not, and every point of the series, in an encounter
+/// that lifts a wheel (Table 2).
+#[test]
+fn d_never_exceeds_one() {
+    let settings = EncounterSettings {
+        step_s: 2e-3,
+        include_series: true,
+        ..Default::default()
+    };
+    let r = run(&table2(), &settings);
+    assert!(
+        r.lift_off.occurred,
+        "the case must reach D = 1 to test the bound"
+    );
+    for w in &r.wheels {
+        assert!(w.d_max <= 1.0 && w.d_max_filtered <= 1.0, "{w:?}");
+        assert!(w.min_load_n >= 0.0);
+    }
+    let series = r.series.unwrap();
+    assert!(series.len() > 100);
+    assert!(series.iter().flat_map(|p| &p.d).all(|d| *d <= 1.0));
+    assert!(series.iter().any(|p| p.d.contains(&1.0)));
+}
+
+/// A quasi-steady encounter: c_t = 1 makes the "vortex" a uniform wind of
+/// V_max from ψ = 90° (`physics.md` §3), the D_S wind itself; the train at
+/// the same V_v. After the settle the encounter's D_max can exceed the
+/// settled mean only by the residual oscillation: DAF = 1 within 0.5 %
+/// (1.0007 here; it was 1.016 with a 2 s hold, see `SETTLE_HOLD_S`).
+#[test]
+fn daf_is_one_for_a_quasi_steady_encounter() {
+    let mut e = table2();
+    e.c_t = Some(1.0);
+    e.psi_deg = 90.0;
+    e.v_max_ms = 25.0;
+    let r = run(&e, &EncounterSettings::default());
+    assert_eq!(r.d_s.wind_from, Side::Right);
+    let daf = r.daf.unwrap();
+    for (what, x) in [
+        ("wheel", daf.wheel),
+        ("bogie", daf.bogie),
+        ("side", daf.side),
+    ] {
+        assert!(close(x, 1.0, 0.005), "DAF {what} = {x}");
+    }
+    assert!(r.d_s.d.wheel > 0.3, "a real load: D_S = {:?}", r.d_s.d);
+}
+
+/// Mirror symmetry (σ, y, ψ) → (−σ, −y, −ψ) mirrors the loads
+/// (`validation.md` §2) and the symmetric car: each side's D_max of one run
+/// is the other side's of the mirrored run, and D_S comes from the other side.
+#[test]
+fn mirror_symmetry_swaps_the_sides() {
+    let settings = EncounterSettings {
+        step_s: 2e-3,
+        ..Default::default()
+    };
+    let mut e = table2();
+    e.v_max_ms = 25.0; // no lift-off: the comparison is not at D = 1
+    let a = run(&e, &settings);
+    e.rotation = -e.rotation;
+    e.y_m = -e.y_m;
+    e.psi_deg = -e.psi_deg;
+    let b = run(&e, &settings);
+    assert_ne!(a.d_s.wind_from, b.d_s.wind_from);
+    assert_ne!(a.d_max.side, b.d_max.side);
+    for s in 0..2 {
+        let (x, y) = (a.d_max.filtered_by_side[s], b.d_max.filtered_by_side[1 - s]);
+        for (p, q) in [(x.wheel, y.wheel), (x.bogie, y.bogie), (x.side, y.side)] {
+            assert!(close(p, q, 1e-6), "side {s}: {p} vs {q}");
+        }
+    }
+    assert!(close(a.d_max.filtered.wheel, b.d_max.filtered.wheel, 1e-6));
+    assert!(close(a.d_s.d.side, b.d_s.d.side, 1e-6));
+    assert!(a.d_max.filtered.wheel < 1.0);
+}
+
+/// A step beyond RK4's stability limit (≈ 2.3 ms for the 190 Hz
+/// wheelset-on-contact mode) is a numerical failure, an error, never a D.
+#[test]
+fn absurd_step_is_an_error() {
+    let settings = EncounterSettings {
+        step_s: 9e-3,
+        ..Default::default()
+    };
+    match simulate_encounter(&stock(), &table2(), Structure::Flat, None, &settings) {
+        Err(EncounterError::Numerical(
+            VehicleError::NonFinite { .. } | VehicleError::Runaway { .. },
+        )) => {}
+        other => panic!("expected a numerical failure, got {other:?}"),
+    }
+}
+
+/// Bad input is refused with the JSON pointer of the field; the work is bounded.
+#[test]
+fn bad_input_names_the_field() {
+    let pointers = |r: Result<EncounterResult, EncounterError>| match r {
+        Err(EncounterError::Invalid(e)) => e.into_iter().map(|f| f.pointer).collect::<Vec<_>>(),
+        other => panic!("expected invalid input, got {other:?}"),
+    };
+    let s = EncounterSettings::default();
+    let mut e = table2();
+    e.core_radius_m = -1.0;
+    let p = pointers(simulate_encounter(&stock(), &e, Structure::Flat, None, &s));
+    assert_eq!(p, ["/encounter/core_radius_m"]);
+    let p = pointers(simulate_encounter(
+        &stock(),
+        &table2(),
+        Structure::Tunnel,
+        None,
+        &s,
+    ));
+    assert_eq!(p, ["/structure"]);
+    let tiny = EncounterSettings { step_s: 1e-6, ..s };
+    let p = pointers(simulate_encounter(
+        &stock(),
+        &table2(),
+        Structure::Flat,
+        None,
+        &tiny,
+    ));
+    assert_eq!(p, ["/dt_s"]);
+    let mut slow = table2();
+    // R_c = 3 km: the window is at least 2 · 8 R_c / V_r ≈ 48 km / 34 m/s > 300 s
+    slow.c_t = Some(0.01);
+    slow.core_radius_m = 3000.0;
+    let p = pointers(simulate_encounter(
+        &stock(),
+        &slow,
+        Structure::Flat,
+        None,
+        &s,
+    ));
+    assert_eq!(p, ["/encounter"]);
+    let mut v = stock();
+    v.body_mass_kg = f64::NAN;
+    let p = pointers(simulate_encounter(&v, &table2(), Structure::Flat, None, &s));
+    assert_eq!(p, ["/vehicle/body_mass_kg"]);
+}
