@@ -9,6 +9,7 @@ mod migrate;
 mod openapi;
 pub mod rtri;
 mod serve;
+pub mod simulate;
 mod token;
 
 #[derive(Debug, Parser)]
@@ -42,6 +43,8 @@ pub enum Command {
     Rtri(Box<rtri::RtriArgs>),
     /// Eigenfrequencies and mode names of a vehicle's 42-DOF model.
     Modes(modes::ModesArgs),
+    /// Encounter simulation of the 42-DOF model: D_max, D_S, DAF, lift-off.
+    Simulate(Box<simulate::SimulateArgs>),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -58,6 +61,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Loads(args) => loads::run(&args),
         Command::Rtri(args) => rtri::run(*args),
         Command::Modes(args) => modes::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
