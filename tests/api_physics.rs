@@ -294,3 +294,130 @@ async fn rtri_endpoint_names_bad_fields() {
     assert_eq!(r.status(), 415);
     assert_declared("POST", "/v1/physics/rtri", 422, Some(PROBLEM));
 }
+
+/// The encounter simulation over HTTP is the library's result for the
+/// shipped Table 2 encounter and commuter car, inline or by stored id, with
+/// and without the series (every role may ask: here the operator).
+#[tokio::test]
+async fn encounters_endpoint_matches_the_library() {
+    use tornado_guard::physics::coefficients::Structure;
+    use tornado_guard::physics::simulation::{EncounterSettings, simulate_encounter};
+    let (app, token, _db) = app().await;
+    let body = json!({"vehicle": commuter(), "encounter": table2(), "dt_s": 0.002});
+    let r = app
+        .post("/v1/physics/encounters")
+        .bearer_auth(&token)
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_declared(
+        "POST",
+        "/v1/physics/encounters",
+        200,
+        Some("application/json"),
+    );
+    let served: Value = r.json().await.unwrap();
+    let stock = serde_json::from_value(commuter()).unwrap();
+    let encounter: Encounter = serde_json::from_value(table2()).unwrap();
+    let settings = EncounterSettings {
+        step_s: 0.002,
+        ..Default::default()
+    };
+    let library = simulate_encounter(&stock, &encounter, Structure::Flat, None, &settings).unwrap();
+    assert_eq!(served, serde_json::to_value(&library).unwrap());
+    assert_eq!(served["d_max"]["filtered"]["wheel"], 1.0);
+    assert_eq!(served["lift_off"]["wording"], "wheel lift");
+    assert!(served.get("series").is_none());
+
+    // by stored id, with the decimated series
+    let admin = app.token(Role::Admin).await;
+    let r = app
+        .client
+        .put(app.url("/v1/rolling-stock/commuter-lead-car"))
+        .bearer_auth(&admin)
+        .json(&commuter())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let by_id = json!({"vehicle_id": "commuter-lead-car", "encounter": table2(), "dt_s": 0.002,
+        "structure": "flat", "include_series": true});
+    let r: Value = app
+        .post("/v1/physics/encounters")
+        .bearer_auth(&token)
+        .json(&by_id)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let series = r["series"].as_array().unwrap();
+    assert!(!series.is_empty() && series.len() <= 2001);
+    let mut without = r.clone();
+    without.as_object_mut().unwrap().remove("series");
+    assert_eq!(without, served);
+}
+
+/// Bad input is a 422 naming the field in the request body; a numerical
+/// failure (a step beyond RK4's stability limit) is a 422, never a D.
+#[tokio::test]
+async fn encounters_endpoint_names_bad_fields() {
+    let (app, token, _db) = app().await;
+    let post = |body: Value| {
+        app.post("/v1/physics/encounters")
+            .bearer_auth(&token)
+            .json(&body)
+            .send()
+    };
+    let pointers = |v: &Value| -> Vec<String> {
+        v["errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["pointer"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let mut encounter = table2();
+    encounter["core_radius_m"] = json!(-1.0);
+    let r = post(json!({"vehicle": commuter(), "encounter": encounter}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(r.headers()["content-type"], PROBLEM);
+    assert_eq!(
+        pointers(&r.json().await.unwrap()),
+        ["/encounter/core_radius_m"]
+    );
+    assert_declared("POST", "/v1/physics/encounters", 422, Some(PROBLEM));
+
+    let r = post(json!({"vehicle": commuter(), "encounter": table2(), "structure": "tunnel"}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(pointers(&r.json().await.unwrap()), ["/structure"]);
+
+    let r = post(json!({"vehicle": commuter(), "encounter": table2(), "dt_s": 1e-6}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(pointers(&r.json().await.unwrap()), ["/dt_s"]);
+
+    let r = post(json!({"vehicle": commuter(), "encounter": table2(), "dt_s": 0.009}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let problem: Value = r.json().await.unwrap();
+    assert!(
+        problem.to_string().contains("numerical failure"),
+        "{problem}"
+    );
+
+    let r = post(json!({"vehicle_id": "ghost", "encounter": table2()}))
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(pointers(&r.json().await.unwrap()), ["/vehicle_id"]);
+}

@@ -60,6 +60,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         physics::loads,
         physics::rtri,
         physics::rtri_curve,
+        physics::encounters,
         tracks::submit_track,
         metrics_text,
         openapi_json,
@@ -126,6 +127,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/physics/loads", post(physics::loads))
         .route("/v1/physics/rtri", post(physics::rtri))
         .route("/v1/physics/rtri/curve", post(physics::rtri_curve))
+        .route("/v1/physics/encounters", post(physics::encounters))
         .route("/v1/vortex-tracks", post(tracks::submit_track))
         .fallback(not_found);
     routes

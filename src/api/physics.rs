@@ -7,11 +7,15 @@ use crate::api::extract::ApiJson;
 use crate::api::extract::parse_json;
 use crate::api::problem::{ApiError, FieldProblem, Problem};
 use crate::api::state::AppState;
-use crate::physics::coefficients::{CoefficientSet, FieldError};
+use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::encounter::Encounter;
 use crate::physics::load_series::{DEFAULT_DT, LoadSeries, load_series};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::report::{CurveReport, CurveRequest, RtriReport, RtriRequest};
+use crate::physics::simulation::{
+    DEFAULT_STEP_S, EncounterError, EncounterResult, EncounterSettings,
+    simulate_encounter_with_progress,
+};
 use crate::store::{MasterKind, Store};
 use axum::Json;
 use axum::body::Bytes;
@@ -212,4 +216,94 @@ pub async fn rtri_curve(
         .await?
         .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
     Ok(Json(report))
+}
+
+/// An encounter simulation request: the inputs of `tornado-guard simulate`
+/// as one body. `vehicle` may be replaced by `vehicle_id`.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EncounterRequest {
+    pub vehicle: RollingStock,
+    pub encounter: Encounter,
+    /// Which of the vehicle's coefficient sets (default `flat`).
+    #[serde(default)]
+    pub structure: Option<Structure>,
+    /// A coefficient set to use instead of the vehicle's.
+    #[serde(default)]
+    pub coefficients: Option<CoefficientSet>,
+    /// RK4 step, s (default 0.001).
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    /// Return the decimated time series of the pass (at most 2000 points).
+    #[serde(default)]
+    pub include_series: bool,
+}
+
+/// Wall-clock budget of one encounter simulation on the blocking pool; the
+/// step and duration limits of the library keep honest requests well below it.
+pub const ENCOUNTER_TIME_BUDGET: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// The encounter simulation of the 42-DOF model (`physics.md` §3, §6):
+/// settle, ramp, pass; D_max (filtered and unfiltered), D_S, DAF, lift-off,
+/// bump stops, body motion; the same result as `tornado-guard simulate
+/// --format json`. A numerical failure of the model is a 422 naming it,
+/// never a D.
+#[utoipa::path(post, path = "/v1/physics/encounters", tag = "physics",
+    security(("bearer" = [])),
+    request_body(content = EncounterRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
+    responses(
+        (status = 200, description = "D_max, D_S, DAF, lift-off and the simulated duration", body = EncounterResult),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid fields, or a numerical failure of the model", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Database unavailable (for `vehicle_id`), or the time budget exceeded", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn encounters(
+    _caller: Caller,
+    State(state): State<AppState>,
+    headers: axum::http::HeaderMap,
+    body: Bytes,
+) -> Result<Json<EncounterResult>, ApiError> {
+    let request: EncounterRequest =
+        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
+    let result = blocking(move || {
+        let settings = EncounterSettings {
+            step_s: request.dt_s.unwrap_or(DEFAULT_STEP_S),
+            include_series: request.include_series,
+            ..EncounterSettings::default()
+        };
+        let start = std::time::Instant::now();
+        simulate_encounter_with_progress(
+            &request.vehicle,
+            &request.encounter,
+            request.structure.unwrap_or(Structure::Flat),
+            request.coefficients.as_ref(),
+            &settings,
+            &mut |_| start.elapsed() < ENCOUNTER_TIME_BUDGET,
+        )
+    })
+    .await?;
+    match result {
+        Ok(r) => Ok(Json(r)),
+        // the library's pointers are rooted in this body already
+        Err(EncounterError::Invalid(errors)) => Err(ApiError::validation(
+            errors
+                .into_iter()
+                .map(|e| FieldProblem {
+                    pointer: e.pointer,
+                    detail: e.message,
+                })
+                .collect(),
+        )),
+        Err(e @ EncounterError::Numerical(_)) => Err(ApiError::validation(vec![FieldProblem {
+            pointer: String::new(),
+            detail: format!("{e}; no D is given (try a smaller dt_s)"),
+        }])),
+        Err(e @ EncounterError::Cancelled(_)) => Err(ApiError::unavailable(format!(
+            "{e}: the simulation exceeded its time budget of {} s",
+            ENCOUNTER_TIME_BUDGET.as_secs()
+        ))),
+    }
 }

@@ -211,11 +211,7 @@ fn plot(path: &Path, result: &EncounterResult) -> anyhow::Result<()> {
             loads.push((name, colour, col(&|r| r.wheel_loads_n[w] / 1e3)));
         }
         let w = 2 * axle + windward;
-        d.push((
-            format!("D axle {}", axle + 1),
-            *base,
-            col(&|r| r.d[w]),
-        ));
+        d.push((format!("D axle {}", axle + 1), *base, col(&|r| r.d[w])));
     }
     let panels = [
         Panel {

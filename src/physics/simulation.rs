@@ -58,7 +58,7 @@ pub const MAX_STEP_S: f64 = 0.01;
 pub const MAX_SIMULATED_S: f64 = 300.0;
 /// Most integration steps (encounter and steady run together), about 10 s of one core.
 pub const MAX_STEPS: usize = 2_000_000;
-/// Points of the decimated time series (at most; every step when fewer).
+/// Points of the decimated time series: at most this many + 1 (every step of a shorter pass).
 pub const SERIES_POINTS: usize = 2_000;
 
 /// How to run.
@@ -588,7 +588,7 @@ pub fn simulate_encounter_with_progress(
     let eq = vehicle.static_equilibrium()?;
     let p0 = eq.wheel_loads();
     let mut tracker = ResponseTracker::new(p0, h, None);
-    let every = (n_pass / SERIES_POINTS).max(1);
+    let every = n_pass.div_ceil(SERIES_POINTS).max(1);
     let mut series = Vec::new();
     let mut y = eq.state;
     check_state(0.0, &y)?;
