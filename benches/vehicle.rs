@@ -3,11 +3,15 @@
 //! C_L = 0.5, C_M = 0.55, raised-cosine rise over 3 s, then held) at
 //! 120 km/h, RK4 at fixed steps; plus the cost of one step and of one
 //! right-hand side. Before measuring, prints |ΔD_max| against a step four
-//! times smaller (the accuracy condition of the speed target).
+//! times smaller (the accuracy condition of the speed target). Then the
+//! whole encounter simulation of the shipped Table 2 encounter.
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
+use tornado_guard::physics::coefficients::Structure;
+use tornado_guard::physics::encounter::Encounter;
 use tornado_guard::physics::rolling_stock::RollingStock;
+use tornado_guard::physics::simulation::{DEFAULT_STEP_S, EncounterSettings, simulate_encounter};
 use tornado_guard::physics::vehicle::integrate::{self, Method, Settings};
 use tornado_guard::physics::vehicle::{Loads, Vehicle};
 
@@ -95,5 +99,61 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The shipped Table 2 encounter (`validation.md` §2 Case A) with the
+/// shipped commuter car: the whole `simulate_encounter` (settle 15 s, pass
+/// 53.7 s, steady D_S run 20 s: 88.7 s simulated), at the default step and
+/// at 2 ms. Prints |ΔD_max| against a step four times smaller first.
+fn bench_encounter(c: &mut Criterion) {
+    let stock: RollingStock =
+        serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json"))
+            .expect("fixture");
+    let encounter: Encounter =
+        serde_json::from_str(include_str!("../data/encounters/table2.json")).expect("fixture");
+    let run = |h: f64| {
+        let settings = EncounterSettings {
+            step_s: h,
+            ..EncounterSettings::default()
+        };
+        simulate_encounter(&stock, &encounter, Structure::Flat, None, &settings)
+            .expect("simulation")
+    };
+    let steps = [DEFAULT_STEP_S, 2e-3];
+    for h in steps {
+        let (a, b) = (run(h), run(h / 4.0));
+        let (fa, fb) = (a.d_max.filtered, b.d_max.filtered);
+        println!(
+            "encounter h = {} ms: D_max filtered wheel/bogie/side {:.6}/{:.6}/{:.6}, at h/4 \
+             {:.6}/{:.6}/{:.6}, max |ΔD_max| {:.2e}; D_S wheel {:.6} vs {:.6}; longest lift-off \
+             {:.4} s vs {:.4} s; simulated {:.2} s + steady run",
+            h * 1e3,
+            fa.wheel,
+            fa.bogie,
+            fa.side,
+            fb.wheel,
+            fb.bogie,
+            fb.side,
+            [fa.wheel - fb.wheel, fa.bogie - fb.bogie, fa.side - fb.side]
+                .iter()
+                .fold(0.0_f64, |m, d| m.max(d.abs())),
+            a.d_s.d.wheel,
+            b.d_s.d.wheel,
+            a.lift_off.longest_s,
+            b.lift_off.longest_s,
+            a.simulated_s
+        );
+    }
+    let mut group = c.benchmark_group("encounter");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10))
+        .warm_up_time(Duration::from_secs(1));
+    for h in steps {
+        group.bench_function(format!("table2_h{}us", (h * 1e6) as u32), |b| {
+            b.iter(|| run(black_box(h)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_encounter);
 criterion_main!(benches);

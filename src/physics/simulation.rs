@@ -748,7 +748,7 @@ pub fn simulate_encounter_with_progress(
                 d_max: r.d_max,
                 d_max_filtered: r.d_max_filtered,
                 t_max_filtered_s: r.t_max_filtered,
-                lift_off_s: r.lift_off_duration,
+                lift_off_s: r.lift_off_duration + 0.0, // an empty sum is −0.0
             })
             .collect(),
         bump_stops: (0..2)
