@@ -111,7 +111,7 @@ fn bench_encounter(c: &mut Criterion) {
         serde_json::from_str(include_str!("../data/encounters/table2.json")).expect("fixture");
     let run = |h: f64| {
         let settings = EncounterSettings {
-            step_s: h,
+            step_s: Some(h),
             ..EncounterSettings::default()
         };
         simulate_encounter(&stock, &encounter, Structure::Flat, None, &settings)

@@ -322,7 +322,7 @@ async fn encounters_endpoint_matches_the_library() {
     let stock = serde_json::from_value(commuter()).unwrap();
     let encounter: Encounter = serde_json::from_value(table2()).unwrap();
     let settings = EncounterSettings {
-        step_s: 0.002,
+        step_s: Some(0.002),
         ..Default::default()
     };
     let library = simulate_encounter(&stock, &encounter, Structure::Flat, None, &settings).unwrap();

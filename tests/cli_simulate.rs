@@ -27,7 +27,7 @@ fn library(series: bool) -> serde_json::Value {
         serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap();
     let encounter = serde_json::from_str(include_str!("../data/encounters/table2.json")).unwrap();
     let settings = EncounterSettings {
-        step_s: 2e-3,
+        step_s: Some(2e-3),
         include_series: series,
         ..Default::default()
     };

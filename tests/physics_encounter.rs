@@ -89,7 +89,7 @@ const REG_SIMULATED: f64 = 68.71;
 #[test]
 fn d_never_exceeds_one() {
     let settings = EncounterSettings {
-        step_s: 2e-3,
+        step_s: Some(2e-3),
         include_series: true,
         ..Default::default()
     };
@@ -138,7 +138,7 @@ fn daf_is_one_for_a_quasi_steady_encounter() {
 #[test]
 fn mirror_symmetry_swaps_the_sides() {
     let settings = EncounterSettings {
-        step_s: 2e-3,
+        step_s: Some(2e-3),
         ..Default::default()
     };
     let mut e = table2();
@@ -166,7 +166,7 @@ fn mirror_symmetry_swaps_the_sides() {
 #[test]
 fn absurd_step_is_an_error() {
     let settings = EncounterSettings {
-        step_s: 9e-3,
+        step_s: Some(9e-3),
         ..Default::default()
     };
     match simulate_encounter(&stock(), &table2(), Structure::Flat, None, &settings) {
@@ -197,7 +197,10 @@ fn bad_input_names_the_field() {
         &s,
     ));
     assert_eq!(p, ["/structure"]);
-    let tiny = EncounterSettings { step_s: 1e-6, ..s };
+    let tiny = EncounterSettings {
+        step_s: Some(1e-6),
+        ..s
+    };
     let p = pointers(simulate_encounter(
         &stock(),
         &table2(),

@@ -13,8 +13,7 @@ use crate::physics::load_series::{DEFAULT_DT, LoadSeries, load_series};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::report::{CurveReport, CurveRequest, RtriReport, RtriRequest};
 use crate::physics::simulation::{
-    DEFAULT_STEP_S, EncounterError, EncounterResult, EncounterSettings,
-    simulate_encounter_with_progress,
+    EncounterError, EncounterResult, EncounterSettings, simulate_encounter_with_progress,
 };
 use crate::store::{MasterKind, Store};
 use axum::Json;
@@ -231,7 +230,8 @@ pub struct EncounterRequest {
     /// A coefficient set to use instead of the vehicle's.
     #[serde(default)]
     pub coefficients: Option<CoefficientSet>,
-    /// RK4 step, s (default 0.001).
+    /// RK4 step, s (default: 1 ms, smaller below 72 km/h down to 0.1 ms
+    /// standing: 0.1 ms × max(V, V_r)/V_r, V_r the creep regularisation speed).
     #[serde(default)]
     pub dt_s: Option<f64>,
     /// Return the decimated time series of the pass (at most 2000 points).
@@ -270,7 +270,7 @@ pub async fn encounters(
         rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
     let result = blocking(move || {
         let settings = EncounterSettings {
-            step_s: request.dt_s.unwrap_or(DEFAULT_STEP_S),
+            step_s: request.dt_s,
             include_series: request.include_series,
             ..EncounterSettings::default()
         };

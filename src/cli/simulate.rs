@@ -7,8 +7,7 @@ use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::encounter::Encounter;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{
-    DEFAULT_STEP_S, EncounterResult, EncounterSettings, SeriesPoint,
-    simulate_encounter_with_progress,
+    EncounterResult, EncounterSettings, SeriesPoint, simulate_encounter_with_progress,
 };
 use anyhow::{Context, anyhow};
 use plotters::prelude::*;
@@ -39,9 +38,10 @@ pub struct SimulateArgs {
     /// A coefficient set JSON file to use instead of the vehicle's.
     #[arg(long)]
     pub coefficients: Option<PathBuf>,
-    /// RK4 step, s.
-    #[arg(long, default_value_t = DEFAULT_STEP_S)]
-    pub dt: f64,
+    /// RK4 step, s [default: 0.001, smaller below 72 km/h down to 0.0001
+    /// standing: 0.1 ms × max(V, V_r)/V_r].
+    #[arg(long)]
+    pub dt: Option<f64>,
     /// Output format on standard output.
     #[arg(long, value_enum, default_value_t = Format::Json)]
     pub format: Format,

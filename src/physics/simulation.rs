@@ -37,6 +37,20 @@ use serde::Serialize;
 
 /// Default RK4 step, s (see `docs/vehicle-model.md`: |ΔD_max| against h/4).
 pub const DEFAULT_STEP_S: f64 = 1e-3;
+/// Step of a standing car, s: below the regularisation speed V_r the creep
+/// makes the wheelset spin mode stiff (λ ≈ 1.3×10⁴ s⁻¹, RK4 limit ≈ 0.2 ms,
+/// `docs/vehicle-model.md` §2); λ falls as 1/V above V_r.
+pub const STANDING_STEP_S: f64 = 1e-4;
+
+/// The default step for a train at `speed` m/s: 0.1 ms × max(V, V_r)/V_r
+/// (half the creep mode's RK4 limit), at most [`DEFAULT_STEP_S`] (reached
+/// at 20 m/s for V_r = 2 m/s). At 1 ms a standing car's D_S was 0.0046 off
+/// the 0.2 ms value; at 120 km/h 1 ms is within 2e-4 of h/4.
+pub fn default_step(speed: f64, regularisation_speed: f64) -> f64 {
+    let v_r = regularisation_speed.max(1e-3);
+    (STANDING_STEP_S * speed.max(v_r) / v_r).min(DEFAULT_STEP_S)
+}
+
 /// Default sub-steps of a step near or in a lift-off (0.1 ms at the default step).
 pub const DEFAULT_EVENT_SUBSTEPS: usize = 10;
 /// Settle: raised-cosine ramp of the start loads, then hold (`physics.md` §3:
@@ -64,8 +78,8 @@ pub const SERIES_POINTS: usize = 2_000;
 /// How to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EncounterSettings {
-    /// RK4 step h, s.
-    pub step_s: f64,
+    /// RK4 step h, s; `None`: [`default_step`] for the train's speed.
+    pub step_s: Option<f64>,
     /// Sub-steps of a step that starts with a wheel load below 10 % of P₀.
     pub event_substeps: usize,
     /// Return the decimated time series.
@@ -75,7 +89,7 @@ pub struct EncounterSettings {
 impl Default for EncounterSettings {
     fn default() -> Self {
         Self {
-            step_s: DEFAULT_STEP_S,
+            step_s: None,
             event_substeps: DEFAULT_EVENT_SUBSTEPS,
             include_series: false,
         }
@@ -401,6 +415,7 @@ fn sample(t: f64, y: &State, snap: &Snapshot) -> Sample {
 /// ramped in and held as in the settle, then D of the filtered wheel loads
 /// averaged over [`STEADY_AVERAGE_S`]; each metric, the worse side.
 fn steady_reference(
+    step: f64,
     vehicle: &Vehicle,
     equilibrium: &State,
     loads: &Loads,
@@ -409,7 +424,7 @@ fn steady_reference(
     let hold_end = SETTLE_RAMP_S + SETTLE_HOLD_S;
     let run = Settings {
         method: Method::Rk4,
-        step: settings.step_s,
+        step,
         duration: hold_end + STEADY_AVERAGE_S,
         average_from: Some(hold_end),
         trace_every: 0,
@@ -471,7 +486,7 @@ fn prepare<'a>(
             set
         }
     };
-    let h = settings.step_s;
+    let h = settings.step_s.unwrap_or(DEFAULT_STEP_S);
     if !(h.is_finite() && h > 0.0 && h <= MAX_STEP_S) {
         errors.push(FieldError::new(
             "/dt_s",
@@ -538,7 +553,12 @@ pub fn simulate_encounter_with_progress(
 ) -> Result<EncounterResult, EncounterError> {
     let p = prepare(stock, encounter, structure, coefficients, settings)?;
     let set = p.coefficients;
-    let h = settings.step_s;
+    let h = settings.step_s.unwrap_or_else(|| {
+        default_step(
+            p.kin.train_speed,
+            p.vehicle.parameters().contact.regularisation_speed_m_per_s,
+        )
+    });
     let car = StripCar::new(set, encounter.air_density_kg_m3, p.strips);
     let steady = p.kin.is_steady();
     let window = p.kin.time_window(&car);
@@ -661,7 +681,7 @@ pub fn simulate_encounter_with_progress(
     let beta = if dominant >= 0.0 { 90.0_f64 } else { -90.0 };
     let wind = UniformWind::from_direction(encounter.v_max_ms, beta.to_radians());
     let steady_loads = car.loads(&wind, p.kin.train_speed, 0.0);
-    let d_s = steady_reference(vehicle, &eq.state, &steady_loads, settings)?;
+    let d_s = steady_reference(h, vehicle, &eq.state, &steady_loads, settings)?;
     progress(1.0);
 
     let daf = (d_s.wheel > 0.0 && d_s.bogie > 0.0 && d_s.side > 0.0)
@@ -770,6 +790,15 @@ pub fn simulate_encounter_with_progress(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// 0.1 ms × max(V, V_r)/V_r capped at 1 ms (the rule of [`default_step`]).
+    #[test]
+    fn default_step_follows_the_creep_stiffness() {
+        assert_eq!(default_step(0.0, 2.0), 1e-4);
+        assert_eq!(default_step(1.0, 2.0), 1e-4);
+        assert!((default_step(10.0, 2.0) - 5e-4).abs() < 1e-15);
+        assert_eq!(default_step(120.0 / 3.6, 2.0), DEFAULT_STEP_S);
+    }
 
     /// The Catmull–Rom Hermite interpolant reproduces a cubic's grid values
     /// exactly and a quadratic everywhere in the interior (its tangents are
