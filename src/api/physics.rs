@@ -143,20 +143,27 @@ async fn with_vehicle(store: &dyn Store, mut body: Value) -> Result<Value, ApiEr
     Ok(body)
 }
 
-/// Parse an RTRI request body, resolving `vehicle_id`.
-async fn rtri_body<T: serde::de::DeserializeOwned>(
+/// Parse a JSON request body that names a vehicle inline or by
+/// `vehicle_id` (415 unless it is JSON; 400/422 as [`parse_json`]).
+async fn vehicle_body<T: serde::de::DeserializeOwned>(
     store: &dyn Store,
+    headers: &axum::http::HeaderMap,
     bytes: &[u8],
 ) -> Result<T, ApiError> {
+    crate::api::extract::require_json(headers)?;
     let value: Value = parse_json(bytes)?;
     let value = with_vehicle(store, value).await?;
     parse_json(&serde_json::to_vec(&value).map_err(|e| ApiError::internal(&e))?)
 }
 
-/// A JSON body with the right media type, as raw bytes.
-fn json_bytes(headers: &axum::http::HeaderMap, body: Bytes) -> Result<Bytes, ApiError> {
-    crate::api::extract::require_json(headers)?;
-    Ok(body)
+/// Run a report on the blocking pool; its field errors are a 422.
+async fn run_report<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, Vec<FieldError>> + Send + 'static,
+) -> Result<Json<T>, ApiError> {
+    let report = blocking(work)
+        .await?
+        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
+    Ok(Json(report))
 }
 
 /// The RTRI detailed equation (reconstructed, `physics.md` §7): D with every
@@ -181,12 +188,8 @@ pub async fn rtri(
     headers: axum::http::HeaderMap,
     body: Bytes,
 ) -> Result<Json<RtriReport>, ApiError> {
-    let request: RtriRequest =
-        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
-    let report = blocking(move || request.run())
-        .await?
-        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
-    Ok(Json(report))
+    let request: RtriRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
+    run_report(move || request.run()).await
 }
 
 /// The characteristic wind curve: U_cr against running speed, from 0 to the
@@ -209,12 +212,8 @@ pub async fn rtri_curve(
     headers: axum::http::HeaderMap,
     body: Bytes,
 ) -> Result<Json<CurveReport>, ApiError> {
-    let request: CurveRequest =
-        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
-    let report = blocking(move || request.run())
-        .await?
-        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
-    Ok(Json(report))
+    let request: CurveRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
+    run_report(move || request.run()).await
 }
 
 /// An encounter simulation request: the inputs of `tornado-guard simulate`
@@ -266,8 +265,7 @@ pub async fn encounters(
     headers: axum::http::HeaderMap,
     body: Bytes,
 ) -> Result<Json<EncounterResult>, ApiError> {
-    let request: EncounterRequest =
-        rtri_body(state.store.as_ref(), &json_bytes(&headers, body)?).await?;
+    let request: EncounterRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
     let result = blocking(move || {
         let settings = EncounterSettings {
             step_s: request.dt_s,
