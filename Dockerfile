@@ -10,6 +10,7 @@ COPY src ./src
 COPY migrations ./migrations
 COPY data ./data
 COPY openapi ./openapi
+COPY benches ./benches
 RUN cargo build --release --locked --bin tornado-guard
 
 FROM debian:bookworm-slim AS runtime
