@@ -4,6 +4,7 @@ pub mod modes;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod common;
 pub mod loads;
 mod migrate;
 mod openapi;

@@ -2,7 +2,8 @@
 //! point (D with its terms, U_cr, the worst direction), and `rtri curve`:
 //! U_cr against running speed, as a table, JSON and an SVG plot.
 
-use crate::physics::coefficients::{FieldError, Structure};
+use super::common::field_errors;
+use crate::physics::coefficients::Structure;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::report::{
     CaseInfo, CurvePoint, CurveReport, CurveRequest, DirectionMode, RtriReport, RtriRequest,
@@ -102,11 +103,6 @@ pub fn run(args: RtriArgs) -> anyhow::Result<()> {
 fn load_vehicle(case: &CaseArgs) -> anyhow::Result<RollingStock> {
     let path = case.vehicle.as_deref().context("--vehicle is required")?;
     RollingStock::load(path).with_context(|| format!("vehicle {}", path.display()))
-}
-
-fn field_errors(errors: Vec<FieldError>) -> anyhow::Error {
-    let lines: Vec<String> = errors.iter().map(|e| format!("  {e}")).collect();
-    anyhow::anyhow!("invalid input:\n{}", lines.join("\n"))
 }
 
 fn run_point(p: PointArgs) -> anyhow::Result<()> {

@@ -3,16 +3,16 @@
 //! duration as JSON, or the time series as CSV; optionally an SVG of the
 //! wheel loads and D(t) with the load history.
 
-use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
+use super::common::{Panel, field_errors, plot_panels, read_json};
+use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::encounter::Encounter;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{
     EncounterResult, EncounterSettings, SeriesPoint, simulate_encounter_with_progress,
 };
-use anyhow::{Context, anyhow};
+use anyhow::anyhow;
 use plotters::prelude::*;
 use std::io::Write;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -145,37 +145,8 @@ pub fn write_csv(out: &mut impl Write, rows: &[SeriesPoint]) -> std::io::Result<
     Ok(())
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
-}
-
-fn field_errors(errors: Vec<FieldError>) -> anyhow::Error {
-    let lines: Vec<String> = errors.iter().map(|e| format!("  {e}")).collect();
-    anyhow!("invalid input:\n{}", lines.join("\n"))
-}
-
-/// A padded value range of the given series (at least ±1 around a constant).
-fn value_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> Range<f64> {
-    let (lo, hi) = values
-        .flat_map(|v| v.iter().copied())
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if !(lo.is_finite() && hi.is_finite()) {
-        return -1.0..1.0;
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 1.0 };
-    (lo - pad)..(hi + pad)
-}
-
-struct Panel {
-    title: String,
-    y_label: &'static str,
-    curves: Vec<(String, RGBColor, Vec<f64>)>,
-}
+/// The time axis of every panel.
+const X_LABEL: &str = "t [s] (0: closest approach)";
 
 const WHEEL_COLOURS: [RGBColor; 4] = [
     RGBColor(200, 30, 30),
@@ -223,88 +194,42 @@ fn plot(path: &Path, result: &EncounterResult) -> anyhow::Result<()> {
                     "none"
                 }
             ),
+            x_label: X_LABEL,
             y_label: "kN",
             curves: loads,
+            stroke_width: 1,
         },
         Panel {
             title: format!(
                 "D(t), {side_name} wheels (unfiltered); D_max {:.3} filtered, D_S {:.3}",
                 result.d_max.filtered.wheel, result.d_s.d.wheel
             ),
+            x_label: X_LABEL,
             y_label: "D [-]",
             curves: d,
+            stroke_width: 1,
         },
         Panel {
             title: "Aerodynamic forces".into(),
+            x_label: X_LABEL,
             y_label: "kN",
             curves: vec![
                 ("F_S".into(), RED, col(&|r| r.f_s_n / 1e3)),
                 ("F_L".into(), BLUE, col(&|r| r.f_l_n / 1e3)),
             ],
+            stroke_width: 1,
         },
         Panel {
             title: "Aerodynamic moments".into(),
+            x_label: X_LABEL,
             y_label: "kN·m",
             curves: vec![
                 ("M_R".into(), RED, col(&|r| r.m_r_nm / 1e3)),
                 ("M_Y".into(), GREEN, col(&|r| r.m_y_nm / 1e3)),
                 ("M_Z".into(), BLUE, col(&|r| r.m_z_nm / 1e3)),
             ],
+            stroke_width: 1,
         },
     ];
-    let root = SVGBackend::new(path, (900, 1200)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_error)?;
-    for (area, panel) in root.split_evenly((4, 1)).iter().zip(&panels) {
-        draw_panel(area, &t, panel)?;
-    }
-    root.present().map_err(plot_error)?;
-    Ok(())
-}
-
-fn plot_error(e: impl std::fmt::Display) -> anyhow::Error {
-    anyhow!("drawing the plot: {e}")
-}
-
-fn draw_panel(
-    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
-    t: &[f64],
-    panel: &Panel,
-) -> anyhow::Result<()> {
-    let t_range = value_range(std::iter::once(t));
-    let y_range = value_range(panel.curves.iter().map(|(_, _, v)| v.as_slice()));
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t_range, y_range)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s] (0: closest approach)")
-        .y_desc(panel.y_label)
-        .draw()
-        .map_err(plot_error)?;
-    for (name, colour, values) in &panel.curves {
-        let points = t
-            .iter()
-            .copied()
-            .zip(values.iter().copied())
-            .filter(|(_, y)| y.is_finite());
-        let colour = *colour;
-        chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(1)))
-            .map_err(plot_error)?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_error)?;
-    Ok(())
+    plot_panels(path, (900, 1200), &t, &panels)
 }
