@@ -107,6 +107,15 @@ impl FieldError {
     }
 }
 
+/// Field errors in one line, `; `-separated (for error messages).
+pub fn join_errors(errors: &[FieldError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// An aerodynamic coefficient set, as stored in `data/coefficients/*.json`
 /// and accepted by the API.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]

@@ -110,16 +110,8 @@ pub enum LoadError {
     },
     #[error("not a rolling stock description: {0}")]
     Parse(#[from] serde_json::Error),
-    #[error("invalid rolling stock: {}", join(.0))]
+    #[error("invalid rolling stock: {}", crate::physics::coefficients::join_errors(.0))]
     Invalid(Vec<FieldError>),
-}
-
-fn join(errors: &[FieldError]) -> String {
-    errors
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 /// Collects field errors under JSON pointers (`/secondary/count`, …).

@@ -26,13 +26,13 @@ use crate::physics::aero::{Loads, StripCar, strip_count};
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::encounter::{Encounter, TimeWindow, UniformWind};
 use crate::physics::load_series::MAX_STRIPS;
-use crate::physics::response::{DMetrics, FILTER_DESCRIPTION, Interval, ResponseTracker, Sample};
+use crate::physics::response::{DMetrics, FILTER_DESCRIPTION, Interval, ResponseTracker};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vehicle::bodies::State;
 use crate::physics::vehicle::integrate::{
-    self, Method, REFINE_LOAD_FRACTION, Settings, check_state, raised_cosine, rk4_step,
+    self, Method, REFINE_LOAD_FRACTION, Settings, check_state, raised_cosine, rk4_step, sample,
 };
-use crate::physics::vehicle::{Snapshot, Vehicle, VehicleError};
+use crate::physics::vehicle::{Vehicle, VehicleError};
 use serde::Serialize;
 
 /// Default RK4 step, s (see `docs/vehicle-model.md`: |ΔD_max| against h/4).
@@ -101,7 +101,7 @@ impl Default for EncounterSettings {
 pub enum EncounterError {
     /// Bad input, each error with the JSON pointer of its field in the
     /// request (`/vehicle/…`, `/encounter/…`, `/coefficients/…`, `/structure`, `/dt_s`).
-    #[error("invalid input: {}", join(.0))]
+    #[error("invalid input: {}", crate::physics::coefficients::join_errors(.0))]
     Invalid(Vec<FieldError>),
     /// The model failed numerically: never a D (`vehicle-model.md` §2).
     #[error("numerical failure: {0}")]
@@ -109,14 +109,6 @@ pub enum EncounterError {
     /// The caller's progress callback asked to stop.
     #[error("cancelled at {fraction:.0}% of the simulation", fraction = .0 * 100.0)]
     Cancelled(f64),
-}
-
-fn join(errors: &[FieldError]) -> String {
-    errors
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 /// D of one side or the worse side: the worst wheel, the worse bogie
@@ -397,17 +389,6 @@ impl RunLoads<'_> {
         } else {
             self.table.at(self.table.t0 + (tau - self.settle))
         }
-    }
-}
-
-fn sample(t: f64, y: &State, snap: &Snapshot) -> Sample {
-    Sample {
-        t,
-        wheel_loads: snap.contacts.map(|c| c.normal),
-        body_roll: y[3],
-        body_lateral: y[1],
-        stop_deflection: snap.stops.map(|s| s.deflection.y),
-        stop_contact: snap.stops.map(|s| s.stop_contact),
     }
 }
 

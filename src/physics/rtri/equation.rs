@@ -21,23 +21,15 @@ pub enum SuspensionModel {
 /// Why an RTRI case cannot be set up (the decision layer answers STOP).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CaseError {
-    #[error("invalid vehicle: {}", join(.0))]
+    #[error("invalid vehicle: {}", crate::physics::coefficients::join_errors(.0))]
     InvalidVehicle(Vec<FieldError>),
-    #[error("invalid section: {}", join(.0))]
+    #[error("invalid section: {}", crate::physics::coefficients::join_errors(.0))]
     InvalidSection(Vec<FieldError>),
     #[error("vehicle `{vehicle}` has no aerodynamic coefficient set for structure `{structure}`")]
     NoCoefficients {
         vehicle: String,
         structure: Structure,
     },
-}
-
-fn join(errors: &[FieldError]) -> String {
-    errors
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 /// A vehicle on one structure and section, prepared for repeated evaluation

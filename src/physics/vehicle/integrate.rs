@@ -98,7 +98,9 @@ pub struct Simulation {
     pub non_potential_work: f64,
 }
 
-fn sample(t: f64, y: &State, snap: &Snapshot) -> Sample {
+/// The response quantities of one state (wheel loads, body roll and
+/// lateral position, bump stops).
+pub(crate) fn sample(t: f64, y: &State, snap: &Snapshot) -> Sample {
     Sample {
         t,
         wheel_loads: snap.contacts.map(|c| c.normal),
