@@ -1,6 +1,7 @@
 //! Start-up and shutdown: build the application on a listener (port 0 in
 //! tests), serve until a shutdown signal, let in-flight requests finish.
 
+use crate::api::dynamic::DynamicRunner;
 use crate::api::{self, metrics::HttpMetrics, state::AppState};
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
@@ -39,6 +40,10 @@ pub fn state_for(
         store,
         metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
+        dynamic: Arc::new(DynamicRunner::new(
+            decisions.dynamic_concurrency,
+            decisions.dynamic_queue,
+        )),
         decisions: Arc::new(decisions),
     }
 }

@@ -154,20 +154,6 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
         "/centre/lat_deg"
     );
-    let mut dynamic = track_now(include_str!("../data/tracks/parallel.json"), 0);
-    dynamic["dynamic_check"] = json!(true);
-    let r = app
-        .post("/v1/vortex-tracks")
-        .bearer_auth(&dispatcher)
-        .json(&dynamic)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    assert_eq!(
-        r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
-        "/dynamic_check"
-    );
     // Only dispatchers submit.
     for role in [Role::Operator, Role::Admin, Role::Auditor] {
         let token = app.token(role).await;

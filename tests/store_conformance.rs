@@ -10,8 +10,45 @@ use tornado_guard::store::{self, StoreError, new_token, now_utc_millis};
 on_both_backends!(
     migrations_apply_once_and_are_current,
     tokens_round_trip,
-    duplicate_token_hash_conflicts
+    duplicate_token_hash_conflicts,
+    dynamic_checks_are_written_then_updated
 );
+
+async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    let now = now_utc_millis();
+    let mut row = store::DynamicCheckRow {
+        id: uuid::Uuid::new_v4(),
+        radar_id: "R".into(),
+        vortex_id: "V".into(),
+        observed_at: now - time::Duration::seconds(3),
+        state: "queued".into(),
+        created_at: now,
+        updated_at: now,
+        deadline: now + time::Duration::seconds(600),
+        report: "{}".into(),
+    };
+    assert_eq!(s.dynamic_check(row.id).await.unwrap(), None);
+    s.put_dynamic_check(&row).await.unwrap();
+    assert_eq!(s.dynamic_check(row.id).await.unwrap().as_ref(), Some(&row));
+    // An update replaces state, time and report; identity and deadline stay.
+    let first = row.clone();
+    row.state = "done".into();
+    row.updated_at = now + time::Duration::seconds(5);
+    row.report = r#"{"sections_total":1}"#.into();
+    row.deadline = now;
+    s.put_dynamic_check(&row).await.unwrap();
+    let stored = s.dynamic_check(row.id).await.unwrap().unwrap();
+    assert_eq!(stored.state, "done");
+    assert_eq!(stored.updated_at, row.updated_at);
+    assert_eq!(stored.report, row.report);
+    assert_eq!(stored.deadline, first.deadline);
+    assert_eq!(stored.created_at, first.created_at);
+    // Unknown states are refused by the schema.
+    row.state = "maybe".into();
+    assert!(s.put_dynamic_check(&row).await.is_err());
+}
 
 async fn migrations_apply_once_and_are_current(db: &TestDb) {
     let s = store::connect(db.url()).await.unwrap();

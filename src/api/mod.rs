@@ -7,6 +7,7 @@
 
 pub mod audit;
 pub mod auth;
+pub mod dynamic;
 pub mod extract;
 pub mod health;
 pub mod lines;
@@ -64,6 +65,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
         physics::rtri_curve,
         physics::encounters,
         tracks::submit_track,
+        dynamic::get_dynamic_check,
         status::get_section_status,
         status::get_line_status,
         status::release,
@@ -135,6 +137,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/decisions/{id}/replay", post(replay::replay))
         .route("/v1/sections/{id}/status", get(status::get_section_status))
         .route("/v1/status", get(status::get_line_status))
+        .route("/v1/dynamic-checks/{id}", get(dynamic::get_dynamic_check))
         .route("/v1/audit/verify", get(audit::verify))
         .route("/v1/physics/loads", post(physics::loads))
         .route("/v1/physics/rtri", post(physics::rtri))

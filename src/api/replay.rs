@@ -9,8 +9,9 @@ use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::DecisionKind;
-use crate::ops::assess::{DataVersion, LineSnapshot, Network, assess};
+use crate::ops::assess::{DataVersion, LineSnapshot, Network, TrackAssessment, assess};
 use crate::ops::config::DecisionConfig;
+use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
 use crate::ops::track::VortexTrack;
 use crate::store::MasterKind;
 use axum::Json;
@@ -124,7 +125,25 @@ fn differences(pointer: &str, stored: &Value, replayed: &Value, out: &mut Vec<Di
     }
 }
 
-/// Re-evaluate a recommendation from its stored inputs and report whether
+/// The dynamic check of one section, re-run from scratch (no time budget).
+fn replay_dynamic(
+    track: &VortexTrack,
+    network: &Network,
+    assessment: &TrackAssessment,
+    config: &DecisionConfig,
+    section_id: &str,
+) -> Option<SectionCheck> {
+    let vortex = vortex_of(track, assessment)?;
+    let inputs = section_inputs(track, network, assessment);
+    let input = inputs.iter().find(|s| s.section_id == section_id)?;
+    Some(check_section(
+        input,
+        &mut Simulator::new(vortex, config),
+        &mut || true,
+    ))
+}
+
+/// Re-evaluate a recommendation or an escalation from its stored inputs and report whether
 /// the result is identical (auditors).
 #[utoipa::path(post, path = "/v1/decisions/{id}/replay", tag = "audit",
     security(("bearer" = [])),
@@ -135,7 +154,7 @@ fn differences(pointer: &str, stored: &Value, replayed: &Value, out: &mut Vec<Di
         (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "Not an auditor", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such decision", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not a recommendation (releases have nothing to re-evaluate)", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "A release (it has nothing to re-evaluate)", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn replay(
@@ -149,12 +168,12 @@ pub async fn replay(
         .decision(id)
         .await?
         .ok_or_else(|| ApiError::not_found(format!("no decision {id}")))?;
-    if d.index.kind != DecisionKind::Recommendation {
+    if d.index.kind == DecisionKind::Release {
         return Err(ApiError::conflict(format!(
-            "decision {id} is a {}, not a recommendation",
-            d.index.kind.as_str()
+            "decision {id} is a release: there is nothing to re-evaluate"
         )));
     }
+    let escalation = d.index.kind == DecisionKind::Escalation;
     let record: Value = serde_json::from_str(&d.record).map_err(|e| ApiError::internal(&e))?;
     let track: VortexTrack = field(&record, "/inputs/track")?;
     let config: DecisionConfig = field(&record, "/inputs/config")?;
@@ -164,17 +183,26 @@ pub async fn replay(
         .clone()
         .ok_or_else(|| corrupt("no section_id"))?;
     let network = stored_network(&state, &record).await?;
-    let assessment =
-        crate::api::physics::blocking(move || assess(&track, &network, &config)).await?;
-    let replayed_section = assessment
-        .sections
-        .iter()
-        .find(|s| s.section_id == section_id);
-    let replayed = serde_json::json!({
-        "design_wind_speed_ms": assessment.design_wind_speed_ms,
-        "corridor": assessment.corridor,
-        "section": replayed_section,
-    });
+    let replayed = crate::api::physics::blocking(move || {
+        let assessment = assess(&track, &network, &config);
+        let section = assessment
+            .sections
+            .iter()
+            .find(|s| s.section_id == section_id);
+        if escalation {
+            serde_json::json!({
+                "section": section,
+                "dynamic": replay_dynamic(&track, &network, &assessment, &config, &section_id),
+            })
+        } else {
+            serde_json::json!({
+                "design_wind_speed_ms": assessment.design_wind_speed_ms,
+                "corridor": assessment.corridor,
+                "section": section,
+            })
+        }
+    })
+    .await?;
     // Compare in the canonical form the record was stored in (RFC 8785
     // writes 40.0 as 40).
     let replayed: Value = crate::canonical::canonical_json(&replayed)

@@ -1,5 +1,6 @@
 //! What every handler can reach.
 
+use crate::api::dynamic::DynamicRunner;
 use crate::api::metrics::HttpMetrics;
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
@@ -14,4 +15,6 @@ pub struct AppState {
     pub config: Arc<ServiceConfig>,
     /// The decision layer's configuration, recorded with every decision.
     pub decisions: Arc<DecisionConfig>,
+    /// Bounds the background dynamic checks of this instance.
+    pub dynamic: Arc<DynamicRunner>,
 }

@@ -72,6 +72,29 @@ fn stored_recommendation(d: &StoredDecision) -> Recommendation {
     }
 }
 
+/// The release in force at `at` for a decision: its own, or for an
+/// escalation the release of the decision it amends, made after the
+/// escalation was stored (a dispatcher releasing the quasi-static decision
+/// could see the escalation then; one stored later is not released by it).
+async fn released_by(
+    store: &dyn Store,
+    d: &StoredDecision,
+    at: OffsetDateTime,
+) -> Result<Option<Uuid>, ApiError> {
+    let in_force = |r: &StoredDecision| r.index.created_at <= at;
+    if let Some(r) = store.release_of(d.index.id).await?.filter(in_force) {
+        return Ok(Some(r.index.id));
+    }
+    let (DecisionKind::Escalation, Some(amended)) = (d.index.kind, d.index.amends) else {
+        return Ok(None);
+    };
+    Ok(store
+        .release_of(amended)
+        .await?
+        .filter(|r| in_force(r) && r.index.created_at >= d.index.created_at)
+        .map(|r| r.index.id))
+}
+
 /// The covering decisions of a section at `at`, with supersession and release.
 async fn covering(
     store: &dyn Store,
@@ -94,14 +117,18 @@ async fn covering(
             )));
         };
         let newest = store.newest_scan(radar, vortex, Some(at)).await?;
-        let release = store
-            .release_of(i.id)
-            .await?
-            .filter(|r| r.index.created_at <= at);
         let record = parse_record(&d)?;
         let evaluation = &record["assessment"]["section"]["evaluation"];
+        let escalation = i.kind == DecisionKind::Escalation;
+        let reasons = if escalation {
+            &record["assessment"]["dynamic"]["reasons"]
+        } else {
+            &evaluation["reasons"]
+        };
         out.push(CoveringDecision {
             decision_id: i.id,
+            kind: i.kind.as_str().into(),
+            amends: i.amends,
             recommendation: stored_recommendation(&d),
             radar_id: radar.clone(),
             vortex_id: vortex.clone(),
@@ -111,9 +138,9 @@ async fn covering(
             governing_rolling_stock: evaluation["governing_rolling_stock"]
                 .as_str()
                 .map(str::to_string),
-            reasons: serde_json::from_value(evaluation["reasons"].clone()).unwrap_or_default(),
+            reasons: serde_json::from_value(reasons.clone()).unwrap_or_default(),
             superseded: newest.is_some_and(|n| n > observed),
-            released_by: release.map(|r| r.index.id),
+            released_by: released_by(store, &d, at).await?,
         });
     }
     Ok(out)

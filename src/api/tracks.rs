@@ -9,6 +9,7 @@
 use crate::access::Role;
 use crate::api::audit::fill_audit_hashes;
 use crate::api::auth::Caller;
+use crate::api::dynamic::{CheckJob, DynamicCheckRef, StoredSection};
 use crate::api::extract::ApiJson;
 use crate::api::middleware::REQUEST_ID;
 use crate::api::physics::blocking;
@@ -23,12 +24,15 @@ use crate::ops::config::DecisionConfig;
 use crate::ops::line::Line;
 use crate::ops::track::VortexTrack;
 use crate::physics::rolling_stock::RollingStock;
-use crate::store::{MasterKind, MasterRecord, Store, StoreError, TrackReceipt, now_utc_millis};
+use crate::store::{
+    DynamicCheckRow, MasterKind, MasterRecord, Store, StoreError, TrackReceipt, now_utc_millis,
+};
 use axum::Json;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
+use std::sync::Arc;
 use time::{OffsetDateTime, UtcOffset};
 use utoipa::ToSchema;
 use uuid::Uuid;
@@ -67,6 +71,11 @@ pub struct TrackResponse {
     pub sections: Vec<SectionRecommendation>,
     /// Sections near the corridor where a standing train would be safe.
     pub holding_places: Vec<HoldingPlace>,
+    /// The dynamic check started for this track (when the track asks for
+    /// it or the service runs it for every track); it may escalate sections
+    /// later, never relax them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamic_check: Option<DynamicCheckRef>,
 }
 
 /// Load the current master data (every line, every rolling stock type).
@@ -232,12 +241,6 @@ pub async fn submit_track(
     track
         .validate()
         .map_err(|e| ApiError::validation(field_problems(e)))?;
-    if track.dynamic_check == Some(true) {
-        return Err(ApiError::validation(vec![FieldProblem {
-            pointer: "/dynamic_check".into(),
-            detail: "the dynamic check is not available in this version; the quasi-static RTRI answer is given without it. Omit the field or set it to false".into(),
-        }]));
-    }
     let track = to_utc(track);
     let now = now_utc_millis();
     let config = state.decisions.clone();
@@ -252,15 +255,17 @@ pub async fn submit_track(
         .newest_scan(&track.radar_id, &track.vortex_id, None)
         .await?
         .is_some_and(|newest| newest > track.observed_at);
-    let network = load_network(state.store.as_ref()).await?;
+    let network = Arc::new(load_network(state.store.as_ref()).await?);
     let (track, assessment) = {
-        let config = config.clone();
+        let (config, network) = (config.clone(), network.clone());
         blocking(move || {
             let a = assess(&track, &network, &config);
             (track, a)
         })
         .await?
     };
+    let dynamic = (track.dynamic_check == Some(true) || config.dynamic_check)
+        .then(|| crate::api::dynamic::register(&track, config.dynamic_budget_s, now));
     let who = Submission {
         caller: &caller,
         request_id: request_id(&headers),
@@ -301,7 +306,11 @@ pub async fn submit_track(
             })
             .collect(),
         holding_places: assessment.holding_places.clone(),
+        dynamic_check: dynamic.as_ref().map(crate::api::dynamic::reference),
     };
+    if let Some(row) = &dynamic {
+        state.store.put_dynamic_check(row).await?;
+    }
     let receipt = TrackReceipt {
         radar_id: track.radar_id.clone(),
         vortex_id: track.vortex_id.clone(),
@@ -313,6 +322,17 @@ pub async fn submit_track(
     };
     let stored = match state.store.append_decisions(&records, Some(&receipt)).await {
         Ok(stored) => stored,
+        Err(e) if dynamic.is_some() => {
+            abandon_check(state.store.as_ref(), dynamic, &e).await;
+            return match e {
+                StoreError::Conflict(_) => stored_answer(state.store.as_ref(), &track, &track_hash)
+                    .await?
+                    .ok_or_else(|| {
+                        ApiError::conflict("a track with this identity was stored concurrently")
+                    }),
+                e => Err(e.into()),
+            };
+        }
         // A concurrent identical retry won the race: answer as a retry.
         Err(StoreError::Conflict(_)) => {
             return stored_answer(state.store.as_ref(), &track, &track_hash)
@@ -327,7 +347,40 @@ pub async fn submit_track(
         s.audit_hash = d.hash.clone();
     }
     tracing::info!(radar = %track.radar_id, vortex = %track.vortex_id, sections = stored.len(), "track assessed and stored");
+    if let Some(row) = dynamic {
+        let stored = response
+            .sections
+            .iter()
+            .zip(records)
+            .map(|(s, record)| StoredSection {
+                section_id: s.assessment.section_id.clone(),
+                decision_id: s.decision_id,
+                record,
+                hash: s.audit_hash.clone(),
+            })
+            .collect();
+        let network = Arc::try_unwrap(network).unwrap_or_else(|shared| (*shared).clone());
+        crate::api::dynamic::spawn(
+            state.clone(),
+            CheckJob {
+                row,
+                track: track.clone(),
+                network,
+                assessment,
+                stored,
+            },
+        );
+    }
     Ok((StatusCode::CREATED, HeaderMap::new(), Json(response)))
+}
+
+/// A registered check whose decisions were not stored will never run.
+async fn abandon_check(store: &dyn Store, row: Option<DynamicCheckRow>, cause: &StoreError) {
+    let Some(mut row) = row else { return };
+    let reason = format!("the track's decisions were not stored ({cause}): nothing to check");
+    if let Err(e) = crate::api::dynamic::fail(store, &mut row, reason).await {
+        tracing::warn!(check = %row.id, error = %e, "could not mark the dynamic check failed");
+    }
 }
 
 /// The stored answer for a retry, or 409 when the body differs.

@@ -218,7 +218,8 @@ pub fn assess(track: &VortexTrack, network: &Network, config: &DecisionConfig) -
     }
 }
 
-fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath {
+/// The predicted path of the centre in the local plane about the observed centre.
+pub fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath {
     let start = Enu::default();
     let speed = track.motion.speed_ms;
     let heading = track.motion.heading_deg.to_radians();

@@ -63,6 +63,44 @@ pub struct DecisionConfig {
     /// Run the dynamic check for every track (`operations.md` §3).
     #[arg(long, env = "TG_DYNAMIC_CHECK", default_value_t = false)]
     pub dynamic_check: bool,
+    /// Passing distances y simulated over [−R_c, +R_c], evenly spaced (at least 5).
+    #[arg(long, env = "TG_DYNAMIC_OFFSETS", default_value_t = 5)]
+    #[serde(default = "default_dynamic_offsets")]
+    pub dynamic_offsets: usize,
+    /// RK4 step of the dynamic check, s; absent: the simulation's default for the speed.
+    #[arg(long, env = "TG_DYNAMIC_STEP_S")]
+    #[serde(default)]
+    pub dynamic_step_s: Option<f64>,
+    /// Wall-clock budget of one track's dynamic check, s; sections not
+    /// reached keep their quasi-static decision and are reported unchecked.
+    #[arg(long, env = "TG_DYNAMIC_BUDGET_S", default_value_t = 600.0)]
+    #[serde(default = "default_dynamic_budget_s")]
+    pub dynamic_budget_s: f64,
+    /// Dynamic checks run at the same time (each on one core).
+    #[arg(long, env = "TG_DYNAMIC_CONCURRENCY", default_value_t = 1)]
+    #[serde(default = "default_dynamic_concurrency")]
+    pub dynamic_concurrency: usize,
+    /// Dynamic checks that may wait for a free slot; beyond that a check is
+    /// refused (recorded as such) and the quasi-static decisions stand.
+    #[arg(long, env = "TG_DYNAMIC_QUEUE", default_value_t = 16)]
+    #[serde(default = "default_dynamic_queue")]
+    pub dynamic_queue: usize,
+}
+
+fn default_dynamic_offsets() -> usize {
+    5
+}
+
+fn default_dynamic_budget_s() -> f64 {
+    600.0
+}
+
+fn default_dynamic_concurrency() -> usize {
+    1
+}
+
+fn default_dynamic_queue() -> usize {
+    16
 }
 
 fn parse_model(s: &str) -> Result<VortexModel, String> {
@@ -90,6 +128,11 @@ impl Default for DecisionConfig {
             unknown_vmax_design_ms: 70.0,
             holding_search_m: 10_000.0,
             dynamic_check: false,
+            dynamic_offsets: default_dynamic_offsets(),
+            dynamic_step_s: None,
+            dynamic_budget_s: default_dynamic_budget_s(),
+            dynamic_concurrency: default_dynamic_concurrency(),
+            dynamic_queue: default_dynamic_queue(),
         }
     }
 }
@@ -97,7 +140,7 @@ impl Default for DecisionConfig {
 impl DecisionConfig {
     /// Every value must be usable; the service refuses to start otherwise.
     pub fn validate(&self) -> Result<(), String> {
-        let checks: [(&str, f64, f64, f64); 15] = [
+        let checks: [(&str, f64, f64, f64); 19] = [
             ("--horizon-s", self.horizon_s, 60.0, 7200.0),
             (
                 "--position-uncertainty-m",
@@ -133,11 +176,29 @@ impl DecisionConfig {
                 150.0,
             ),
             ("--holding-search-m", self.holding_search_m, 0.0, 100_000.0),
+            ("--dynamic-offsets", self.dynamic_offsets as f64, 5.0, 41.0),
+            ("--dynamic-budget-s", self.dynamic_budget_s, 1.0, 3600.0),
+            (
+                "--dynamic-concurrency",
+                self.dynamic_concurrency as f64,
+                1.0,
+                64.0,
+            ),
+            ("--dynamic-queue", self.dynamic_queue as f64, 0.0, 1000.0),
         ];
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return Err(format!("{name} must be in [{lo}, {hi}], got {v}"));
             }
+        }
+        // RK4 loses stability near 2.3 ms on the wheelset contact mode
+        // (`docs/vehicle-model.md`); a failed run would be a STOP, not an answer.
+        if let Some(h) = self.dynamic_step_s
+            && !(h.is_finite() && (1e-5..=0.002).contains(&h))
+        {
+            return Err(format!(
+                "--dynamic-step-s must be in [1e-5, 0.002], got {h}"
+            ));
         }
         Ok(())
     }

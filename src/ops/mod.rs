@@ -3,6 +3,7 @@
 //!
 //! - [`assess`]: a track → affected sections, windows, recommendations.
 //! - [`config`]: every default of `operations.md`, validated and recorded.
+//! - [`dynamic`]: the optional dynamic check (42-DOF simulation) that may escalate.
 //! - [`evaluate`]: the recommendation for one section (RTRI per rolling stock).
 //! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
 //! - [`corridor`]: predicted path, danger corridor, section windows.
@@ -14,6 +15,7 @@
 pub mod assess;
 pub mod config;
 pub mod corridor;
+pub mod dynamic;
 pub mod evaluate;
 pub mod geo;
 pub mod line;

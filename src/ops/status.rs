@@ -16,6 +16,10 @@ use uuid::Uuid;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CoveringDecision {
     pub decision_id: Uuid,
+    /// `recommendation` (quasi-static) or `escalation` (from the dynamic check).
+    pub kind: String,
+    /// For an escalation, the decision it amends.
+    pub amends: Option<Uuid>,
     #[serde(flatten)]
     pub recommendation: Recommendation,
     pub radar_id: String,
@@ -96,6 +100,8 @@ mod tests {
         let t = OffsetDateTime::UNIX_EPOCH;
         CoveringDecision {
             decision_id: Uuid::new_v4(),
+            kind: "recommendation".into(),
+            amends: None,
             recommendation: rec,
             radar_id: "R".into(),
             vortex_id: "V".into(),

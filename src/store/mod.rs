@@ -211,6 +211,23 @@ pub struct TrackReceipt {
     pub received_at: OffsetDateTime,
 }
 
+/// The state of one track's dynamic check (`dynamic_checks` table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicCheckRow {
+    pub id: Uuid,
+    pub radar_id: String,
+    pub vortex_id: String,
+    pub observed_at: OffsetDateTime,
+    /// `queued`, `running`, `done`, `refused` or `failed`.
+    pub state: String,
+    pub created_at: OffsetDateTime,
+    pub updated_at: OffsetDateTime,
+    /// A check not done by then was abandoned.
+    pub deadline: OffsetDateTime,
+    /// JSON of the report so far.
+    pub report: String,
+}
+
 /// A decision ready to append: its record, canonical form and index.
 struct PreparedDecision {
     index: crate::audit::DecisionIndex,
@@ -376,6 +393,12 @@ pub trait Store: Send + Sync + 'static {
         after: i64,
         limit: i64,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// Insert a dynamic check, or replace the stored state of one with the same id.
+    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError>;
+
+    /// A dynamic check by id.
+    async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

@@ -2,8 +2,8 @@
 //! instances behind a load balancer.
 
 use super::{
-    Backend, DecisionFilter, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState,
-    Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
+    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterWrite,
+    MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
     prepare_decisions,
 };
 use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
@@ -520,6 +520,47 @@ impl Store for PostgresStore {
             .iter()
             .map(decision_from_row)
             .collect()
+    }
+
+    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO dynamic_checks (id, radar_id, vortex_id, observed_at, state, created_at, updated_at, deadline, report) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) \
+             ON CONFLICT (id) DO UPDATE SET state = excluded.state, updated_at = excluded.updated_at, report = excluded.report",
+        )
+        .bind(row.id)
+        .bind(&row.radar_id)
+        .bind(&row.vortex_id)
+        .bind(row.observed_at)
+        .bind(&row.state)
+        .bind(row.created_at)
+        .bind(row.updated_at)
+        .bind(row.deadline)
+        .bind(&row.report)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError> {
+        let row = sqlx::query("SELECT * FROM dynamic_checks WHERE id = $1")
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        row.map(|row| {
+            Ok(DynamicCheckRow {
+                id: row.try_get("id")?,
+                radar_id: row.try_get("radar_id")?,
+                vortex_id: row.try_get("vortex_id")?,
+                observed_at: row.try_get("observed_at")?,
+                state: row.try_get("state")?,
+                created_at: row.try_get("created_at")?,
+                updated_at: row.try_get("updated_at")?,
+                deadline: row.try_get("deadline")?,
+                report: row.try_get("report")?,
+            })
+        })
+        .transpose()
     }
 
     async fn close(&self) {

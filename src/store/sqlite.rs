@@ -6,8 +6,8 @@
 //! SQLite serves one process well; several instances must share PostgreSQL.
 
 use super::{
-    Backend, DecisionFilter, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState,
-    Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
+    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterWrite,
+    MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
     prepare_decisions,
 };
 use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
@@ -544,6 +544,48 @@ impl Store for SqliteStore {
             .iter()
             .map(decision_from_row)
             .collect()
+    }
+
+    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO dynamic_checks (id, radar_id, vortex_id, observed_at, state, created_at, updated_at, deadline, report) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
+             ON CONFLICT (id) DO UPDATE SET state = excluded.state, updated_at = excluded.updated_at, report = excluded.report",
+        )
+        .bind(row.id.to_string())
+        .bind(&row.radar_id)
+        .bind(&row.vortex_id)
+        .bind(row.observed_at)
+        .bind(&row.state)
+        .bind(row.created_at)
+        .bind(row.updated_at)
+        .bind(row.deadline)
+        .bind(&row.report)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError> {
+        let row = sqlx::query("SELECT * FROM dynamic_checks WHERE id = ?")
+            .bind(id.to_string())
+            .fetch_optional(&self.pool)
+            .await?;
+        row.map(|row| {
+            Ok(DynamicCheckRow {
+                id: Uuid::parse_str(&row.try_get::<String, _>("id")?)
+                    .map_err(|e| StoreError::Internal(e.to_string()))?,
+                radar_id: row.try_get("radar_id")?,
+                vortex_id: row.try_get("vortex_id")?,
+                observed_at: row.try_get("observed_at")?,
+                state: row.try_get("state")?,
+                created_at: row.try_get("created_at")?,
+                updated_at: row.try_get("updated_at")?,
+                deadline: row.try_get("deadline")?,
+                report: row.try_get("report")?,
+            })
+        })
+        .transpose()
     }
 
     async fn close(&self) {

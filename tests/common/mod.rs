@@ -11,6 +11,7 @@ use std::sync::Arc;
 use tokio::sync::oneshot;
 use tornado_guard::access::Role;
 use tornado_guard::config::ServiceConfig;
+use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::store::{self, Store};
 
 /// Which database a test runs on.
@@ -137,10 +138,24 @@ impl TestApp {
         config: ServiceConfig,
         extend: impl FnOnce(axum::Router) -> axum::Router,
     ) -> TestApp {
+        Self::spawn_full(db, config, Default::default(), extend).await
+    }
+
+    /// Start the service with a decision-layer configuration.
+    pub async fn spawn_deciding(db: &TestDb, decisions: DecisionConfig) -> TestApp {
+        Self::spawn_full(db, ServiceConfig::default(), decisions, |r| r).await
+    }
+
+    async fn spawn_full(
+        db: &TestDb,
+        config: ServiceConfig,
+        decisions: DecisionConfig,
+        extend: impl FnOnce(axum::Router) -> axum::Router,
+    ) -> TestApp {
         let store = store::connect(db.url()).await.expect("connect");
         store.migrate().await.expect("migrate");
         let grace = config.shutdown_grace();
-        let state = tornado_guard::server::state_for(store.clone(), config, Default::default());
+        let state = tornado_guard::server::state_for(store.clone(), config, decisions);
         let router = extend(tornado_guard::server::app(state));
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
