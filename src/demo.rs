@@ -132,7 +132,8 @@ pub fn instructions(data: &DemoData, base_url: &str) -> String {
         "Submit a sample track (its time set to now; tracks more than 10 min off the server clock are rejected):\n  \
          sed \"s/2026-12-13T10:00:00Z/$(date -u +%Y-%m-%dT%H:%M:%SZ)/\" data/tracks/crossing-bridge.json | \\\n    \
          curl -s -X POST -H 'Authorization: Bearer {dispatcher}' -H 'content-type: application/json' --data @- {base_url}/v1/vortex-tracks\n  \
-         (also data/tracks/parallel.json, missing.json, dissipating.json)\n\
+         (also data/tracks/parallel.json, missing.json, dissipating.json; add \"dynamic_check\": true for the 42-DOF check,\n   \
+         then poll the answer's dynamic_check.href with the operator token)\n\
          Read a section's status:\n  \
          curl -s -H 'Authorization: Bearer {operator}' {base_url}/v1/sections/CL-05/status\n"
     ));

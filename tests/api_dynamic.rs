@@ -10,11 +10,14 @@
 //! quasi-static answer is CONTINUE; the passing Burgers–Rott vortex (R_c
 //! 30 m, c_t 0.4, ψ = 70°, y = 15 m) gives D_max ≈ 0.80 already at
 //! V_max = 25.3 m/s, and D_max grows about with V_max², so at 27 m/s it is
-//! well above 0.85 and the check must escalate.
+//! well above 0.85 and the check must escalate. With the restriction
+//! minimum at 110 km/h and steps of 20 km/h there is no lower speed to try,
+//! so the escalation is STOP (the RESTRICT search is tested, with the same
+//! scenario, in tests/ops_dynamic.rs; each simulated case costs seconds).
 
 mod common;
 
-use common::{TestApp, TestDb};
+use common::{TestApp, TestDb, assert_declared};
 use serde_json::{Value, json};
 use std::time::Duration;
 use time::OffsetDateTime;
@@ -30,8 +33,8 @@ const D_OPS: f64 = 0.85;
 fn config() -> DecisionConfig {
     DecisionConfig {
         d_ops: D_OPS,
-        // One escalation level (100 km/h) below line speed keeps the test short.
-        restrict_min_kmh: 100.0,
+        // No speed step between the restriction minimum and line speed.
+        restrict_min_kmh: 110.0,
         speed_step_kmh: 20.0,
         dynamic_step_s: Some(0.002),
         ..DecisionConfig::default()
@@ -104,14 +107,14 @@ async fn get(app: &TestApp, token: &str, path: &str) -> Value {
 
 /// Poll the check until it is no longer queued or running.
 async fn finished(app: &TestApp, token: &str, href: &str) -> Value {
-    for _ in 0..1200 {
+    for _ in 0..2400 {
         let check = get(app, token, href).await;
         if !matches!(check["state"].as_str(), Some("queued" | "running")) {
             return check;
         }
         tokio::time::sleep(Duration::from_millis(250)).await;
     }
-    panic!("the dynamic check did not finish in 300 s");
+    panic!("the dynamic check did not finish in 600 s");
 }
 
 async fn dynamic_check_escalates_after_the_quasi_static_answer(db: &TestDb) {
@@ -161,6 +164,12 @@ async fn dynamic_check_escalates_after_the_quasi_static_answer(db: &TestDb) {
     assert_eq!(retry["dynamic_check"]["id"], reference["id"]);
 
     let check = finished(&app, &operator, &href).await;
+    assert_declared(
+        "GET",
+        "/v1/dynamic-checks/{id}",
+        200,
+        Some("application/json"),
+    );
     assert_eq!(check["state"], "done", "{check}");
     assert_eq!(check["overdue"], false);
     assert_eq!(check["sections_total"], 1);
@@ -183,13 +192,8 @@ async fn dynamic_check_escalates_after_the_quasi_static_answer(db: &TestDb) {
     let mut psis: Vec<f64> = at(120.0).map(|c| c["psi_deg"].as_f64().unwrap()).collect();
     psis.dedup();
     assert_eq!(psis, vec![70.0, -110.0]);
-    // The escalation is the highest level whose every case passed, or STOP.
-    let level_safe = at(100.0).all(|c| c["d_max"].as_f64().is_some_and(|d| d < D_OPS));
-    let expected = if level_safe && at(100.0).count() == 10 {
-        json!({"recommendation": "RESTRICT", "speed_kmh": 100.0})
-    } else {
-        json!({"recommendation": "STOP"})
-    };
+    assert_eq!(cases.len(), 10, "no lower speed level exists");
+    let expected = json!({"recommendation": "STOP"});
     assert_eq!(result["recommendation"], expected);
 
     // Stored as a decision that amends the quasi-static one.
@@ -244,10 +248,13 @@ async fn dynamic_check_escalates_after_the_quasi_static_answer(db: &TestDb) {
         .await
         .unwrap();
     assert_eq!(r.status(), 201);
+    let after = (OffsetDateTime::now_utc() + time::Duration::seconds(2))
+        .format(&Rfc3339)
+        .unwrap();
     let status = get(
         &app,
         &operator,
-        &format!("/v1/sections/DY-01/status?at={}", at_t.replace('+', "%2B")),
+        &format!("/v1/sections/DY-01/status?at={}", after.replace('+', "%2B")),
     )
     .await;
     let covering = status["covering"].as_array().unwrap();

@@ -71,8 +71,73 @@ on_both_backends!(
     supersession_and_out_of_order,
     release_ends_a_decision,
     list_and_replay,
-    stale_tracks_are_flagged
+    stale_tracks_are_flagged,
+    dissipation_ends_decisions_after_the_hold
 );
+
+/// operations.md §4: a scan reporting the vortex dissipated supersedes the
+/// active scans; its decisions end at observation + hold, earlier than the
+/// active scan's windows, and after that the sections are clear.
+async fn dissipation_ends_decisions_after_the_hold(db: &TestDb) {
+    let s = scene(db).await;
+    let hold = time::Duration::seconds(1800); // operations.md default
+    let mut active = track_now(include_str!("../data/tracks/dissipating.json"), 120);
+    active["status"] = json!("active");
+    let first = s.submit(&active).await;
+    let dissipated = s
+        .submit(&track_now(
+            include_str!("../data/tracks/dissipating.json"),
+            0,
+        ))
+        .await;
+    let observed = time_of(&dissipated["observed_at"]);
+    let sections = dissipated["sections"].as_array().unwrap();
+    assert!(
+        !sections.is_empty(),
+        "the dissipating track reaches the line"
+    );
+    for x in sections {
+        // τ_out ≥ 0, so min(observed + τ_out + hold, observed + hold) = observed + hold.
+        assert_eq!(time_of(&x["window"]["end"]), observed + hold, "{x}");
+        assert!(
+            x["evaluation"]["reasons"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|r| r.as_str().unwrap().contains("dissipated"))
+        );
+    }
+    let x = &sections[0];
+    let id = x["section_id"].as_str().unwrap();
+    let earlier = first["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|y| y["section_id"] == *id)
+        .expect("the active scan reached the same section");
+    let active_end = time_of(&earlier["window"]["end"]);
+    assert!(
+        active_end > observed + hold,
+        "the active window lasts longer"
+    );
+    // During the dissipated scan's window it governs; the active scan is superseded.
+    let during = time_of(&x["window"]["start"]).max(observed) + time::Duration::seconds(1);
+    let status = s.status(id, Some(during)).await;
+    assert_eq!(status["governing"]["decision_id"], x["decision_id"]);
+    assert!(
+        status["covering"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|d| d["decision_id"] == earlier["decision_id"] && d["superseded"] == true)
+    );
+    // From observation + hold on, nothing governs, though the active window
+    // would still be open.
+    for t in [observed + hold, active_end - time::Duration::seconds(1)] {
+        let status = s.status(id, Some(t)).await;
+        assert!(status["recommendation"].is_null(), "{t}: {status}");
+    }
+}
 
 /// Before the window: nothing; during: the stored recommendation; after: nothing.
 async fn status_over_time(db: &TestDb) {

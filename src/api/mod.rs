@@ -1,8 +1,9 @@
 //! The HTTP API: router, middleware stack, OpenAPI document.
 //!
 //! Layers, outermost first: request id (set, then propagated to the
-//! response) → tracing span → problem details → metrics → timeout → body
-//! limit → routes. Health endpoints and the OpenAPI document need no token;
+//! response) → tracing span → problem details → metrics → body limit →
+//! timeout (`request_timeout_s`; for replay, at least `dynamic_budget_s`,
+//! since replaying an escalation re-runs its simulations) → routes. Health endpoints and the OpenAPI document need no token;
 //! everything else does.
 
 pub mod audit;
@@ -134,7 +135,6 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/decisions", get(status::list_decisions))
         .route("/v1/decisions/{id}", get(audit::get_decision))
         .route("/v1/decisions/{id}/release", post(status::release))
-        .route("/v1/decisions/{id}/replay", post(replay::replay))
         .route("/v1/sections/{id}/status", get(status::get_section_status))
         .route("/v1/status", get(status::get_line_status))
         .route("/v1/dynamic-checks/{id}", get(dynamic::get_dynamic_check))
@@ -144,13 +144,27 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/physics/rtri/curve", post(physics::rtri_curve))
         .route("/v1/physics/encounters", post(physics::encounters))
         .route("/v1/vortex-tracks", post(tracks::submit_track))
-        .fallback(not_found);
-    routes
-        .layer(DefaultBodyLimit::max(config.body_limit_bytes))
         .layer(TimeoutLayer::with_status_code(
             StatusCode::SERVICE_UNAVAILABLE,
             config.request_timeout(),
-        ))
+        ));
+    // Replaying an escalation re-runs its simulations: it may take as long as
+    // the dynamic check was allowed to.
+    let replay_timeout = config
+        .request_timeout()
+        .max(std::time::Duration::from_secs_f64(
+            state.decisions.dynamic_budget_s,
+        ));
+    let long_routes = Router::new()
+        .route("/v1/decisions/{id}/replay", post(replay::replay))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::SERVICE_UNAVAILABLE,
+            replay_timeout,
+        ));
+    routes
+        .merge(long_routes)
+        .fallback(not_found)
+        .layer(DefaultBodyLimit::max(config.body_limit_bytes))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             metrics::track,
