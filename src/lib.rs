@@ -6,6 +6,7 @@
 //!
 //! - [`physics`]: pure, synchronous, no I/O.
 //! - [`store`]: the `Store` trait with SQLite and PostgreSQL implementations.
+//! - [`study`]: the paper's parameter study, user grids and the worst-case search.
 //! - [`api`]: the HTTP API (axum), problem+json errors, auth, OpenAPI.
 //! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
 //! - [`cli`]: the `tornado-guard` command.
@@ -20,4 +21,5 @@ pub mod ops;
 pub mod physics;
 pub mod server;
 pub mod store;
+pub mod study;
 pub mod telemetry;

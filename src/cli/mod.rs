@@ -11,6 +11,7 @@ mod openapi;
 pub mod rtri;
 mod serve;
 pub mod simulate;
+mod study;
 mod token;
 
 #[derive(Debug, Parser)]
@@ -46,6 +47,9 @@ pub enum Command {
     Modes(modes::ModesArgs),
     /// Encounter simulation of the 42-DOF model: D_max, D_S, DAF, lift-off.
     Simulate(Box<simulate::SimulateArgs>),
+    /// Parameter studies: the paper's (Figures 5–12, Table 2, verdicts on its
+    /// nine findings), the worst case over all seven parameters, user grids.
+    Study(study::StudyArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -63,6 +67,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Rtri(args) => rtri::run(*args),
         Command::Modes(args) => modes::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Study(args) => study::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

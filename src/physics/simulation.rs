@@ -47,8 +47,14 @@ pub const STANDING_STEP_S: f64 = 1e-4;
 /// at 20 m/s for V_r = 2 m/s). At 1 ms a standing car's D_S was 0.0046 off
 /// the 0.2 ms value; at 120 km/h 1 ms is within 2e-4 of h/4.
 pub fn default_step(speed: f64, regularisation_speed: f64) -> f64 {
+    capped_step(speed, regularisation_speed, DEFAULT_STEP_S)
+}
+
+/// The step rule of [`default_step`] with another cap: 0.1 ms ×
+/// max(V, V_r)/V_r, at most `cap` s (the parameter study caps at 2 ms).
+pub fn capped_step(speed: f64, regularisation_speed: f64, cap: f64) -> f64 {
     let v_r = regularisation_speed.max(1e-3);
-    (STANDING_STEP_S * speed.max(v_r) / v_r).min(DEFAULT_STEP_S)
+    (STANDING_STEP_S * speed.max(v_r) / v_r).min(cap)
 }
 
 /// Default sub-steps of a step near or in a lift-off (0.1 ms at the default step).
