@@ -224,7 +224,7 @@ fn run_paper(a: &CommonArgs) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64(),
         path.display()
     );
-    print!("{}", report::verdict_table(&findings));
+    print!("{}", report::summary_table(&findings));
     Ok(())
 }
 

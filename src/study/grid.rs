@@ -262,7 +262,7 @@ impl Axis {
 }
 
 /// from + k·step for k = 0…n with n = (to − from)/step a whole number (to
-/// 1e-9 relative); the last value is exactly `to`.
+/// 1e-9 relative), each rounded to 1e-9; the last value is exactly `to`.
 pub fn range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, String> {
     if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
         return Err("needs finite from <= to and step > 0".into());
@@ -277,8 +277,20 @@ pub fn range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, String> {
     }
     let n = whole as usize;
     Ok((0..=n)
-        .map(|k| if k == n { to } else { from + k as f64 * step })
+        .map(|k| {
+            if k == n {
+                to
+            } else {
+                decimal(from + k as f64 * step)
+            }
+        })
         .collect())
+}
+
+/// `v` rounded to 1e-9: a grid value written in decimal (0.3, not
+/// 0.30000000000000004 = 3 × 0.1).
+fn decimal(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
 }
 
 /// A user-defined grid (`study sweep --spec`): every combination of the
@@ -375,7 +387,8 @@ mod tests {
         assert_eq!(v.len(), 11);
         assert_eq!(v[0], 0.0);
         assert_eq!(v[10], 1.0);
-        assert_eq!(v[3], 0.30000000000000004); // 3 × 0.1, not accumulated
+        assert_eq!(v[3], 0.3); // 3 × 0.1 = 0.30000000000000004, rounded to 1e-9
+        assert_eq!(v[7], 0.7);
         assert_eq!(range(-90.0, 90.0, 5.0).unwrap().len(), 37);
         assert_eq!(range(5.0, 5.0, 1.0).unwrap(), vec![5.0]);
         assert!(range(0.0, 1.0, 0.3).is_err());

@@ -42,6 +42,30 @@ pub fn verdict_table(findings: &[Finding]) -> String {
     s
 }
 
+/// The short verdict table: finding, verdict, how many checks hold (Markdown).
+pub fn summary_table(findings: &[Finding]) -> String {
+    let mut s =
+        String::from("| # | paper's finding | verdict | checks |\n| --- | --- | --- | --- |\n");
+    for f in findings {
+        let held = f.checks.iter().filter(|c| c.holds == Some(true)).count();
+        let open = f.checks.iter().filter(|c| c.holds.is_none()).count();
+        let _ = writeln!(
+            s,
+            "| {} | {} | **{}** | {held} of {} hold{} |",
+            f.number,
+            f.statement.replace('|', "\\|"),
+            f.verdict.as_str(),
+            f.checks.len(),
+            if open > 0 {
+                format!(", {open} not evaluable (no D)")
+            } else {
+                String::new()
+            }
+        );
+    }
+    s
+}
+
 fn fmt(v: Option<f64>) -> String {
     v.map_or("—".into(), |v| format!("{v:.3}"))
 }

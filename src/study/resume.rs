@@ -17,7 +17,7 @@ use csv::StringRecord;
 use std::collections::VecDeque;
 use std::fs::{File, OpenOptions};
 use std::io::{self, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Where the rows of a [`ResultFile`] come from: the [`Runner`] (or a
 /// stand-in in tests).
@@ -163,7 +163,6 @@ pub fn parse_earlier(content: &[u8], header: &StringRecord) -> io::Result<Earlie
 
 /// One study CSV, opened for a run that may resume an earlier one.
 pub struct ResultFile {
-    path: PathBuf,
     file: File,
     header: StringRecord,
     inputs: usize,
@@ -191,7 +190,6 @@ impl ResultFile {
         let header = header();
         let earlier = parse_earlier(&content, &header).map_err(with_path)?;
         Ok(ResultFile {
-            path: path.to_path_buf(),
             file,
             header,
             inputs: input_columns(),
@@ -205,10 +203,6 @@ impl ResultFile {
     /// Rows taken from the file so far.
     pub fn reused(&self) -> usize {
         self.reused
-    }
-
-    pub fn path(&self) -> &Path {
-        &self.path
     }
 
     /// The rows of `points`, in order: each earlier row that matches its

@@ -2,7 +2,9 @@
 //! ([`Runner`]), in parallel on every core with the results delivered in
 //! input order ([`run_in_order`]).
 
+use crate::physics::aero::{StripCar, strip_count};
 use crate::physics::coefficients::Structure;
+use crate::physics::encounter::DEFAULT_AIR_DENSITY;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{Condition, RtriCase, Section, WindSide};
 use crate::physics::simulation::{
@@ -196,8 +198,27 @@ impl Runner {
         };
         match simulate_encounter(&self.stock, &p.encounter(), self.structure, None, &settings) {
             Ok(r) => self.fill(row, p, &r),
-            Err(e) => row.failed(e.to_string()),
+            Err(e) => self.with_window(row.failed(e.to_string()), p),
         }
+    }
+
+    /// A failed row with the encounter's relative speed and window (what
+    /// the simulation would have run), so that a failure's time can be
+    /// placed in the run.
+    fn with_window(&self, mut row: Row, p: &Point) -> Row {
+        let (Ok(kin), Some(set)) = (
+            p.encounter().kinematics(),
+            self.stock.coefficients(self.structure),
+        ) else {
+            return row;
+        };
+        let strips = strip_count(set.reference_length_m, p.core_radius_m);
+        let car = StripCar::new(set, DEFAULT_AIR_DENSITY, strips);
+        let window = kin.time_window(&car);
+        row.relative_speed_ms = Some(kin.relative_speed());
+        row.window_x0_m = Some(window.x0);
+        row.window_within_tolerance = Some(window.within_tolerance);
+        row
     }
 
     fn fill(&self, mut row: Row, p: &Point, r: &EncounterResult) -> Row {

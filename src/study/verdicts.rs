@@ -13,6 +13,7 @@
 //! 1 for DAF) at most [`SMALL_FRACTION`] of the curve's largest excess; "differ" a largest
 //! |f(x) − f(−x)| above [`DIFFER`]; "about the same" |DAF − 1| ≤ [`SAME`].
 
+use crate::physics::simulation::{SETTLE_HOLD_S, SETTLE_RAMP_S};
 use crate::study::grid::{Parameter, TABLE2};
 use crate::study::row::{Quantity, Row};
 
@@ -564,7 +565,45 @@ pub fn data_notes(rows: &[&Row]) -> Vec<String> {
             rows.len()
         ));
     }
+    notes.extend(runaway_timing(rows));
     notes
+}
+
+/// When the run-aways happen in their runs: the simulated time from the
+/// start of the run, τ = settle + t + X₀/V_r (t from the pass's closest
+/// approach; the pass starts at −X₀/V_r). A narrow range of τ over
+/// encounters whose closest approach falls at different τ points at the
+/// vehicle model diverging by itself, not at the vortex.
+fn runaway_timing(rows: &[&Row]) -> Option<String> {
+    let settle = SETTLE_RAMP_S + SETTLE_HOLD_S;
+    let taus: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.status.contains("runaway"))
+        .filter_map(|r| {
+            let t: f64 = r
+                .status
+                .split("runaway at t = ")
+                .nth(1)?
+                .split(' ')
+                .next()?
+                .parse()
+                .ok()?;
+            let start = r.window_x0_m? / r.relative_speed_ms?;
+            Some((settle + start + t, settle + start))
+        })
+        .collect();
+    let lo = taus.iter().map(|t| t.0).reduce(f64::min)?;
+    let hi = taus.iter().map(|t| t.0).reduce(f64::max)?;
+    let (a_lo, a_hi) = taus
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| {
+            (l.min(t.1), h.max(t.1))
+        });
+    Some(format!(
+        "the {} run-aways happen {lo:.1}–{hi:.1} s of simulated time after the start of their \
+         runs (settle included), while their closest approaches fall {a_lo:.1}–{a_hi:.1} s after it",
+        taus.len()
+    ))
 }
 
 /// A failure message without its numbers (time, value), for grouping.
@@ -582,8 +621,27 @@ fn failure_kind(status: &str) -> String {
     }
 }
 
+/// The notes of a figure: [`data_notes`], then per curve where it has no D.
 fn figure_notes(f: &FigureData) -> Vec<String> {
-    data_notes(&f.rows().collect::<Vec<_>>())
+    let mut notes = data_notes(&f.rows().collect::<Vec<_>>());
+    for c in &f.curves {
+        let missing: Vec<String> = c
+            .rows
+            .iter()
+            .filter(|r| r.d_max.is_none())
+            .map(|r| format!("{}", r.point().get(c.varied)))
+            .collect();
+        if !missing.is_empty() {
+            notes.push(format!(
+                "{}: no D at {} = {} (checks of this curve use the other {} points)",
+                c.label,
+                c.varied.label(),
+                missing.join(", "),
+                c.rows.len() - missing.len()
+            ));
+        }
+    }
+    notes
 }
 
 /// The study's data by figure id; a missing figure gives no checks.
@@ -1081,6 +1139,18 @@ mod tests {
         ];
         let notes = data_notes(&rows.iter().collect::<Vec<_>>());
         assert_eq!(notes.len(), 3);
+        let mut timed = rows.clone();
+        for r in &mut timed[1..3] {
+            r.window_x0_m = Some(400.0);
+            r.relative_speed_ms = Some(40.0);
+        }
+        let notes = data_notes(&timed.iter().collect::<Vec<_>>());
+        // τ = 15 s settle + 10 s to closest approach + t = 3 and 9 s
+        assert_eq!(
+            notes[3],
+            "the 2 run-aways happen 28.0–34.0 s of simulated time after the start of their runs \
+             (settle included), while their closest approaches fall 25.0–25.0 s after it"
+        );
         assert!(notes[0].starts_with("1 of 4 simulations lifted a wheel"));
         assert!(notes[1].starts_with("2 of 4 simulations gave no D: the 42-DOF model ran away"));
         assert!(notes[2].contains("limit on simulated time"));
