@@ -629,7 +629,13 @@ fn figure_notes(f: &FigureData) -> Vec<String> {
             .rows
             .iter()
             .filter(|r| r.d_max.is_none())
-            .map(|r| format!("{}", r.point().get(c.varied)))
+            .map(|r| {
+                if c.varied == Parameter::Model {
+                    MODEL_NAMES[crate::study::grid::model_index(r.model)].to_string()
+                } else {
+                    format!("{}", r.point().get(c.varied))
+                }
+            })
             .collect();
         if !missing.is_empty() {
             notes.push(format!(
