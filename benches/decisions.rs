@@ -38,8 +38,8 @@ const LINES: usize = 40;
 const SECTIONS_PER_LINE: usize = 250;
 /// Section length, km.
 const SECTION_KM: f64 = 0.4;
-/// Distance between neighbouring lines, degrees of latitude (≈ 1.33 km).
-const LINE_SPACING_DEG: f64 = 0.012;
+/// Distance between neighbouring lines, degrees of latitude (≈ 0.94 km).
+const LINE_SPACING_DEG: f64 = 0.0085;
 /// South-west corner of the network.
 const ORIGIN: (f64, f64) = (139.0, 35.0);
 /// Vortices the submitted tracks belong to (each scanned several times).
@@ -212,7 +212,7 @@ fn section_stock(rng: &mut StdRng, high_speed: bool) -> Vec<&'static str> {
 fn line(k: usize) -> Value {
     let mut rng = StdRng::seed_from_u64(7_000 + k as u64);
     let high_speed = k % 4 == 3;
-    let base_speed = if high_speed {
+    let base_speed: f64 = if high_speed {
         [240.0, 260.0, 275.0, 285.0][rng.random_range(0..4)]
     } else {
         [95.0, 110.0, 120.0, 130.0][rng.random_range(0..4)]
