@@ -28,7 +28,7 @@ use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use tornado_guard::access::Role;
 use tornado_guard::api::tracks::load_network;
-use tornado_guard::ops::assess::assess;
+use tornado_guard::ops::assess::{IndexedNetwork, assess};
 use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::ops::track::VortexTrack;
 
@@ -330,14 +330,20 @@ async fn profile(app: &TestApp) {
         let start = Instant::now();
         let network = load_network(app.store.as_ref()).await.unwrap();
         let loaded = start.elapsed();
-        let a = assess(&t, &network, &config);
+        let indexed = IndexedNetwork::new(network);
+        let built = start.elapsed();
+        let a = assess(&t, &indexed, &config);
         let done = start.elapsed();
+        let versions = app.store.current_master_versions().await.unwrap();
         println!(
-            "  profile: load_network {:.1} ms, assess {:.1} ms ({} sections, {} holding places)",
+            "  profile: load_network {:.1} ms, index {:.1} ms, assess {:.1} ms ({} sections, {} holding places); current_master_versions {:.2} ms ({} documents)",
             ms(loaded),
-            ms(done - loaded),
+            ms(built - loaded),
+            ms(done - built),
             a.sections.len(),
-            a.holding_places.len()
+            a.holding_places.len(),
+            ms(start.elapsed() - done),
+            versions.len()
         );
     }
 }

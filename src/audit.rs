@@ -13,7 +13,7 @@
 
 use crate::canonical::{canonical_json, sha256_hex};
 use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
+use serde_json::Value;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use uuid::Uuid;
@@ -139,10 +139,25 @@ impl DecisionIndex {
     }
 }
 
-/// The hash of link `seq` of the chain.
+/// The hash of link `seq` of the chain: SHA-256 of the canonical JSON of
+/// `{"prev_hash", "record", "seq"}`.
 pub fn link_hash(seq: i64, prev_hash: &str, record: &Value) -> String {
-    let envelope = json!({"prev_hash": prev_hash, "record": record, "seq": seq});
-    sha256_hex(canonical_json(&envelope).expect("JSON values serialise"))
+    link_hash_canonical(
+        seq,
+        prev_hash,
+        &canonical_json(record).expect("JSON values serialise"),
+    )
+}
+
+/// [`link_hash`] of a record already in canonical form. Canonical JSON
+/// nests: the envelope's form is its three members in key order, each in
+/// its own canonical form, so the record is not serialised again.
+pub fn link_hash_canonical(seq: i64, prev_hash: &str, canonical_record: &str) -> String {
+    let prev = canonical_json(&prev_hash).expect("strings serialise");
+    let seq = canonical_json(&seq).expect("integers serialise");
+    sha256_hex(format!(
+        "{{\"prev_hash\":{prev},\"record\":{canonical_record},\"seq\":{seq}}}"
+    ))
 }
 
 /// A stored decision as the store returns it.
@@ -208,6 +223,7 @@ pub fn record_time(t: OffsetDateTime) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     fn record(id: Uuid, rec: &str) -> Value {
         json!({"id": id.to_string(), "kind": "recommendation", "section_id": "S1",
@@ -282,6 +298,30 @@ mod tests {
                 .seq,
             4
         );
+    }
+
+    /// The envelope built around the canonical record is the canonical
+    /// form of the envelope as a JSON value.
+    #[test]
+    fn link_hash_canonical_equals_the_canonical_envelope() {
+        let records = [
+            crate::canonical::canonical_json(
+                &json!({"b": [1.5, 2e-7, "é\u{1}/"], "a": {"z": null, "y": 1e21}}),
+            )
+            .unwrap(),
+            "{}".to_string(),
+        ];
+        for (record, (seq, prev)) in records.iter().zip([
+            (1, GENESIS_HASH.to_string()),
+            (9_007_199_254_740_991, "ab\"c".repeat(3)),
+        ]) {
+            let value: Value = serde_json::from_str(record).unwrap();
+            let envelope = json!({"prev_hash": prev, "record": value, "seq": seq});
+            assert_eq!(
+                link_hash_canonical(seq, &prev, record),
+                sha256_hex(canonical_json(&envelope).unwrap())
+            );
+        }
     }
 
     #[test]

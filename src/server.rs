@@ -40,6 +40,7 @@ pub fn state_for(
         metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
         decisions: Arc::new(decisions),
+        networks: Arc::default(),
     }
 }
 

@@ -85,7 +85,7 @@ fn east_of(p: (f64, f64), d: f64) -> (f64, f64) {
 fn crossing_bridge_affects_the_bridge() {
     let c = DecisionConfig::default();
     let t = track(include_str!("../data/tracks/crossing-bridge.json"));
-    let a = assess(&t, &network(), &c);
+    let a = assess(&t, &network().into(), &c);
     assert!((a.design_wind_speed_ms.unwrap() - 35.2).abs() < 1e-12);
     let bridge = a
         .sections
@@ -152,7 +152,7 @@ fn crossing_bridge_affects_the_bridge() {
 fn missing_affects_nothing() {
     let a = assess(
         &track(include_str!("../data/tracks/missing.json")),
-        &network(),
+        &network().into(),
         &DecisionConfig::default(),
     );
     assert!(a.corridor.max_radius_m < 10_000.0);
@@ -173,7 +173,7 @@ fn missing_affects_nothing() {
 fn parallel_reaches_the_sections_alongside() {
     let a = assess(
         &track(include_str!("../data/tracks/parallel.json")),
-        &network(),
+        &network().into(),
         &DecisionConfig::default(),
     );
     assert_eq!(a.design_wind_speed_ms, Some(33.0));
@@ -200,7 +200,7 @@ fn parallel_reaches_the_sections_alongside() {
 fn dissipating_windows_end_after_the_hold() {
     let c = DecisionConfig::default();
     let t = track(include_str!("../data/tracks/dissipating.json"));
-    let a = assess(&t, &network(), &c);
+    let a = assess(&t, &network().into(), &c);
     assert!(!a.sections.is_empty());
     for s in &a.sections {
         assert!(s.window.end <= t.observed_at + time::Duration::seconds_f64(c.hold_s));
@@ -212,7 +212,7 @@ fn dissipating_windows_end_after_the_hold() {
 fn no_vmax_stops_every_reached_section() {
     let mut t = track(include_str!("../data/tracks/crossing-bridge.json"));
     t.v_max_ms = None;
-    let a = assess(&t, &network(), &DecisionConfig::default());
+    let a = assess(&t, &network().into(), &DecisionConfig::default());
     assert!(!a.sections.is_empty());
     for s in &a.sections {
         if s.section_id == "CL-10" {

@@ -13,6 +13,7 @@ pub mod lines;
 pub mod master;
 pub mod metrics;
 pub mod middleware;
+pub mod network_cache;
 pub mod physics;
 pub mod problem;
 pub mod replay;

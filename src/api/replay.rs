@@ -165,7 +165,7 @@ pub async fn replay(
         .ok_or_else(|| corrupt("no section_id"))?;
     let network = stored_network(&state, &record).await?;
     let assessment =
-        crate::api::physics::blocking(move || assess(&track, &network, &config)).await?;
+        crate::api::physics::blocking(move || assess(&track, &network.into(), &config)).await?;
     let replayed_section = assessment
         .sections
         .iter()

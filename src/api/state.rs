@@ -1,6 +1,7 @@
 //! What every handler can reach.
 
 use crate::api::metrics::HttpMetrics;
+use crate::api::network_cache::NetworkCache;
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
 use crate::store::Store;
@@ -14,4 +15,6 @@ pub struct AppState {
     pub config: Arc<ServiceConfig>,
     /// The decision layer's configuration, recorded with every decision.
     pub decisions: Arc<DecisionConfig>,
+    /// The parsed, indexed master data, reused while it is current.
+    pub networks: Arc<NetworkCache>,
 }

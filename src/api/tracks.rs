@@ -252,7 +252,7 @@ pub async fn submit_track(
         .newest_scan(&track.radar_id, &track.vortex_id, None)
         .await?
         .is_some_and(|newest| newest > track.observed_at);
-    let network = load_network(state.store.as_ref()).await?;
+    let network = state.networks.current(state.store.as_ref()).await?;
     let (track, assessment) = {
         let config = config.clone();
         blocking(move || {

@@ -1,10 +1,15 @@
 //! From one vortex track to the affected sections, their windows and their
 //! recommendations (`operations.md` §2–3). Pure: the caller loads the
 //! network snapshot and stores the result.
+//!
+//! The snapshot is assessed as an [`IndexedNetwork`], its sections' R*-tree
+//! built once, so that a service can keep it for every track until the
+//! master data changes. Within one assessment an [`Evaluator`] runs each
+//! distinct RTRI case once.
 
 use crate::ops::config::DecisionConfig;
 use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage};
-use crate::ops::evaluate::{SectionEvaluation, evaluate_section, standing_safe};
+use crate::ops::evaluate::{Evaluator, SectionEvaluation};
 use crate::ops::geo::{Enu, LatLon, LocalFrame, metres_per_degree};
 use crate::ops::line::{Line, Section};
 use crate::ops::section_index::SectionIndex;
@@ -13,6 +18,7 @@ use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vortex::VortexModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::ops::Deref;
 use time::{Duration, OffsetDateTime};
 use utoipa::ToSchema;
 
@@ -36,6 +42,59 @@ pub struct LineSnapshot {
 pub struct Network {
     pub lines: Vec<LineSnapshot>,
     pub rolling_stock: BTreeMap<String, (DataVersion, RollingStock)>,
+}
+
+/// A network with its sections' spatial index, built once and shared by
+/// every track assessed against it; dereferences to the [`Network`].
+pub struct IndexedNetwork {
+    network: Network,
+    /// (line, section) positions in `network`, in the index's order.
+    sections: Vec<(usize, usize)>,
+    index: SectionIndex,
+}
+
+impl IndexedNetwork {
+    /// Index every section of `network`.
+    pub fn new(network: Network) -> Self {
+        let sections: Vec<(usize, usize)> = network
+            .lines
+            .iter()
+            .enumerate()
+            .flat_map(|(l, line)| (0..line.line.features.len()).map(move |s| (l, s)))
+            .collect();
+        let index = SectionIndex::build(sections.iter().map(|&(l, s)| {
+            network.lines[l].line.features[s]
+                .geometry
+                .coordinates
+                .as_slice()
+        }));
+        IndexedNetwork {
+            network,
+            sections,
+            index,
+        }
+    }
+
+    /// The `i`-th section in index order, with its line.
+    fn section(&self, i: usize) -> (&LineSnapshot, &Section) {
+        let (l, s) = self.sections[i];
+        let line = &self.network.lines[l];
+        (line, &line.line.features[s])
+    }
+}
+
+impl From<Network> for IndexedNetwork {
+    fn from(network: Network) -> Self {
+        IndexedNetwork::new(network)
+    }
+}
+
+impl Deref for IndexedNetwork {
+    type Target = Network;
+
+    fn deref(&self) -> &Network {
+        &self.network
+    }
 }
 
 /// The corridor of a track, as computed.
@@ -149,7 +208,11 @@ pub fn wind_radius(
 }
 
 /// Assess `track` against `network`. The track has been validated.
-pub fn assess(track: &VortexTrack, network: &Network, config: &DecisionConfig) -> TrackAssessment {
+pub fn assess(
+    track: &VortexTrack,
+    network: &IndexedNetwork,
+    config: &DecisionConfig,
+) -> TrackAssessment {
     let frame = LocalFrame::new(track.centre.into());
     let path = predicted_path(track, &frame);
     let design = track.design_wind_speed(config.vmax_uncertainty);
@@ -161,27 +224,21 @@ pub fn assess(track: &VortexTrack, network: &Network, config: &DecisionConfig) -
         format!("{} predicted points", track.path.len())
     };
 
-    let sections: Vec<(&LineSnapshot, &Section)> = network
-        .lines
-        .iter()
-        .flat_map(|l| l.line.features.iter().map(move |s| (l, s)))
-        .collect();
-    let index = SectionIndex::build(
-        sections
-            .iter()
-            .map(|(_, s)| s.geometry.coordinates.as_slice()),
-    );
     let reach = corridor.max_radius() + config.holding_search_m;
-    let candidates = index.within(&search_box(track.centre.into(), &path, &corridor, reach));
+    let candidates =
+        network
+            .index
+            .within(&search_box(track.centre.into(), &path, &corridor, reach));
 
     let wider = Corridor {
         position_uncertainty_m: corridor.position_uncertainty_m + config.holding_search_m,
         ..corridor
     };
+    let mut evaluator = Evaluator::new(design, config);
     let mut affected = Vec::new();
     let mut holding = Vec::new();
     for i in candidates {
-        let (line, section) = sections[i];
+        let (line, section) = network.section(i);
         let polyline: Vec<Enu> = section
             .geometry
             .coordinates
@@ -196,11 +253,13 @@ pub fn assess(track: &VortexTrack, network: &Network, config: &DecisionConfig) -
         let stock = resolve_stock(section, network);
         if let Some(p) = passage(&path, &corridor, &polyline) {
             let versions = stock_versions(section, network);
+            let evaluation = evaluator.section(&section.properties, &stock);
             affected.push(section_assessment(
-                track, line, section, &p, &stock, versions, design, config,
+                track, line, section, &p, evaluation, versions, config,
             ));
         } else if let Some(p) = passage(&path, &wider, &polyline)
-            && design.is_some_and(|v_d| standing_safe(&section.properties, &stock, v_d, config))
+            && design.is_some()
+            && evaluator.standing_safe(&section.properties, &stock)
         {
             holding.push(HoldingPlace {
                 section_id: section.id.clone(),
@@ -351,15 +410,13 @@ fn stock_versions(section: &Section, network: &Network) -> Vec<DataVersion> {
         .collect()
 }
 
-#[allow(clippy::too_many_arguments)]
 fn section_assessment(
     track: &VortexTrack,
     line: &LineSnapshot,
     section: &Section,
     p: &Passage,
-    stock: &[(String, Option<RollingStock>)],
+    mut evaluation: SectionEvaluation,
     versions: Vec<DataVersion>,
-    design: Option<f64>,
     config: &DecisionConfig,
 ) -> SectionAssessment {
     let seconds = Duration::seconds_f64;
@@ -374,7 +431,6 @@ fn section_assessment(
         start: truncate_ms(track.observed_at + seconds(p.tau_in_s - config.lead_margin_s)),
         end: truncate_ms(end),
     };
-    let mut evaluation = evaluate_section(&section.properties, stock, design, config);
     if track.status == TrackStatus::Dissipated {
         evaluation.reasons.push(format!(
             "the vortex has dissipated: the window ends at most {} s after the observation",

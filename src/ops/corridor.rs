@@ -139,8 +139,10 @@ pub fn passage(path: &PredictedPath, corridor: &Corridor, section: &[Enu]) -> Op
     let mut inside_prev: Option<bool> = None;
     let mut prev_tau = 0.0;
     loop {
-        let g = gap(tau);
-        closest = closest.min(point_polyline_distance(path.at(tau), section));
+        // gap(τ), with the distance kept for `closest`: one distance per step
+        let distance = point_polyline_distance(path.at(tau), section);
+        let g = distance - corridor.radius(tau) - margin;
+        closest = closest.min(distance);
         let inside = g <= 0.0;
         match (inside_prev, inside) {
             (None, true) => first = Some(0.0),

@@ -6,6 +6,11 @@
 //! Fail-safe: a section without rolling stock, a type without coefficients
 //! for the structure, a track without V_max, an unstable suspension or a
 //! non-finite value is STOP with a reason naming what was missing.
+//!
+//! An [`Evaluator`] remembers every (rolling stock type, structure, curve,
+//! line speed) case it has computed for one design wind speed, so that the
+//! many sections of a network that share their attributes run each RTRI
+//! search once; the results are the same values, cloned.
 
 use crate::ops::config::DecisionConfig;
 use crate::ops::line::SectionProperties;
@@ -14,6 +19,7 @@ use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{self, DValue, RtriCase, SafeSpeedOutcome, WindSide};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
+use std::collections::HashMap;
 use utoipa::ToSchema;
 
 /// What trains may do in a section during its window.
@@ -156,29 +162,7 @@ pub fn evaluate_section(
     design_wind_ms: Option<f64>,
     config: &DecisionConfig,
 ) -> SectionEvaluation {
-    if section.structure.kind == Structure::Tunnel {
-        return SectionEvaluation {
-            recommendation: Recommendation::Continue,
-            governing_rolling_stock: None,
-            standing_safe: true,
-            reasons: vec!["sheltered: the section is entirely in tunnel".into()],
-            rolling_stock: Vec::new(),
-        };
-    }
-    if stock.is_empty() {
-        return fail_safe("no rolling stock is assigned to the section");
-    }
-    let Some(v_d) = design_wind_ms else {
-        return fail_safe("the track has no v_max_ms: the design wind speed is unknown");
-    };
-    let results: Vec<StockResult> = stock
-        .iter()
-        .map(|(id, vehicle)| match vehicle {
-            None => StockResult::failed(id, format!("rolling stock `{id}` is not stored")),
-            Some(v) => evaluate_stock(section, v, v_d, config),
-        })
-        .collect();
-    combine(results)
+    Evaluator::new(design_wind_ms, config).section(section, stock)
 }
 
 /// Would a train standing in the section be safe at `v_d` for every type
@@ -189,26 +173,168 @@ pub fn standing_safe(
     v_d: f64,
     config: &DecisionConfig,
 ) -> bool {
-    if section.structure.kind == Structure::Tunnel {
-        return true;
+    Evaluator::new(Some(v_d), config).standing_safe(section, stock)
+}
+
+/// One rolling stock type on one structure and curvature case: what a
+/// result depends on besides the design wind and the configuration, which
+/// an [`Evaluator`] holds fixed. Floats by their bits: equal keys are equal
+/// inputs, exactly.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct CaseKey {
+    rolling_stock_id: String,
+    structure: Structure,
+    radius_bits: u64,
+    cant_bits: u64,
+}
+
+impl CaseKey {
+    fn new(vehicle: &RollingStock, structure: Structure, radius: f64, cant: f64) -> Self {
+        CaseKey {
+            rolling_stock_id: vehicle.id.clone(),
+            structure,
+            radius_bits: radius.to_bits(),
+            cant_bits: cant.to_bits(),
+        }
     }
-    !stock.is_empty()
-        && stock.iter().all(|(_, vehicle)| {
-            vehicle.as_ref().is_some_and(|v| {
-                section.curvature_cases().into_iter().all(|(radius, cant)| {
-                    let geometry = if radius.is_finite() {
-                        rtri::Section::curve(radius.abs(), cant)
-                    } else {
-                        rtri::Section::STRAIGHT
-                    };
-                    geometry.validate(v.contact_half_distance_m).is_empty()
-                        && RtriCase::new(v, section.structure.kind, geometry).is_ok_and(|case| {
-                            let d = case.speed_check(v_d, 0.0, config.d_ops).worst.d;
-                            d.value().is_finite() && d.value() < config.d_ops
-                        })
+}
+
+/// Evaluates sections at one design wind speed under one configuration,
+/// remembering each case's result.
+///
+/// A rolling stock id must name the same vehicle in every call on one
+/// evaluator (as in one network snapshot): the memo is keyed on the id.
+pub struct Evaluator<'a> {
+    design_wind_ms: Option<f64>,
+    config: &'a DecisionConfig,
+    /// Results at a section line speed (by its bits).
+    cases: HashMap<(CaseKey, u64), StockResult>,
+    /// D_HBN(V_d, 0) < D_ops.
+    standing: HashMap<CaseKey, bool>,
+}
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator for V_d `design_wind_ms` (None: the track has no V_max).
+    pub fn new(design_wind_ms: Option<f64>, config: &'a DecisionConfig) -> Self {
+        Evaluator {
+            design_wind_ms,
+            config,
+            cases: HashMap::new(),
+            standing: HashMap::new(),
+        }
+    }
+
+    /// The recommendation for a section, as [`evaluate_section`].
+    pub fn section(
+        &mut self,
+        section: &SectionProperties,
+        stock: &[(String, Option<RollingStock>)],
+    ) -> SectionEvaluation {
+        if section.structure.kind == Structure::Tunnel {
+            return SectionEvaluation {
+                recommendation: Recommendation::Continue,
+                governing_rolling_stock: None,
+                standing_safe: true,
+                reasons: vec!["sheltered: the section is entirely in tunnel".into()],
+                rolling_stock: Vec::new(),
+            };
+        }
+        if stock.is_empty() {
+            return fail_safe("no rolling stock is assigned to the section");
+        }
+        let Some(v_d) = self.design_wind_ms else {
+            return fail_safe("the track has no v_max_ms: the design wind speed is unknown");
+        };
+        let results: Vec<StockResult> = stock
+            .iter()
+            .map(|(id, vehicle)| match vehicle {
+                None => StockResult::failed(id, format!("rolling stock `{id}` is not stored")),
+                Some(v) => self.stock(section, v, v_d),
+            })
+            .collect();
+        combine(results)
+    }
+
+    /// Whether a standing train is safe at V_d, as [`standing_safe`]; false
+    /// without a design wind speed.
+    pub fn standing_safe(
+        &mut self,
+        section: &SectionProperties,
+        stock: &[(String, Option<RollingStock>)],
+    ) -> bool {
+        if section.structure.kind == Structure::Tunnel {
+            return true;
+        }
+        let Some(v_d) = self.design_wind_ms else {
+            return false;
+        };
+        !stock.is_empty()
+            && stock.iter().all(|(_, vehicle)| {
+                vehicle.as_ref().is_some_and(|v| {
+                    section
+                        .curvature_cases()
+                        .into_iter()
+                        .all(|(radius, cant)| self.standing_case(section, v, v_d, radius, cant))
                 })
             })
+    }
+
+    fn standing_case(
+        &mut self,
+        section: &SectionProperties,
+        vehicle: &RollingStock,
+        v_d: f64,
+        radius: f64,
+        cant: f64,
+    ) -> bool {
+        let key = CaseKey::new(vehicle, section.structure.kind, radius, cant);
+        let config = self.config;
+        *self.standing.entry(key).or_insert_with(|| {
+            let geometry = if radius.is_finite() {
+                rtri::Section::curve(radius.abs(), cant)
+            } else {
+                rtri::Section::STRAIGHT
+            };
+            geometry
+                .validate(vehicle.contact_half_distance_m)
+                .is_empty()
+                && RtriCase::new(vehicle, section.structure.kind, geometry).is_ok_and(|case| {
+                    let d = case.speed_check(v_d, 0.0, config.d_ops).worst.d;
+                    d.value().is_finite() && d.value() < config.d_ops
+                })
         })
+    }
+
+    /// The worst curvature case of the section for one type.
+    fn stock(
+        &mut self,
+        section: &SectionProperties,
+        vehicle: &RollingStock,
+        v_d: f64,
+    ) -> StockResult {
+        let mut worst: Option<StockResult> = None;
+        for (radius, cant) in section.curvature_cases() {
+            let key = (
+                CaseKey::new(vehicle, section.structure.kind, radius, cant),
+                section.line_speed_kmh.to_bits(),
+            );
+            let config = self.config;
+            let result = self.cases.entry(key).or_insert_with(|| {
+                let curvature = Curvature {
+                    radius_m: radius.is_finite().then_some(radius),
+                    cant_m: cant,
+                };
+                evaluate_case(section, vehicle, v_d, curvature, config)
+            });
+            let replace = worst.as_ref().is_none_or(|w| {
+                result.recommendation.severity_cmp(&w.recommendation) == Ordering::Greater
+            });
+            if replace {
+                worst = Some(result.clone());
+            }
+        }
+        worst.expect("a section has at least one curvature case")
+    }
 }
 
 fn fail_safe(reason: &str) -> SectionEvaluation {
@@ -240,30 +366,6 @@ fn combine(results: Vec<StockResult>) -> SectionEvaluation {
         reasons: governing.reasons.clone(),
         rolling_stock: results.clone(),
     }
-}
-
-/// The worst curvature case of the section for one type.
-fn evaluate_stock(
-    section: &SectionProperties,
-    vehicle: &RollingStock,
-    v_d: f64,
-    config: &DecisionConfig,
-) -> StockResult {
-    let mut worst: Option<StockResult> = None;
-    for (radius, cant) in section.curvature_cases() {
-        let curvature = Curvature {
-            radius_m: radius.is_finite().then_some(radius),
-            cant_m: cant,
-        };
-        let result = evaluate_case(section, vehicle, v_d, curvature, config);
-        let replace = worst.as_ref().is_none_or(|w| {
-            result.recommendation.severity_cmp(&w.recommendation) == Ordering::Greater
-        });
-        if replace {
-            worst = Some(result);
-        }
-    }
-    worst.expect("a section has at least one curvature case")
 }
 
 fn evaluate_case(

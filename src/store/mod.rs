@@ -86,7 +86,7 @@ pub struct TokenRecord {
 }
 
 /// The kinds of master data (`operations.md` §1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MasterKind {
     Line,
@@ -100,6 +100,35 @@ impl MasterKind {
             MasterKind::RollingStock => "rolling_stock",
         }
     }
+
+    /// The kind a stored `kind` column names.
+    pub fn parse(stored: &str) -> Result<MasterKind, StoreError> {
+        match stored {
+            "line" => Ok(MasterKind::Line),
+            "rolling_stock" => Ok(MasterKind::RollingStock),
+            other => Err(StoreError::Internal(format!(
+                "unknown stored master-data kind `{other}`"
+            ))),
+        }
+    }
+}
+
+/// Which version of a master-data document is current, without its body.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct MasterVersion {
+    pub kind: MasterKind,
+    pub id: String,
+    pub version: i64,
+    /// SHA-256 of the version's canonical JSON.
+    pub content_hash: String,
+}
+
+/// Sort versions by kind, then id (bytewise), then version: the order
+/// [`Store::current_master_versions`] promises, whatever the database's
+/// collation.
+fn sorted(mut versions: Vec<MasterVersion>) -> Vec<MasterVersion> {
+    versions.sort();
+    versions
 }
 
 /// One stored version of a master-data document.
@@ -211,10 +240,9 @@ pub struct TrackReceipt {
     pub received_at: OffsetDateTime,
 }
 
-/// A decision ready to append: its record, canonical form and index.
+/// A decision ready to append: its index and the canonical form of its record.
 struct PreparedDecision {
     index: crate::audit::DecisionIndex,
-    record: serde_json::Value,
     canonical: String,
 }
 
@@ -227,7 +255,6 @@ fn prepare_decisions(records: &[serde_json::Value]) -> Result<Vec<PreparedDecisi
                     .map_err(|e| StoreError::Internal(e.to_string()))?,
                 canonical: crate::canonical::canonical_json(record)
                     .map_err(|e| StoreError::Internal(e.to_string()))?,
-                record: record.clone(),
             })
         })
         .collect()
@@ -315,6 +342,11 @@ pub trait Store: Send + Sync + 'static {
 
     /// The current version of every document of a kind, by id.
     async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError>;
+
+    /// The current version of every document of every kind, without the
+    /// bodies, sorted by kind, then id: one small query, to tell whether a
+    /// network parsed earlier is still the current master data.
+    async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError>;
 
     /// The line that owns a section now.
     async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError>;

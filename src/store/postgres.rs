@@ -2,11 +2,13 @@
 //! instances behind a load balancer.
 
 use super::{
-    Backend, DecisionFilter, MasterKind, MasterPut, MasterRecord, MasterWrite, MigrationState,
-    Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
-    prepare_decisions,
+    Backend, DecisionFilter, MasterKind, MasterPut, MasterRecord, MasterVersion, MasterWrite,
+    MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
+    prepare_decisions, sorted,
 };
-use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
+use crate::audit::{
+    DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash_canonical,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -293,6 +295,27 @@ impl Store for PostgresStore {
         .collect()
     }
 
+    async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT DISTINCT ON (kind, id) kind, id, version, content_hash \
+             FROM master_data ORDER BY kind, id, version DESC",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let versions = rows
+            .iter()
+            .map(|row| {
+                Ok(MasterVersion {
+                    kind: MasterKind::parse(&row.try_get::<String, _>("kind")?)?,
+                    id: row.try_get("id")?,
+                    version: row.try_get("version")?,
+                    content_hash: row.try_get("content_hash")?,
+                })
+            })
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        Ok(sorted(versions))
+    }
+
     async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = $1")
@@ -336,7 +359,7 @@ impl Store for PostgresStore {
         let mut stored = Vec::with_capacity(prepared.len());
         for d in prepared {
             seq += 1;
-            let hash = link_hash(seq, &prev, &d.record);
+            let hash = link_hash_canonical(seq, &prev, &d.canonical);
             let i = &d.index;
             sqlx::query(
                 "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
