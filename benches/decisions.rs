@@ -28,7 +28,7 @@ use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use tornado_guard::access::Role;
 use tornado_guard::api::tracks::load_network;
-use tornado_guard::ops::assess::{IndexedNetwork, assess};
+use tornado_guard::ops::assess::{IndexedNetwork, assess_memoised};
 use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::ops::track::VortexTrack;
 
@@ -254,6 +254,12 @@ fn line(k: usize) -> Value {
            "fictional": true, "features": features})
 }
 
+/// V_max of a scan, m/s: each vortex has its own, and successive scans
+/// vary it by a metre per second (radar estimates repeat their values).
+fn v_max(vortex: usize, scan: usize) -> f64 {
+    26.0 + (vortex % 4) as f64 + [0.0, 1.0, 0.0, -1.0][scan % 4]
+}
+
 /// Scan `scan` of vortex `vortex`, observed just now: the vortices start at
 /// spread-out places over the network and move north-east, one scan ≈ a
 /// minute of motion further.
@@ -274,7 +280,7 @@ fn track(run: &str, vortex: usize, scan: usize) -> Value {
         "observed_at": observed.format(&Rfc3339).unwrap(),
         "centre": {"lat_deg": lat, "lon_deg": lon},
         "motion": {"speed_ms": speed, "heading_deg": heading},
-        "v_max_ms": 30.0,
+        "v_max_ms": v_max(vortex, scan),
         "core_radius_m": 40.0,
         "model": "burgers_rott",
         "status": "active",
@@ -322,7 +328,8 @@ async fn load_master_data(app: &TestApp) -> Duration {
 }
 
 /// Where the time of one assessment goes, outside HTTP: loading the master
-/// data, indexing it, assessing one track.
+/// data, indexing it, assessing one track without and with the RTRI results
+/// of an earlier assessment at the same V_d, checking the versions.
 async fn profile(app: &TestApp) {
     let config = DecisionConfig::default();
     let t: VortexTrack = serde_json::from_value(track("profile", 0, 0)).unwrap();
@@ -332,30 +339,49 @@ async fn profile(app: &TestApp) {
         let loaded = start.elapsed();
         let indexed = IndexedNetwork::new(network);
         let built = start.elapsed();
-        let a = assess(&t, &indexed, &config);
-        let done = start.elapsed();
-        let versions = app.store.current_master_versions().await.unwrap();
+        let (a, memo) = assess_memoised(&t, &indexed, &config, Default::default());
+        let cold = start.elapsed();
+        let cases = memo.len();
+        assess_memoised(&t, &indexed, &config, memo);
+        let warm = start.elapsed();
+        app.store.current_master_versions().await.unwrap();
         println!(
-            "  profile: load_network {:.1} ms, index {:.1} ms, assess {:.1} ms ({} sections, {} holding places); current_master_versions {:.2} ms ({} documents)",
+            "  profile: load_network {:.1} ms, index {:.1} ms, assess {:.1} ms ({} sections, {} holding places, {cases} distinct RTRI cases), again with those cases {:.1} ms; current_master_versions {:.2} ms",
             ms(loaded),
             ms(built - loaded),
-            ms(done - built),
+            ms(cold - built),
             a.sections.len(),
             a.holding_places.len(),
-            ms(start.elapsed() - done),
-            versions.len()
+            ms(warm - cold),
+            ms(start.elapsed() - warm),
         );
     }
 }
 
+/// Latencies of the submitted tracks, split by whether their V_max was new
+/// to the service (no earlier RTRI result to reuse) or seen before.
+#[derive(Default)]
+struct Latencies {
+    all: Vec<Duration>,
+    new_v_max: Vec<Duration>,
+    seen_v_max: Vec<Duration>,
+}
+
 /// Submit `n` distinct tracks one after another; latency of each over HTTP.
-async fn submit_tracks(app: &TestApp, run: &str, n: usize) -> (Vec<Duration>, BTreeSet<String>) {
+/// `seen` holds the V_max values (bits) submitted before.
+async fn submit_tracks(
+    app: &TestApp,
+    run: &str,
+    n: usize,
+    seen: &mut BTreeSet<u64>,
+) -> (Latencies, BTreeSet<String>) {
     let dispatcher = app.token(Role::Dispatcher).await;
-    let mut latencies = Vec::with_capacity(n);
+    let mut latencies = Latencies::default();
     let mut hit = BTreeSet::new();
     let mut counts = Vec::with_capacity(n);
     for i in 0..n {
-        let body = track(run, i % VORTICES, i / VORTICES);
+        let (vortex, scan) = (i % VORTICES, i / VORTICES);
+        let body = track(run, vortex, scan);
         let start = Instant::now();
         let r = app
             .post("/v1/vortex-tracks")
@@ -366,8 +392,14 @@ async fn submit_tracks(app: &TestApp, run: &str, n: usize) -> (Vec<Duration>, BT
             .unwrap();
         let status = r.status();
         let answer: Value = r.json().await.unwrap();
-        latencies.push(start.elapsed());
+        let took = start.elapsed();
         assert_eq!(status, 201, "{answer}");
+        latencies.all.push(took);
+        if seen.insert(v_max(vortex, scan).to_bits()) {
+            latencies.new_v_max.push(took);
+        } else {
+            latencies.seen_v_max.push(took);
+        }
         let sections = answer["sections"].as_array().unwrap();
         counts.push(sections.len());
         hit.extend(
@@ -385,6 +417,21 @@ async fn submit_tracks(app: &TestApp, run: &str, n: usize) -> (Vec<Duration>, BT
         hit.len()
     );
     (latencies, hit)
+}
+
+/// p50 / p99 / max / mean of some latencies, in words.
+fn summary(mut samples: Vec<Duration>) -> String {
+    if samples.is_empty() {
+        return "none".into();
+    }
+    samples.sort_unstable();
+    format!(
+        "p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms, mean {:.1} ms",
+        ms(quantile(&samples, 0.5)),
+        ms(quantile(&samples, 0.99)),
+        ms(samples[samples.len() - 1]),
+        ms(samples.iter().sum::<Duration>()) / samples.len() as f64
+    )
 }
 
 /// GET `paths` round-robin from `clients` concurrent clients for `seconds`;
@@ -438,16 +485,23 @@ async fn run(name: &str, db: &TestDb, options: &Options) {
     );
     profile(&app).await;
     // warm-up: connections, caches, page cache
-    submit_tracks(&app, "warmup", 3).await;
-    let (mut latencies, hit) = submit_tracks(&app, "bench", options.tracks).await;
-    latencies.sort_unstable();
+    let mut seen = BTreeSet::new();
+    submit_tracks(&app, "warmup", 3, &mut seen).await;
+    let (latencies, hit) = submit_tracks(&app, "bench", options.tracks, &mut seen).await;
     println!(
-        "  POST /v1/vortex-tracks ({} tracks, sequential): p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms, mean {:.1} ms",
-        latencies.len(),
-        ms(quantile(&latencies, 0.5)),
-        ms(quantile(&latencies, 0.99)),
-        ms(latencies[latencies.len() - 1]),
-        ms(latencies.iter().sum::<Duration>()) / latencies.len() as f64
+        "  POST /v1/vortex-tracks, {} tracks one at a time: {}",
+        latencies.all.len(),
+        summary(latencies.all)
+    );
+    println!(
+        "    V_max new to the service ({} tracks): {}",
+        latencies.new_v_max.len(),
+        summary(latencies.new_v_max)
+    );
+    println!(
+        "    V_max seen before ({} tracks): {}",
+        latencies.seen_v_max.len(),
+        summary(latencies.seen_v_max)
     );
     let sections: Vec<String> = hit
         .iter()

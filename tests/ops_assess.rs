@@ -2,11 +2,14 @@
 //! line, with expectations worked out independently from `operations.md`.
 
 use std::collections::BTreeMap;
-use tornado_guard::ops::assess::{DataVersion, LineSnapshot, Network, assess, wind_radius};
+use tornado_guard::ops::assess::{
+    DataVersion, IndexedNetwork, LineSnapshot, Network, assess, assess_memoised, wind_radius,
+};
 use tornado_guard::ops::config::DecisionConfig;
-use tornado_guard::ops::evaluate::Recommendation;
+use tornado_guard::ops::evaluate::{Recommendation, evaluate_section, standing_safe};
 use tornado_guard::ops::line::Line;
 use tornado_guard::ops::track::VortexTrack;
+use tornado_guard::physics::coefficients::Structure;
 use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::vortex::VortexModel;
 
@@ -226,4 +229,163 @@ fn no_vmax_stops_every_reached_section() {
         );
         assert!(s.evaluation.reasons.iter().any(|r| r.contains("v_max_ms")));
     }
+}
+
+/// The coastal line moved `north_deg` north, its sections renamed with
+/// `suffix`.
+fn moved_copy(line: &LineSnapshot, suffix: &str, north_deg: f64) -> LineSnapshot {
+    let mut copy = line.clone();
+    copy.version = version(&format!("coastal{suffix}"));
+    for s in &mut copy.line.features {
+        s.id = format!("{}{suffix}", s.id);
+        for p in &mut s.geometry.coordinates {
+            p[1] += north_deg;
+        }
+    }
+    copy
+}
+
+/// The sample network with a twin of the coastal line 300 m further north:
+/// every RTRI case of a track occurs at least twice. With `variant`, also
+/// a copy 600 m north whose sections differ from the original's in one
+/// attribute each (line speed, structure or curve), in turn.
+fn twinned_network(variant: bool) -> IndexedNetwork {
+    let mut network = network();
+    let original = network.lines[0].clone();
+    network.lines.push(moved_copy(&original, "-twin", 0.0027));
+    if variant {
+        let mut v = moved_copy(&original, "-variant", 0.0054);
+        for (i, s) in v.line.features.iter_mut().enumerate() {
+            let p = &mut s.properties;
+            match i % 3 {
+                0 => p.line_speed_kmh -= 15.0,
+                1 if p.structure.kind == Structure::Flat => p.structure.kind = Structure::Cutting,
+                _ => p.curves.iter_mut().for_each(|c| c.cant_m *= 0.5),
+            }
+        }
+        network.lines.push(v);
+    }
+    network.into()
+}
+
+/// The stock a section names, as `assess` resolves it.
+fn stock_of(
+    network: &Network,
+    section: &tornado_guard::ops::line::Section,
+) -> Vec<(String, Option<RollingStock>)> {
+    section
+        .properties
+        .rolling_stock
+        .iter()
+        .map(|id| {
+            (
+                id.clone(),
+                network.rolling_stock.get(id).map(|(_, v)| v.clone()),
+            )
+        })
+        .collect()
+}
+
+fn find_section<'a>(network: &'a Network, id: &str) -> &'a tornado_guard::ops::line::Section {
+    network
+        .lines
+        .iter()
+        .flat_map(|l| &l.line.features)
+        .find(|s| s.id == id)
+        .expect("section in the network")
+}
+
+/// Memoised RTRI cases change nothing: every section's evaluation within
+/// one assessment equals, to the bit (compared as JSON text, where −0 and
+/// 0 differ and every digit shows), the evaluation of that section alone;
+/// every holding place passes the standing check alone.
+#[test]
+fn memoised_evaluations_equal_fresh_ones_bit_for_bit() {
+    let network = twinned_network(true);
+    let c = DecisionConfig::default();
+    for text in [
+        include_str!("../data/tracks/crossing-bridge.json"),
+        include_str!("../data/tracks/parallel.json"),
+    ] {
+        let t = track(text);
+        let (a, _) = assess_memoised(&t, &network, &c, Default::default());
+        assert!(
+            a.sections
+                .iter()
+                .any(|s| s.section_id.ends_with("-variant"))
+        );
+        for s in &a.sections {
+            let section = find_section(&network, &s.section_id);
+            let alone = evaluate_section(
+                &section.properties,
+                &stock_of(&network, section),
+                a.design_wind_speed_ms,
+                &c,
+            );
+            assert_eq!(s.evaluation, alone, "{}", s.section_id);
+            assert_eq!(
+                serde_json::to_string(&s.evaluation).unwrap(),
+                serde_json::to_string(&alone).unwrap()
+            );
+        }
+        for h in &a.holding_places {
+            let section = find_section(&network, &h.section_id);
+            assert!(standing_safe(
+                &section.properties,
+                &stock_of(&network, section),
+                a.design_wind_speed_ms.unwrap(),
+                &c
+            ));
+        }
+    }
+}
+
+/// Sections that share their attributes share their RTRI cases.
+#[test]
+fn equal_sections_share_their_cases() {
+    let sample: IndexedNetwork = network().into();
+    let network = twinned_network(false);
+    let c = DecisionConfig::default();
+    let t = track(include_str!("../data/tracks/crossing-bridge.json"));
+    let (a, memo) = assess_memoised(&t, &network, &c, Default::default());
+    let twins = a
+        .sections
+        .iter()
+        .filter(|s| s.section_id.ends_with("-twin"))
+        .count();
+    assert!(twins > 0 && twins < a.sections.len(), "both lines reached");
+    // Without sharing, each twin would add at least one remembered case.
+    let (_, single) = assess_memoised(&t, &sample, &c, Default::default());
+    assert!(
+        memo.len() < single.len() + twins,
+        "{} {}",
+        memo.len(),
+        single.len()
+    );
+}
+
+/// A track at the same V_d assessed with the results of an earlier one
+/// gets exactly the answer it gets from scratch.
+#[test]
+fn results_carried_between_tracks_change_nothing() {
+    let network = twinned_network(true);
+    let c = DecisionConfig::default();
+    let first = track(include_str!("../data/tracks/crossing-bridge.json"));
+    let mut second = first.clone();
+    second.vortex_id = "V-0009".into();
+    second.centre.lat_deg += 0.01;
+    second.motion.heading_deg = 60.0;
+    assert_eq!(
+        first.design_wind_speed(c.vmax_uncertainty),
+        second.design_wind_speed(c.vmax_uncertainty)
+    );
+    let (_, memo) = assess_memoised(&first, &network, &c, Default::default());
+    let (carried, _) = assess_memoised(&second, &network, &c, memo);
+    let fresh = assess(&second, &network, &c);
+    assert!(!fresh.sections.is_empty());
+    assert_eq!(carried, fresh);
+    assert_eq!(
+        serde_json::to_string(&carried).unwrap(),
+        serde_json::to_string(&fresh).unwrap()
+    );
 }

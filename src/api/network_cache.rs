@@ -8,13 +8,29 @@
 //! bodies. When that differs from the versions the cached network was
 //! parsed from, the network is loaded and indexed again. A decision thus
 //! always cites the versions it was computed with.
+//!
+//! With the network, the cache keeps the RTRI results of earlier tracks,
+//! per design wind speed (successive scans of a vortex often repeat their
+//! V_max): a result depends only on the rolling stock, the section's
+//! attributes, V_d and the configuration, so a track at a V_d seen before
+//! reuses them and gets the same answer, bit for bit. They go with the
+//! network when the master data changes.
 
 use crate::api::physics::blocking;
 use crate::api::problem::ApiError;
 use crate::api::tracks::load_network;
-use crate::ops::assess::{DataVersion, IndexedNetwork, Network};
+use crate::ops::assess::{DataVersion, IndexedNetwork, Network, TrackAssessment, assess_memoised};
+use crate::ops::config::DecisionConfig;
+use crate::ops::evaluate::EvaluationMemo;
+use crate::ops::track::VortexTrack;
 use crate::store::{MasterKind, MasterVersion, Store};
-use std::sync::{Arc, Mutex};
+use std::collections::HashMap;
+use std::ops::Deref;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+
+/// Design wind speeds whose results are kept per network (each a few
+/// hundred cases, a few hundred kB).
+const DESIGN_WINDS_KEPT: usize = 32;
 
 /// The last network loaded, with the versions it holds.
 #[derive(Default)]
@@ -24,14 +40,73 @@ pub struct NetworkCache {
 
 struct Cached {
     versions: Vec<MasterVersion>,
-    network: Arc<IndexedNetwork>,
+    network: Arc<CachedNetwork>,
+}
+
+/// A network snapshot, indexed, with the RTRI results computed on it.
+pub struct CachedNetwork {
+    network: IndexedNetwork,
+    /// By the bits of V_d (None: no V_max), with the configuration they
+    /// were computed under.
+    memos: Mutex<HashMap<Option<u64>, (DecisionConfig, EvaluationMemo)>>,
+}
+
+impl CachedNetwork {
+    fn new(network: IndexedNetwork) -> Self {
+        CachedNetwork {
+            network,
+            memos: Mutex::default(),
+        }
+    }
+
+    /// Assess `track` with the results of earlier tracks at the same V_d
+    /// under the same configuration; the same answer as
+    /// [`crate::ops::assess::assess`].
+    pub fn assess(&self, track: &VortexTrack, config: &DecisionConfig) -> TrackAssessment {
+        let key = track
+            .design_wind_speed(config.vmax_uncertainty)
+            .map(f64::to_bits);
+        let memo = self.take_memo(key, config);
+        let (assessment, memo) = assess_memoised(track, &self.network, config, memo);
+        let mut memos = lock(&self.memos);
+        if memos.len() >= DESIGN_WINDS_KEPT
+            && let Some(evict) = memos.keys().next().copied()
+        {
+            memos.remove(&evict);
+        }
+        memos.insert(key, (config.clone(), memo));
+        assessment
+    }
+
+    /// The results for `key` under `config`, taken out while in use (a
+    /// concurrent track at the same V_d starts afresh).
+    fn take_memo(&self, key: Option<u64>, config: &DecisionConfig) -> EvaluationMemo {
+        match lock(&self.memos).remove(&key) {
+            Some((computed_under, memo)) if computed_under == *config => memo,
+            _ => EvaluationMemo::default(),
+        }
+    }
+}
+
+impl Deref for CachedNetwork {
+    type Target = IndexedNetwork;
+
+    fn deref(&self) -> &IndexedNetwork {
+        &self.network
+    }
+}
+
+/// Lock a mutex whose value is only ever replaced whole: a panic elsewhere
+/// cannot leave it half-written.
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    mutex.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl NetworkCache {
     /// The network of the current master data: the cached one when the
     /// database's current versions are those it was parsed from, else a
     /// freshly loaded one (which then replaces it).
-    pub async fn current(&self, store: &dyn Store) -> Result<Arc<IndexedNetwork>, ApiError> {
+    pub async fn current(&self, store: &dyn Store) -> Result<Arc<CachedNetwork>, ApiError> {
         let current = store.current_master_versions().await?;
         if let Some(network) = self.get(&current) {
             return Ok(network);
@@ -40,29 +115,24 @@ impl NetworkCache {
         // Keyed on what was loaded: a write between the two queries makes
         // the next track reload rather than use data under a wrong key.
         let versions = versions_of(&network);
-        let network = Arc::new(blocking(move || IndexedNetwork::new(network)).await?);
+        let network = blocking(move || CachedNetwork::new(IndexedNetwork::new(network))).await?;
+        let network = Arc::new(network);
         tracing::info!(
             documents = versions.len(),
             "master data changed: network loaded and indexed"
         );
-        *self.lock() = Some(Cached {
+        *lock(&self.cached) = Some(Cached {
             versions,
             network: network.clone(),
         });
         Ok(network)
     }
 
-    fn get(&self, current: &[MasterVersion]) -> Option<Arc<IndexedNetwork>> {
-        self.lock()
+    fn get(&self, current: &[MasterVersion]) -> Option<Arc<CachedNetwork>> {
+        lock(&self.cached)
             .as_ref()
             .filter(|c| c.versions == current)
             .map(|c| c.network.clone())
-    }
-
-    fn lock(&self) -> std::sync::MutexGuard<'_, Option<Cached>> {
-        // The guarded value is replaced whole: a panic elsewhere cannot
-        // leave it half-written.
-        self.cached.lock().unwrap_or_else(|e| e.into_inner())
     }
 }
 

@@ -17,7 +17,7 @@ use crate::api::state::AppState;
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
 use crate::ops::assess::{
-    CorridorReport, DataVersion, HoldingPlace, LineSnapshot, Network, SectionAssessment, assess,
+    CorridorReport, DataVersion, HoldingPlace, LineSnapshot, Network, SectionAssessment,
 };
 use crate::ops::config::DecisionConfig;
 use crate::ops::line::Line;
@@ -256,7 +256,7 @@ pub async fn submit_track(
     let (track, assessment) = {
         let config = config.clone();
         blocking(move || {
-            let a = assess(&track, &network, &config);
+            let a = network.assess(&track, &config);
             (track, a)
         })
         .await?

@@ -9,7 +9,7 @@
 
 use crate::ops::config::DecisionConfig;
 use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage};
-use crate::ops::evaluate::{Evaluator, SectionEvaluation};
+use crate::ops::evaluate::{EvaluationMemo, Evaluator, SectionEvaluation};
 use crate::ops::geo::{Enu, LatLon, LocalFrame, metres_per_degree};
 use crate::ops::line::{Line, Section};
 use crate::ops::section_index::SectionIndex;
@@ -213,6 +213,20 @@ pub fn assess(
     network: &IndexedNetwork,
     config: &DecisionConfig,
 ) -> TrackAssessment {
+    assess_memoised(track, network, config, EvaluationMemo::default()).0
+}
+
+/// [`assess`], starting from the RTRI results of earlier assessments in
+/// `memo` and returning it with this one's added. `memo` must come from
+/// assessments against the same network and configuration at the same
+/// design wind speed ([`VortexTrack::design_wind_speed`]); the result is
+/// then the same as [`assess`]'s, bit for bit.
+pub fn assess_memoised(
+    track: &VortexTrack,
+    network: &IndexedNetwork,
+    config: &DecisionConfig,
+    memo: EvaluationMemo,
+) -> (TrackAssessment, EvaluationMemo) {
     let frame = LocalFrame::new(track.centre.into());
     let path = predicted_path(track, &frame);
     let design = track.design_wind_speed(config.vmax_uncertainty);
@@ -234,7 +248,7 @@ pub fn assess(
         position_uncertainty_m: corridor.position_uncertainty_m + config.holding_search_m,
         ..corridor
     };
-    let mut evaluator = Evaluator::new(design, config);
+    let mut evaluator = Evaluator::resume(design, config, memo);
     let mut affected = Vec::new();
     let mut holding = Vec::new();
     for i in candidates {
@@ -269,12 +283,13 @@ pub fn assess(
             });
         }
     }
-    TrackAssessment {
+    let assessment = TrackAssessment {
         design_wind_speed_ms: design,
         corridor: report,
         sections: affected,
         holding_places: holding,
-    }
+    };
+    (assessment, evaluator.into_memo())
 }
 
 fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath {

@@ -199,6 +199,28 @@ impl CaseKey {
     }
 }
 
+/// The case results an [`Evaluator`] computed, to hand to a later
+/// evaluator for the same design wind speed, configuration and rolling
+/// stock (the caller keys it on those).
+#[derive(Debug, Clone, Default)]
+pub struct EvaluationMemo {
+    /// Results at a section line speed (by its bits).
+    cases: HashMap<(CaseKey, u64), StockResult>,
+    /// D_HBN(V_d, 0) < D_ops.
+    standing: HashMap<CaseKey, bool>,
+}
+
+impl EvaluationMemo {
+    /// How many cases are remembered.
+    pub fn len(&self) -> usize {
+        self.cases.len() + self.standing.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// Evaluates sections at one design wind speed under one configuration,
 /// remembering each case's result.
 ///
@@ -207,21 +229,32 @@ impl CaseKey {
 pub struct Evaluator<'a> {
     design_wind_ms: Option<f64>,
     config: &'a DecisionConfig,
-    /// Results at a section line speed (by its bits).
-    cases: HashMap<(CaseKey, u64), StockResult>,
-    /// D_HBN(V_d, 0) < D_ops.
-    standing: HashMap<CaseKey, bool>,
+    memo: EvaluationMemo,
 }
 
 impl<'a> Evaluator<'a> {
     /// An evaluator for V_d `design_wind_ms` (None: the track has no V_max).
     pub fn new(design_wind_ms: Option<f64>, config: &'a DecisionConfig) -> Self {
+        Self::resume(design_wind_ms, config, EvaluationMemo::default())
+    }
+
+    /// An evaluator that starts from the results in `memo`, which must have
+    /// been computed for the same V_d, configuration and rolling stock.
+    pub fn resume(
+        design_wind_ms: Option<f64>,
+        config: &'a DecisionConfig,
+        memo: EvaluationMemo,
+    ) -> Self {
         Evaluator {
             design_wind_ms,
             config,
-            cases: HashMap::new(),
-            standing: HashMap::new(),
+            memo,
         }
+    }
+
+    /// The results computed so far.
+    pub fn into_memo(self) -> EvaluationMemo {
+        self.memo
     }
 
     /// The recommendation for a section, as [`evaluate_section`].
@@ -289,7 +322,7 @@ impl<'a> Evaluator<'a> {
     ) -> bool {
         let key = CaseKey::new(vehicle, section.structure.kind, radius, cant);
         let config = self.config;
-        *self.standing.entry(key).or_insert_with(|| {
+        *self.memo.standing.entry(key).or_insert_with(|| {
             let geometry = if radius.is_finite() {
                 rtri::Section::curve(radius.abs(), cant)
             } else {
@@ -319,7 +352,7 @@ impl<'a> Evaluator<'a> {
                 section.line_speed_kmh.to_bits(),
             );
             let config = self.config;
-            let result = self.cases.entry(key).or_insert_with(|| {
+            let result = self.memo.cases.entry(key).or_insert_with(|| {
                 let curvature = Curvature {
                     radius_m: radius.is_finite().then_some(radius),
                     cant_m: cant,
