@@ -1,6 +1,7 @@
 //! Two service instances on one PostgreSQL (the production deployment):
 //! concurrent submissions keep one unbroken chain and never duplicate a
-//! decision, including the same track sent to both at once.
+//! decision, including the same track sent to both at once; master data
+//! changed through one instance is what the other's next track uses.
 
 mod common;
 
@@ -8,6 +9,145 @@ use common::{TestApp, TestDb, load_sample_data, track_now};
 use serde_json::{Value, json};
 use std::collections::BTreeSet;
 use tornado_guard::access::Role;
+
+on_both_backends!(master_data_changed_on_another_instance_is_used_next);
+
+/// PUT a changed copy of the document at `path` through `app`, with the
+/// current ETag; returns the stored version's content hash.
+async fn change(
+    app: &TestApp,
+    admin: &str,
+    path: &str,
+    member: &str,
+    edit: impl FnOnce(&mut Value),
+) -> String {
+    let r = app.get(path).bearer_auth(admin).send().await.unwrap();
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    let mut doc = r.json::<Value>().await.unwrap()[member].clone();
+    edit(&mut doc);
+    let r = app
+        .client
+        .put(app.url(path))
+        .bearer_auth(admin)
+        .header("if-match", etag)
+        .json(&doc)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let stored: Value = r.json().await.unwrap();
+    assert_eq!(stored["version"], 2);
+    stored["content_hash"].as_str().unwrap().to_string()
+}
+
+/// Submit the crossing track as vortex `vortex` through `app`; the
+/// assessment of section CL-05 (the bridge).
+async fn bridge_assessment(app: &TestApp, token: &str, vortex: &str) -> Value {
+    let mut t = track_now(include_str!("../data/tracks/crossing-bridge.json"), 5);
+    t["vortex_id"] = json!(vortex);
+    let r = app
+        .post("/v1/vortex-tracks")
+        .bearer_auth(token)
+        .json(&t)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let answer: Value = r.json().await.unwrap();
+    answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["section_id"] == "CL-05")
+        .expect("the bridge is affected")
+        .clone()
+}
+
+/// Instance A keeps the parsed network between tracks; a line and a
+/// rolling stock type changed through instance B are what A's next track
+/// is assessed against and cites.
+async fn master_data_changed_on_another_instance_is_used_next(db: &TestDb) {
+    let a = TestApp::spawn(db).await;
+    let b = TestApp::spawn(db).await;
+    load_sample_data(&a).await;
+    let dispatcher = a.token(Role::Dispatcher).await;
+    let admin = b.token(Role::Admin).await;
+
+    let before = bridge_assessment(&a, &dispatcher, "V-1").await;
+    assert_eq!(before["line"]["version"], 1);
+    assert_ne!(before["evaluation"]["recommendation"], "CONTINUE");
+    // Again on the cached network: the same evaluation.
+    let again = bridge_assessment(&a, &dispatcher, "V-2").await;
+    assert_eq!(again["evaluation"], before["evaluation"]);
+
+    let line_hash = change(&b, &admin, "/v1/lines/coastal", "line", |line| {
+        let bridge = line["features"]
+            .as_array_mut()
+            .unwrap()
+            .iter_mut()
+            .find(|s| s["id"] == "CL-05")
+            .unwrap();
+        bridge["properties"]["structure"] = json!({"kind": "tunnel"});
+    })
+    .await;
+    let tunnel = bridge_assessment(&a, &dispatcher, "V-3").await;
+    assert_eq!(tunnel["line"]["version"], 2);
+    assert_eq!(tunnel["line"]["content_hash"], line_hash.as_str());
+    assert_eq!(tunnel["evaluation"]["recommendation"], "CONTINUE");
+    assert!(
+        tunnel["evaluation"]["reasons"][0]
+            .as_str()
+            .unwrap()
+            .contains("sheltered")
+    );
+
+    // Back to a bridge (version 3), then a rolling stock change through B.
+    change_back(&b, &admin).await;
+    let stock_hash = change(
+        &b,
+        &admin,
+        "/v1/rolling-stock/commuter-lead-car",
+        "rolling_stock",
+        |v| {
+            v["max_speed_kmh"] = json!(90.0);
+        },
+    )
+    .await;
+    let slower = bridge_assessment(&a, &dispatcher, "V-4").await;
+    assert_eq!(slower["line"]["version"], 3);
+    assert_eq!(
+        slower["rolling_stock"],
+        json!([{"id": "commuter-lead-car", "version": 2, "content_hash": stock_hash}])
+    );
+    assert_eq!(
+        slower["evaluation"]["rolling_stock"][0]["evaluated_line_speed_kmh"],
+        90.0
+    );
+}
+
+/// Make CL-05 a bridge again, as shipped (line version 3).
+async fn change_back(app: &TestApp, admin: &str) {
+    let shipped: Value =
+        serde_json::from_str(include_str!("../data/lines/coastal-line.json")).unwrap();
+    let r = app
+        .get("/v1/lines/coastal")
+        .bearer_auth(admin)
+        .send()
+        .await
+        .unwrap();
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    let r = app
+        .client
+        .put(app.url("/v1/lines/coastal"))
+        .bearer_auth(admin)
+        .header("if-match", etag)
+        .json(&shipped)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.json::<Value>().await.unwrap()["version"], 3);
+}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn two_instances_keep_one_chain() {

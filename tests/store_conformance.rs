@@ -5,12 +5,15 @@ mod common;
 use common::TestDb;
 use std::collections::BTreeSet;
 use tornado_guard::access::{Role, hash_token};
-use tornado_guard::store::{self, StoreError, new_token, now_utc_millis};
+use tornado_guard::store::{
+    self, MasterKind, MasterVersion, MasterWrite, Store, StoreError, new_token, now_utc_millis,
+};
 
 on_both_backends!(
     migrations_apply_once_and_are_current,
     tokens_round_trip,
-    duplicate_token_hash_conflicts
+    duplicate_token_hash_conflicts,
+    current_master_versions_name_the_newest_of_each
 );
 
 async fn migrations_apply_once_and_are_current(db: &TestDb) {
@@ -60,6 +63,58 @@ async fn duplicate_token_hash_conflicts(db: &TestDb) {
         s.insert_token(&b).await,
         Err(StoreError::Conflict(_))
     ));
+}
+
+/// Store version `n` of a document whose body is `{"n": n}`; its hash.
+async fn put(s: &dyn Store, kind: MasterKind, id: &str, n: i64, expected: Option<&str>) -> String {
+    let body = format!("{{\"n\":{n}}}");
+    let hash = tornado_guard::canonical::sha256_hex(&body);
+    s.put_master(&MasterWrite {
+        kind,
+        id,
+        body: &body,
+        content_hash: &hash,
+        expected_hash: expected,
+        section_ids: &[],
+        created_at: now_utc_millis(),
+        created_by: uuid::Uuid::new_v4(),
+    })
+    .await
+    .unwrap();
+    hash
+}
+
+/// The newest version of every document of both kinds, without bodies,
+/// sorted by kind then id bytewise (upper case before lower, `-` before
+/// letters), whatever the database's collation.
+async fn current_master_versions_name_the_newest_of_each(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    assert!(s.current_master_versions().await.unwrap().is_empty());
+    let b1 = put(s.as_ref(), MasterKind::Line, "b", 1, None).await;
+    let b2 = put(s.as_ref(), MasterKind::Line, "b", 2, Some(&b1)).await;
+    let a1 = put(s.as_ref(), MasterKind::Line, "a-x", 1, None).await;
+    let upper = put(s.as_ref(), MasterKind::Line, "Z", 1, None).await;
+    let stock = put(s.as_ref(), MasterKind::RollingStock, "a", 1, None).await;
+    let v = |kind, id: &str, version, hash: &str| MasterVersion {
+        kind,
+        id: id.into(),
+        version,
+        content_hash: hash.into(),
+    };
+    assert_eq!(
+        s.current_master_versions().await.unwrap(),
+        vec![
+            v(MasterKind::Line, "Z", 1, &upper),
+            v(MasterKind::Line, "a-x", 1, &a1),
+            v(MasterKind::Line, "b", 2, &b2),
+            v(MasterKind::RollingStock, "a", 1, &stock),
+        ]
+    );
+    // The same as the current records' versions.
+    let lines = s.list_current_master(MasterKind::Line).await.unwrap();
+    let b = lines.iter().find(|r| r.id == "b").unwrap();
+    assert_eq!((b.version, b.content_hash.as_str()), (2, b2.as_str()));
 }
 
 /// `migrations/sqlite/` and `migrations/postgres/` hold the same versions.

@@ -308,7 +308,7 @@ impl Store for PostgresStore {
                 Ok(MasterVersion {
                     kind: MasterKind::parse(&row.try_get::<String, _>("kind")?)?,
                     id: row.try_get("id")?,
-                    version: row.try_get("version")?,
+                    version: row.try_get::<i32, _>("version")?.into(),
                     content_hash: row.try_get("content_hash")?,
                 })
             })
