@@ -79,6 +79,8 @@ async fn covering(
     at: OffsetDateTime,
 ) -> Result<Vec<CoveringDecision>, ApiError> {
     let mut out = Vec::new();
+    // Successive scans of one vortex cover the same sections: ask once per vortex.
+    let mut newest_scans = BTreeMap::new();
     for d in store.section_decisions_covering(section_id, at).await? {
         let i = &d.index;
         let (Some(radar), Some(vortex), Some(observed), Some(start), Some(end)) = (
@@ -93,7 +95,15 @@ async fn covering(
                 i.id
             )));
         };
-        let newest = store.newest_scan(radar, vortex, Some(at)).await?;
+        let key = (radar.clone(), vortex.clone());
+        let newest = match newest_scans.get(&key) {
+            Some(newest) => *newest,
+            None => {
+                let newest = store.newest_scan(radar, vortex, Some(at)).await?;
+                newest_scans.insert(key, newest);
+                newest
+            }
+        };
         let release = store
             .release_of(i.id)
             .await?
