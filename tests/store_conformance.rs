@@ -13,7 +13,8 @@ on_both_backends!(
     migrations_apply_once_and_are_current,
     tokens_round_trip,
     duplicate_token_hash_conflicts,
-    current_master_versions_name_the_newest_of_each
+    current_master_versions_name_the_newest_of_each,
+    releases_of_finds_the_releases_of_any_of_the_ids
 );
 
 async fn migrations_apply_once_and_are_current(db: &TestDb) {
@@ -115,6 +116,40 @@ async fn current_master_versions_name_the_newest_of_each(db: &TestDb) {
     let lines = s.list_current_master(MasterKind::Line).await.unwrap();
     let b = lines.iter().find(|r| r.id == "b").unwrap();
     assert_eq!((b.version, b.content_hash.as_str()), (2, b2.as_str()));
+}
+
+/// The releases among many decisions in one query, in chain order.
+async fn releases_of_finds_the_releases_of_any_of_the_ids(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    let (a, b) = (
+        common::decision_record("S1", "STOP"),
+        common::decision_record("S2", "STOP"),
+    );
+    let release = |target: &serde_json::Value| {
+        let mut r = common::decision_record("S1", "RELEASE");
+        r["kind"] = "release".into();
+        r["amends"] = target["id"].clone();
+        r["window_start"] = serde_json::Value::Null;
+        r["window_end"] = serde_json::Value::Null;
+        r
+    };
+    let stored = s
+        .append_decisions(&[a.clone(), b.clone(), release(&a)], None)
+        .await
+        .unwrap();
+    let id = |d: &tornado_guard::audit::StoredDecision| d.index.id;
+    assert!(s.releases_of(&[]).await.unwrap().is_empty());
+    assert!(s.releases_of(&[id(&stored[1])]).await.unwrap().is_empty());
+    let found = s
+        .releases_of(&[id(&stored[1]), id(&stored[0])])
+        .await
+        .unwrap();
+    assert_eq!(found, vec![stored[2].clone()]);
+    assert_eq!(
+        s.release_of(id(&stored[0])).await.unwrap(),
+        Some(stored[2].clone())
+    );
 }
 
 /// `migrations/sqlite/` and `migrations/postgres/` hold the same versions.

@@ -78,10 +78,19 @@ async fn covering(
     section_id: &str,
     at: OffsetDateTime,
 ) -> Result<Vec<CoveringDecision>, ApiError> {
+    let decisions = store.section_decisions_covering(section_id, at).await?;
+    let ids: Vec<Uuid> = decisions.iter().map(|d| d.index.id).collect();
+    // The first release of each, as `release_of` gives it.
+    let mut releases = BTreeMap::new();
+    for r in store.releases_of(&ids).await? {
+        if let Some(amends) = r.index.amends {
+            releases.entry(amends).or_insert(r);
+        }
+    }
     let mut out = Vec::new();
     // Successive scans of one vortex cover the same sections: ask once per vortex.
     let mut newest_scans = BTreeMap::new();
-    for d in store.section_decisions_covering(section_id, at).await? {
+    for d in decisions {
         let i = &d.index;
         let (Some(radar), Some(vortex), Some(observed), Some(start), Some(end)) = (
             &i.radar_id,
@@ -104,10 +113,7 @@ async fn covering(
                 newest
             }
         };
-        let release = store
-            .release_of(i.id)
-            .await?
-            .filter(|r| r.index.created_at <= at);
+        let release = releases.remove(&i.id).filter(|r| r.index.created_at <= at);
         let record = parse_record(&d)?;
         let evaluation = &record["assessment"]["section"]["evaluation"];
         out.push(CoveringDecision {

@@ -401,6 +401,13 @@ pub trait Store: Send + Sync + 'static {
         decision_id: Uuid,
     ) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
 
+    /// The releases of any of `decision_ids`, in chain order (so the first
+    /// for a decision is what [`Store::release_of`] returns).
+    async fn releases_of(
+        &self,
+        decision_ids: &[Uuid],
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
     /// Up to `limit` decisions matching `filter` with seq > `after`, in chain order.
     async fn list_decisions(
         &self,

@@ -509,6 +509,18 @@ impl Store for PostgresStore {
         .transpose()
     }
 
+    async fn releases_of(&self, decision_ids: &[Uuid]) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends = ANY($1) ORDER BY seq"
+        )))
+        .bind(decision_ids)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
+    }
+
     async fn list_decisions(
         &self,
         filter: &DecisionFilter,

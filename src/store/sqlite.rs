@@ -534,6 +534,26 @@ impl Store for SqliteStore {
         .transpose()
     }
 
+    async fn releases_of(&self, decision_ids: &[Uuid]) -> Result<Vec<StoredDecision>, StoreError> {
+        if decision_ids.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends IN ("
+        ));
+        let mut ids = q.separated(", ");
+        for id in decision_ids {
+            ids.push_bind(id.to_string());
+        }
+        q.push(") ORDER BY seq");
+        q.build()
+            .fetch_all(&self.pool)
+            .await?
+            .iter()
+            .map(decision_from_row)
+            .collect()
+    }
+
     async fn list_decisions(
         &self,
         filter: &DecisionFilter,
