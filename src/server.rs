@@ -45,6 +45,7 @@ pub fn state_for(
             decisions.dynamic_queue,
         )),
         decisions: Arc::new(decisions),
+        networks: Arc::default(),
     }
 }
 

@@ -14,11 +14,12 @@
 use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::ApiPath;
+use crate::api::network_cache::CachedNetwork;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::record_time;
-use crate::ops::assess::{Network, TrackAssessment};
+use crate::ops::assess::TrackAssessment;
 use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
 use crate::ops::track::VortexTrack;
 use crate::store::{DynamicCheckRow, Store, now_utc_millis};
@@ -144,7 +145,8 @@ pub struct StoredSection {
 pub struct CheckJob {
     pub row: DynamicCheckRow,
     pub track: VortexTrack,
-    pub network: Network,
+    /// The network the quasi-static answer was assessed against.
+    pub network: Arc<CachedNetwork>,
     pub assessment: TrackAssessment,
     pub stored: Vec<StoredSection>,
 }

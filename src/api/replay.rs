@@ -9,7 +9,9 @@ use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::DecisionKind;
-use crate::ops::assess::{DataVersion, LineSnapshot, Network, TrackAssessment, assess};
+use crate::ops::assess::{
+    DataVersion, IndexedNetwork, LineSnapshot, Network, TrackAssessment, assess,
+};
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
 use crate::ops::track::VortexTrack;
@@ -184,6 +186,7 @@ pub async fn replay(
         .ok_or_else(|| corrupt("no section_id"))?;
     let network = stored_network(&state, &record).await?;
     let replayed = crate::api::physics::blocking(move || {
+        let network: IndexedNetwork = network.into();
         let assessment = assess(&track, &network, &config);
         let section = assessment
             .sections

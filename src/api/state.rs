@@ -2,6 +2,7 @@
 
 use crate::api::dynamic::DynamicRunner;
 use crate::api::metrics::HttpMetrics;
+use crate::api::network_cache::NetworkCache;
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
 use crate::store::Store;
@@ -17,4 +18,6 @@ pub struct AppState {
     pub decisions: Arc<DecisionConfig>,
     /// Bounds the background dynamic checks of this instance.
     pub dynamic: Arc<DynamicRunner>,
+    /// The parsed, indexed master data, reused while it is current.
+    pub networks: Arc<NetworkCache>,
 }

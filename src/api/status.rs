@@ -76,23 +76,22 @@ fn stored_recommendation(d: &StoredDecision) -> Recommendation {
 /// escalation the release of the decision it amends, made after the
 /// escalation was stored (a dispatcher releasing the quasi-static decision
 /// could see the escalation then; one stored later is not released by it).
-async fn released_by(
-    store: &dyn Store,
+fn released_by(
+    releases: &BTreeMap<Uuid, StoredDecision>,
     d: &StoredDecision,
     at: OffsetDateTime,
-) -> Result<Option<Uuid>, ApiError> {
-    let in_force = |r: &StoredDecision| r.index.created_at <= at;
-    if let Some(r) = store.release_of(d.index.id).await?.filter(in_force) {
-        return Ok(Some(r.index.id));
+) -> Option<Uuid> {
+    let in_force = |r: &&StoredDecision| r.index.created_at <= at;
+    if let Some(r) = releases.get(&d.index.id).filter(in_force) {
+        return Some(r.index.id);
     }
     let (DecisionKind::Escalation, Some(amended)) = (d.index.kind, d.index.amends) else {
-        return Ok(None);
+        return None;
     };
-    Ok(store
-        .release_of(amended)
-        .await?
+    releases
+        .get(&amended)
         .filter(|r| in_force(r) && r.index.created_at >= d.index.created_at)
-        .map(|r| r.index.id))
+        .map(|r| r.index.id)
 }
 
 /// The covering decisions of a section at `at`, with supersession and release.
@@ -101,8 +100,23 @@ async fn covering(
     section_id: &str,
     at: OffsetDateTime,
 ) -> Result<Vec<CoveringDecision>, ApiError> {
+    let decisions = store.section_decisions_covering(section_id, at).await?;
+    // Each decision's own id, and for escalations the decision they amend.
+    let ids: Vec<Uuid> = decisions
+        .iter()
+        .flat_map(|d| std::iter::once(d.index.id).chain(d.index.amends))
+        .collect();
+    // The first release of each, as `release_of` gives it.
+    let mut releases = BTreeMap::new();
+    for r in store.releases_of(&ids).await? {
+        if let Some(amends) = r.index.amends {
+            releases.entry(amends).or_insert(r);
+        }
+    }
     let mut out = Vec::new();
-    for d in store.section_decisions_covering(section_id, at).await? {
+    // Successive scans of one vortex cover the same sections: ask once per vortex.
+    let mut newest_scans = BTreeMap::new();
+    for d in decisions {
         let i = &d.index;
         let (Some(radar), Some(vortex), Some(observed), Some(start), Some(end)) = (
             &i.radar_id,
@@ -116,7 +130,15 @@ async fn covering(
                 i.id
             )));
         };
-        let newest = store.newest_scan(radar, vortex, Some(at)).await?;
+        let key = (radar.clone(), vortex.clone());
+        let newest = match newest_scans.get(&key) {
+            Some(newest) => *newest,
+            None => {
+                let newest = store.newest_scan(radar, vortex, Some(at)).await?;
+                newest_scans.insert(key, newest);
+                newest
+            }
+        };
         let record = parse_record(&d)?;
         let evaluation = &record["assessment"]["section"]["evaluation"];
         let escalation = i.kind == DecisionKind::Escalation;
@@ -140,7 +162,7 @@ async fn covering(
                 .map(str::to_string),
             reasons: serde_json::from_value(reasons.clone()).unwrap_or_default(),
             superseded: newest.is_some_and(|n| n > observed),
-            released_by: released_by(store, &d, at).await?,
+            released_by: released_by(&releases, &d, at),
         });
     }
     Ok(out)

@@ -18,7 +18,7 @@ use crate::api::state::AppState;
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
 use crate::ops::assess::{
-    CorridorReport, DataVersion, HoldingPlace, LineSnapshot, Network, SectionAssessment, assess,
+    CorridorReport, DataVersion, HoldingPlace, LineSnapshot, Network, SectionAssessment,
 };
 use crate::ops::config::DecisionConfig;
 use crate::ops::line::Line;
@@ -32,7 +32,6 @@ use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
-use std::sync::Arc;
 use time::{OffsetDateTime, UtcOffset};
 use utoipa::ToSchema;
 use uuid::Uuid;
@@ -255,11 +254,11 @@ pub async fn submit_track(
         .newest_scan(&track.radar_id, &track.vortex_id, None)
         .await?
         .is_some_and(|newest| newest > track.observed_at);
-    let network = Arc::new(load_network(state.store.as_ref()).await?);
+    let network = state.networks.current(state.store.as_ref()).await?;
     let (track, assessment) = {
         let (config, network) = (config.clone(), network.clone());
         blocking(move || {
-            let a = assess(&track, &network, &config);
+            let a = network.assess(&track, &config);
             (track, a)
         })
         .await?
@@ -359,7 +358,6 @@ pub async fn submit_track(
                 hash: s.audit_hash.clone(),
             })
             .collect();
-        let network = Arc::try_unwrap(network).unwrap_or_else(|shared| (*shared).clone());
         crate::api::dynamic::spawn(
             state.clone(),
             CheckJob {

@@ -6,11 +6,13 @@
 //! SQLite serves one process well; several instances must share PostgreSQL.
 
 use super::{
-    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterWrite,
-    MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition, parse_role,
-    prepare_decisions,
+    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterVersion,
+    MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition,
+    parse_role, prepare_decisions, sorted,
 };
-use crate::audit::{DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash};
+use crate::audit::{
+    DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash_canonical,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -319,6 +321,28 @@ impl Store for SqliteStore {
         .collect()
     }
 
+    async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT m.kind, m.id, m.version, m.content_hash FROM master_data m \
+             JOIN (SELECT kind, id, MAX(version) AS version FROM master_data GROUP BY kind, id) latest \
+               ON latest.kind = m.kind AND latest.id = m.id AND latest.version = m.version",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let versions = rows
+            .iter()
+            .map(|row| {
+                Ok(MasterVersion {
+                    kind: MasterKind::parse(&row.try_get::<String, _>("kind")?)?,
+                    id: row.try_get("id")?,
+                    version: row.try_get("version")?,
+                    content_hash: row.try_get("content_hash")?,
+                })
+            })
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        Ok(sorted(versions))
+    }
+
     async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = ?")
@@ -359,7 +383,7 @@ impl Store for SqliteStore {
         let mut stored = Vec::with_capacity(prepared.len());
         for d in prepared {
             seq += 1;
-            let hash = link_hash(seq, &prev, &d.record);
+            let hash = link_hash_canonical(seq, &prev, &d.canonical);
             let i = &d.index;
             sqlx::query(
                 "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
@@ -508,6 +532,26 @@ impl Store for SqliteStore {
         .await?
         .map(|row| decision_from_row(&row))
         .transpose()
+    }
+
+    async fn releases_of(&self, decision_ids: &[Uuid]) -> Result<Vec<StoredDecision>, StoreError> {
+        if decision_ids.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends IN ("
+        ));
+        let mut ids = q.separated(", ");
+        for id in decision_ids {
+            ids.push_bind(id.to_string());
+        }
+        q.push(") ORDER BY seq");
+        q.build()
+            .fetch_all(&self.pool)
+            .await?
+            .iter()
+            .map(decision_from_row)
+            .collect()
     }
 
     async fn list_decisions(
