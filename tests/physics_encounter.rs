@@ -70,12 +70,17 @@ fn table2_regression() {
     assert_eq!(r.window.x0, 1050.0); // 35 R_c: the 2 % far-field criterion, physics.md §3
 }
 
+/// Regression pins: this model's own output (no external reference). Moved
+/// when the speed hold was added (the car no longer coasts against the creep
+/// running resistance, `docs/vehicle-model.md` "Long runs"): filtered side
+/// 0.980409312 → 0.980464463, unfiltered side 0.994534995 → 0.994537888,
+/// D_S wheel 0.768701190 → 0.768748005, D_S side 0.765030630 → 0.765032759.
 const REG_F_WHEEL: f64 = 1.0;
 const REG_F_BOGIE: f64 = 1.0;
-const REG_F_SIDE: f64 = 0.980409312371648;
-const REG_U_SIDE: f64 = 0.9945349950624667;
-const REG_DS_WHEEL: f64 = 0.7687011900114168;
-const REG_DS_SIDE: f64 = 0.7650306295185586;
+const REG_F_SIDE: f64 = 0.9804644633986825;
+const REG_U_SIDE: f64 = 0.9945378875379879;
+const REG_DS_WHEEL: f64 = 0.7687480047211109;
+const REG_DS_SIDE: f64 = 0.7650327592085564;
 /// Longest lift-off (axle 2, right), s, and the number of lift-off events
 /// (the front bogie's two right wheels bounce as they touch down).
 const REG_LIFT_LONGEST: f64 = 0.185;

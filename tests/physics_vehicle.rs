@@ -737,3 +737,90 @@ fn lift_off_refinement_matches_fine_steps() {
         assert!((a - b).abs() < 3e-3, "wheel {w}: {a} vs {b}");
     }
 }
+
+/// A sustained side wind at speed: the V4 loads of 30 m/s at 120 km/h held
+/// for 70 s. Before the speed hold the car coasted against the creep
+/// running resistance (≈ 50 N) and the rear wheelsets' spin perturbation
+/// reached 1.2 rad after ≈ 26 s (`docs/vehicle-model.md`, "Long runs").
+/// Expected values: the run completes, the body stays within millimetres of
+/// its place in the moving frame (offset F_drag / k ≈ 1 mm, k of
+/// `SPEED_HOLD_HZ`), every wheelset's spin perturbation stays below the
+/// re-base threshold, and the settled D of the last second equals the
+/// standard D_S run's (6 s; its residual transient of the lightly damped
+/// lateral/roll mode, ζ ≈ 3 %, bounds the tolerance: 5 × 10⁻³).
+#[test]
+fn long_steady_crosswind_is_bounded_and_steady() {
+    use tornado_guard::physics::vehicle::SPIN_REBASE_RAD;
+    let v = commuter().with_speed(120.0 / 3.6).unwrap();
+    assert!(v.spin_invariant());
+    let l = v4_loads(30.0);
+    let h = 1e-3;
+    let short = integrate::steady_d(&v, &l, Method::Rk4, h).unwrap();
+    let eq = v.static_equilibrium().unwrap();
+    let duration = 70.0;
+    let settings = Settings {
+        average_from: Some(duration - 1.0),
+        ..Settings::rk4(h, duration)
+    };
+    let sim = integrate::simulate(&v, &eq.state, &ramped(l, 0.0, 3.0), &settings)
+        .expect("a steady side wind is no runaway");
+    let long = sim.response.settled().unwrap();
+    let y = &sim.final_state;
+    assert!(y[0].abs() < 5e-3, "body x {}", y[0]);
+    for w in 0..4 {
+        let c = 6 * (3 + w);
+        assert!(
+            y[c + 4].abs() <= SPIN_REBASE_RAD,
+            "wheelset {w} spin {}",
+            y[c + 4]
+        );
+        assert!(y[c + 5].abs() < 0.01, "wheelset {w} yaw {}", y[c + 5]);
+    }
+    for (a, b) in [
+        (long.wheel, short.wheel),
+        (long.bogie, short.bogie),
+        (long.side, short.side),
+    ] {
+        assert!(a.is_finite() && a > 0.0 && a < 1.0, "D {a}");
+        assert!((a - b).abs() < 5e-3, "long {long:?} vs short {short:?}");
+    }
+    eprintln!("long {long:?} short {short:?} body x {}", y[0]);
+}
+
+/// The spin re-base changes coordinates only: at a state with a large spin
+/// perturbation and small roll and yaw, the forces on every body (the
+/// snapshot's wrenches and wheel loads) and the wheelset's angular velocity
+/// in track axes are the same before and after (expected: equal to rounding,
+/// since R e_y and R (0, ±b, 0) are unchanged), and the new pitch is zero.
+#[test]
+fn spin_rebase_leaves_the_physics_unchanged() {
+    let v = commuter().with_speed(120.0 / 3.6).unwrap();
+    let mut y = v.static_equilibrium().unwrap().state;
+    let c = 6 * 4; // wheelset 1
+    y[c + 1] = 0.003;
+    (y[c + 3], y[c + 4], y[c + 5]) = (0.004, 0.9, -0.002);
+    (y[N_DOF + c + 3], y[N_DOF + c + 4], y[N_DOF + c + 5]) = (0.05, -0.3, 0.02);
+    let l = v4_loads(30.0);
+    let (_, before) = v.derivative(&y, &l);
+    let mut z = y;
+    assert!(v.rebase_spin(&mut z));
+    assert!(z[c + 4].abs() < 1e-12, "pitch after re-base {}", z[c + 4]);
+    let (_, after) = v.derivative(&z, &l);
+    for k in 0..7 {
+        let (a, b) = (before.wrenches[k], after.wrenches[k]);
+        assert!((a.force - b.force).norm() < 1e-6, "body {k} force");
+        assert!((a.torque - b.torque).norm() < 1e-6, "body {k} torque");
+    }
+    for (a, b) in before.contacts.iter().zip(&after.contacts) {
+        assert!((a.normal - b.normal).abs() < 1e-6);
+    }
+    let omega = |s: &State| {
+        let r = tornado_guard::physics::vehicle::bodies::rotation(&nalgebra::Vector3::new(
+            s[c + 3],
+            s[c + 4],
+            s[c + 5],
+        ));
+        r * nalgebra::Vector3::new(s[N_DOF + c + 3], s[N_DOF + c + 4], s[N_DOF + c + 5])
+    };
+    assert!((omega(&y) - omega(&z)).norm() < 1e-12);
+}

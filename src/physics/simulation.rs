@@ -639,8 +639,10 @@ pub fn simulate_encounter_with_progress(
         let hs = h / parts as f64;
         for j in 0..parts {
             let ts = tau + j as f64 * hs;
-            let (y1, _) = rk4_step(vehicle, &loads_fn, ts, &y, (&f, &snap), hs);
+            let (mut y1, _) = rk4_step(vehicle, &loads_fn, ts, &y, (&f, &snap), hs);
+            vehicle.rebase_spin(&mut y1);
             check_state(t_start + (ts + hs - settle), &y1)?;
+            vehicle.check_spin(t_start + (ts + hs - settle), &y1)?;
             (f, snap) = vehicle.derivative(&y1, &input.at(ts + hs));
             y = y1;
         }

@@ -20,6 +20,9 @@ use nalgebra::{DMatrix, DVector};
 pub const MAX_DISPLACEMENT_M: f64 = 1.0;
 pub const MAX_ROTATION_RAD: f64 = 0.6;
 /// Largest wheelset spin perturbation (rad), below the pitch singularity.
+/// Where the model is spin-invariant, [`Vehicle::rebase_spin`] keeps it
+/// below `SPIN_REBASE_RAD` (0.5 rad), so exceeding it means a wheelset
+/// really spinning away (or a model with a spin-dependent force).
 pub const MAX_SPIN_PERTURBATION_RAD: f64 = 1.2;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,17 +132,20 @@ pub fn check_state(t: f64, y: &State) -> Result<(), VehicleError> {
             }
             // a wheelset's pitch is its spin perturbation: only the Tait–Bryan
             // singularity at 90° limits it
-            let limit = if k >= 3 && i == 1 {
-                MAX_SPIN_PERTURBATION_RAD
+            let (what, limit) = if k >= 3 && i == 1 {
+                (
+                    "wheelset spin perturbation (rad)",
+                    MAX_SPIN_PERTURBATION_RAD,
+                )
             } else {
-                MAX_ROTATION_RAD
+                ("body rotation (rad)", MAX_ROTATION_RAD)
             };
             if a > limit {
                 return Err(VehicleError::Runaway {
                     t,
-                    what: "body rotation (rad)",
+                    what,
                     value: a,
-                    limit: MAX_ROTATION_RAD,
+                    limit,
                 });
             }
         }
@@ -321,18 +327,27 @@ pub fn simulate<L: LoadInput + ?Sized>(
                 let hs = h / parts as f64;
                 for j in 0..parts {
                     let ts = t + j as f64 * hs;
-                    let (y1, dw) = rk4_step(vehicle, loads, ts, &y, (&f, &snap), hs);
+                    let (mut y1, dw) = rk4_step(vehicle, loads, ts, &y, (&f, &snap), hs);
                     work += dw;
+                    vehicle.rebase_spin(&mut y1);
                     check_state(ts + hs, &y1)?;
+                    vehicle.check_spin(ts + hs, &y1)?;
                     (f, snap) = vehicle.derivative(&y1, &loads.loads(ts + hs));
                     y = y1;
                 }
                 y
             }
             Method::Trapezoidal => {
-                let (y1, f1, s1) = implicit.step(vehicle, loads, t, &y, &f, h)?;
+                let (mut y1, f1, s1) = implicit.step(vehicle, loads, t, &y, &f, h)?;
+                if vehicle.rebase_spin(&mut y1) {
+                    // new coordinates: f and the Jacobian are re-evaluated
+                    (f, snap) = vehicle.derivative(&y1, &loads.loads(t + h));
+                    implicit.lu = None;
+                } else {
+                    (f, snap) = (f1, s1);
+                }
                 check_state(t + h, &y1)?;
-                (f, snap) = (f1, s1);
+                vehicle.check_spin(t + h, &y1)?;
                 y1
             }
         };

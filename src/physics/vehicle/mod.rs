@@ -116,6 +116,48 @@ pub struct Vehicle {
     options: ModelOptions,
     running: Running,
     load_reference_height: f64,
+    speed_hold: SpeedHold,
+}
+
+/// Spin perturbation (rad) beyond which [`Vehicle::rebase_spin`] re-bases a
+/// wheelset's spin angle: well inside the check's MAX_SPIN_PERTURBATION_RAD
+/// and far beyond what a short run (D_S, Table 2) reaches, so those are
+/// untouched.
+pub const SPIN_REBASE_RAD: f64 = 0.5;
+
+/// Largest spin creepage |ω_y| r₀ / max(V, V_r) of a wheelset
+/// ([`Vehicle::check_spin`]).
+pub const MAX_SPIN_CREEPAGE: f64 = 0.1;
+
+/// Natural frequency (Hz) of the speed hold ([`Vehicle::speed_hold`]): the
+/// car's longitudinal rigid-body mode on it, critically damped; far below
+/// every suspension and contact mode (≥ 0.7 Hz), so it takes no part in them.
+pub const SPEED_HOLD_HZ: f64 = 0.2;
+
+/// The train's traction holding the car at the running speed V.
+///
+/// The state is written in a frame moving at V (`vehicle-model.md` §1), but
+/// nothing in the free-body model made the car keep up with it: there is no
+/// traction, and the creep forces of a wheelset that is yawed against a
+/// steady lateral load (lateral creepage ξ_y ≈ ψ, the crabbing that carries
+/// a side wind into the rails) dissipate f₂₂ ξ_y² V per wheel, i.e. a real
+/// running resistance of about 50 N for 30 m/s of side wind at 120 km/h. The
+/// car then coasted: it fell behind the frame at ≈ 1.6 × 10⁻³ m/s², its
+/// wheelsets' spin perturbation rate followed ẋ/r₀, and after 30–90 s the
+/// spin angle passed the Tait–Bryan range (a `Runaway`, `docs/vehicle-model.md`).
+/// The rest of the train (its traction, through the couplers) keeps the car
+/// at V; here that is a longitudinal spring–damper between the body's CG and
+/// the moving frame, f_x = −k x_B − c ẋ_B, k = M ω², c = 2 M ω (M the car's
+/// mass, ω = 2π [`SPEED_HOLD_HZ`]). It supplies the running resistance at an
+/// offset x_B = −F_drag / k of about a millimetre and acts through the CG, so
+/// it adds no moment and no lateral or vertical force. Only a running car
+/// (V > 0, [`Vehicle::with_speed`]) has it; standing, it is zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedHold {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// c (N·s/m), a damper (off with `ModelOptions::dampers`).
+    pub damping: f64,
 }
 
 impl Vehicle {
@@ -212,6 +254,10 @@ impl Vehicle {
             }
         });
         Ok(Self {
+            speed_hold: SpeedHold {
+                stiffness: 0.0,
+                damping: 0.0,
+            },
             masses: bodies.map(|b| b.mass),
             inertias: bodies.map(|b| b.inertia),
             design,
@@ -236,7 +282,8 @@ impl Vehicle {
         Self::new(ModelParameters::from_rolling_stock(stock)?)
     }
 
-    /// Running at `speed` m/s (≥ 0) along +x; wheelsets spin at V / r₀.
+    /// Running at `speed` m/s (≥ 0) along +x; wheelsets spin at V / r₀, and
+    /// for V > 0 the [`SpeedHold`] keeps the car at V.
     pub fn with_speed(mut self, speed: f64) -> Result<Self, VehicleError> {
         if !(speed.is_finite() && speed >= 0.0) {
             return Err(VehicleError::Settings(format!(
@@ -246,6 +293,21 @@ impl Vehicle {
         self.running = Running {
             speed,
             spin: speed / self.params.wheel_radius,
+        };
+        self.speed_hold = if speed > 0.0 {
+            let total_mass: f64 = self.masses.iter().sum();
+            let omega = 2.0 * std::f64::consts::PI * SPEED_HOLD_HZ;
+            SpeedHold {
+                stiffness: total_mass * omega * omega,
+                damping: 2.0 * total_mass * omega,
+            }
+        } else {
+            // standing, the wheels stick (the low-speed tangential spring):
+            // no running resistance to supply, and the car keeps its free mode
+            SpeedHold {
+                stiffness: 0.0,
+                damping: 0.0,
+            }
         };
         Ok(self)
     }
@@ -345,6 +407,7 @@ impl Vehicle {
         }
         power += contacts.iter().map(|c| c.non_potential_power).sum::<f64>();
         self.apply_loads(loads, &mut w[bodies::BODY]);
+        w[bodies::BODY].force.x += self.speed_hold_force(&kin[bodies::BODY], dampers);
         Snapshot {
             wrenches: w,
             contacts,
@@ -365,6 +428,126 @@ impl Vehicle {
         w.force += f;
         w.torque += Vector3::new(-loads.m_r, loads.m_y, loads.m_z)
             + (o - self.design[bodies::BODY]).cross(&f);
+    }
+
+    /// The speed hold's longitudinal force on the body, at its CG.
+    fn speed_hold_force(&self, body: &Kinematics, dampers: bool) -> f64 {
+        let x = body.p.x - self.design[bodies::BODY].x;
+        let c = if dampers {
+            self.speed_hold.damping
+        } else {
+            0.0
+        };
+        -self.speed_hold.stiffness * x - c * body.v.x
+    }
+
+    /// Whether the equations are invariant under a rotation of a wheelset
+    /// about its own axle, i.e. the spin angle enters only through the
+    /// Tait–Bryan parameterisation: the wheelset is axisymmetric
+    /// (I_xx = I_zz), its primary elements attach on the axle (design
+    /// height h₁ = r₀, so the attachment (0, ±b₁, 0) lies on the axis), and
+    /// no low-speed sticking spring acts on a wheel's material point
+    /// (V ≥ V_r). The contact reads only the axle direction R e_y and the
+    /// contact points R (0, ±b, 0), all other forces act in track axes.
+    pub fn spin_invariant(&self) -> bool {
+        let ws = bodies::wheelset(0);
+        let axisymmetric = (0..4).all(|w| {
+            let i = &self.inertias[bodies::wheelset(w)];
+            i[0] == i[2]
+        });
+        let on_axle = self
+            .elements
+            .iter()
+            .filter(|e| e.i >= ws)
+            .all(|e| e.a_local.x.abs() < 1e-12 && e.a_local.z.abs() < 1e-12);
+        axisymmetric
+            && on_axle
+            && self.running.speed >= self.params.contact.regularisation_speed_m_per_s
+    }
+
+    /// Re-base the spin angle of each wheelset whose spin perturbation
+    /// (Tait–Bryan pitch) exceeds [`SPIN_REBASE_RAD`] in magnitude, when the
+    /// model is [`Vehicle::spin_invariant`]; returns whether any was re-based.
+    ///
+    /// A wheelset's frame carries its spin perturbation, the integral of the
+    /// spin-rate perturbation ω_y. Under a steady side load that rate
+    /// settles at a small non-zero value (the rear wheelsets run ≈ 3 mm
+    /// off-centre on loads of ≈ 58 and 8 kN: their rolling radii differ by
+    /// 2 λ y_w and creep scales with (P/P₀)^(2/3), so the torque balance
+    /// r (F_x,L + F_x,R) = 0 has a spin creepage of ≈ 10⁻⁴, ω_y ≈ −8.5 ×
+    /// 10⁻³ rad/s at 30 m/s of side wind), so the angle grows linearly and
+    /// would reach the parameterisation's singularity at ±90° after minutes,
+    /// though nothing physical changes. The re-base turns the body axes
+    /// about the axle, R' = R R_y(−α), with α chosen so that the new pitch
+    /// is zero (tan α = −R₂₀/R₂₂), and rotates the body-axis angular
+    /// velocity with them, ω' = R_y(α) ω (ω_y, the spin-rate perturbation,
+    /// is kept). Position, axle direction, contact points, velocities and
+    /// every force are unchanged, so the trajectory is the same.
+    pub fn rebase_spin(&self, state: &mut State) -> bool {
+        let beyond = (0..4).any(|w| state[6 * bodies::wheelset(w) + 4].abs() > SPIN_REBASE_RAD);
+        if !beyond || !self.spin_invariant() {
+            return false;
+        }
+        let mut any = false;
+        for w in 0..4 {
+            let c = 6 * bodies::wheelset(w);
+            if state[c + 4].abs() <= SPIN_REBASE_RAD {
+                continue;
+            }
+            let r = bodies::rotation(&Vector3::new(state[c + 3], state[c + 4], state[c + 5]));
+            let alpha = (-r[(2, 0)]).atan2(r[(2, 2)]);
+            let (sa, ca) = alpha.sin_cos();
+            // R_y(β) = [[cos β, 0, sin β], [0, 1, 0], [−sin β, 0, cos β]]
+            let ry = |s: f64, c: f64| nalgebra::Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
+            let r1 = r * ry(-sa, ca);
+            let theta = (-r1[(2, 0)]).clamp(-1.0, 1.0).asin();
+            let phi = r1[(2, 1)].atan2(r1[(2, 2)]);
+            let psi = r1[(1, 0)].atan2(r1[(0, 0)]);
+            let wv = c + N_DOF + 3;
+            let omega = ry(sa, ca) * Vector3::new(state[wv], state[wv + 1], state[wv + 2]);
+            state[c + 3] = phi;
+            state[c + 4] = theta;
+            state[c + 5] = psi;
+            for i in 0..3 {
+                state[wv + i] = omega[i];
+            }
+            any = true;
+        }
+        any
+    }
+
+    /// Error if a wheelset's spin-rate perturbation ω_y exceeds
+    /// [`MAX_SPIN_CREEPAGE`] as a creepage, |ω_y| r₀ / max(V, V_r).
+    ///
+    /// Sliding sets in at a creepage of μ P₀ / f₁₁ ≈ 1.5 × 10⁻³, and on a
+    /// free-rolling wheelset (no traction or brake torque) the creep torque
+    /// always drives the spin back toward rolling, so 0.1 cannot be reached
+    /// physically: it is the spin mode going unstable (an RK4 step beyond its
+    /// limit). This check replaces, for a re-based wheelset, the detection
+    /// that the spin angle's own limit gave before.
+    pub fn check_spin(&self, t: f64, state: &State) -> Result<(), VehicleError> {
+        let scale = self.params.wheel_radius
+            / self
+                .running
+                .speed
+                .max(self.params.contact.regularisation_speed_m_per_s);
+        for w in 0..4 {
+            let creepage = (state[N_DOF + 6 * bodies::wheelset(w) + 4] * scale).abs();
+            if creepage > MAX_SPIN_CREEPAGE {
+                return Err(VehicleError::Runaway {
+                    t,
+                    what: "wheelset spin creepage |ω_y| r₀ / V",
+                    value: creepage,
+                    limit: MAX_SPIN_CREEPAGE,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The speed hold ([`SpeedHold`]).
+    pub fn speed_hold(&self) -> SpeedHold {
+        self.speed_hold
     }
 
     // the body index addresses several parallel arrays (state, kinematics, masses)
@@ -427,7 +610,8 @@ impl Vehicle {
     }
 
     #[allow(clippy::needless_range_loop)]
-    /// Total mechanical energy (kinetic + gravity + elastic), for V7. The
+    /// Total mechanical energy (kinetic + gravity + elastic, with the speed
+    /// hold's ½ k x_B²), for V7. The
     /// wheelset's nominal spin energy is constant and left out.
     pub fn energy(&self, state: &State) -> f64 {
         let kin = self.kinematics(state);
@@ -445,6 +629,8 @@ impl Vehicle {
             .chain(&self.stops)
             .map(|el| el.energy(&kin))
             .sum::<f64>();
+        let x_body = kin[bodies::BODY].p.x - self.design[bodies::BODY].x;
+        e += 0.5 * self.speed_hold.stiffness * x_body * x_body;
         e += self
             .anti_roll
             .iter()
