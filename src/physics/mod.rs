@@ -16,4 +16,9 @@ pub mod vehicle;
 pub mod vortex;
 
 /// Version of the physical model; recorded with every result.
-pub const MODEL_VERSION: &str = "tornado-guard-physics/0.1.0";
+///
+/// 0.2.0: the 42-DOF model holds a running car at its speed (the train's
+/// traction) and re-bases wheelset spin angles (`docs/vehicle-model.md`,
+/// "Long runs"); 0.1.0 let the car coast under a side wind and ran away in
+/// long runs.
+pub const MODEL_VERSION: &str = "tornado-guard-physics/0.2.0";
