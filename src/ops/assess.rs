@@ -253,17 +253,7 @@ pub fn assess_memoised(
     let mut holding = Vec::new();
     for i in candidates {
         let (line, section) = network.section(i);
-        let polyline: Vec<Enu> = section
-            .geometry
-            .coordinates
-            .iter()
-            .map(|[lon, lat]| {
-                frame.project(LatLon {
-                    lat_deg: *lat,
-                    lon_deg: *lon,
-                })
-            })
-            .collect();
+        let polyline = frame.project_lon_lat(&section.geometry.coordinates);
         let stock = resolve_stock(section, network);
         if let Some(p) = passage(&path, &corridor, &polyline) {
             let versions = stock_versions(section, network);

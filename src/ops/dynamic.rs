@@ -28,7 +28,7 @@ use crate::ops::assess::{Network, TrackAssessment, predicted_path};
 use crate::ops::config::DecisionConfig;
 use crate::ops::corridor::PredictedPath;
 use crate::ops::evaluate::Recommendation;
-use crate::ops::geo::{Enu, LatLon, LocalFrame, bearing, point_segment_distance};
+use crate::ops::geo::{Enu, LocalFrame, bearing, point_segment_distance};
 use crate::ops::track::VortexTrack;
 use crate::physics::coefficients::Structure;
 use crate::physics::encounter::Encounter;
@@ -243,17 +243,7 @@ pub fn section_inputs<'n>(
             if section.properties.structure.kind == Structure::Tunnel {
                 return None;
             }
-            let polyline: Vec<Enu> = section
-                .geometry
-                .coordinates
-                .iter()
-                .map(|[lon, lat]| {
-                    frame.project(LatLon {
-                        lat_deg: *lat,
-                        lon_deg: *lon,
-                    })
-                })
-                .collect();
+            let polyline = frame.project_lon_lat(&section.geometry.coordinates);
             let (tau_in, tau_out) = (s.window.tau_in_s, s.window.tau_out_s);
             let rolling_stock = section
                 .properties

@@ -71,6 +71,19 @@ impl LocalFrame {
         }
     }
 
+    /// Project a GeoJSON polyline ([lon, lat] degrees) into the plane.
+    pub fn project_lon_lat(&self, coordinates: &[[f64; 2]]) -> Vec<Enu> {
+        coordinates
+            .iter()
+            .map(|[lon, lat]| {
+                self.project(LatLon {
+                    lat_deg: *lat,
+                    lon_deg: *lon,
+                })
+            })
+            .collect()
+    }
+
     /// Project a position into the plane (east, north in metres).
     pub fn project(&self, p: LatLon) -> Enu {
         let x = ecef(p);
