@@ -20,7 +20,9 @@ use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::record_time;
 use crate::ops::assess::TrackAssessment;
-use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
+use crate::ops::dynamic::{
+    SectionCheck, Simulator, check_section, section_inputs, sections_to_check, vortex_of,
+};
 use crate::ops::track::VortexTrack;
 use crate::store::{DynamicCheckRow, Store, now_utc_millis};
 use axum::Json;
@@ -224,9 +226,11 @@ async fn run(state: AppState, job: CheckJob) -> Result<(), crate::store::StoreEr
     } = job;
     let store = state.store.clone();
     let config = state.decisions.clone();
-    let ids: Vec<String> = section_inputs(&track, &network, &assessment)
+    // The sections' ids only: their inputs (headings along the path) are
+    // computed by the blocking worker below.
+    let ids: Vec<String> = sections_to_check(&network, &assessment)
         .iter()
-        .map(|s| s.section_id.clone())
+        .map(|(s, _)| s.section_id.clone())
         .collect();
     let mut report = DynamicReport {
         sections_total: ids.len(),

@@ -24,11 +24,12 @@
 //!
 //! Pure: the caller supplies the clock (`keep_going`) and stores the results.
 
-use crate::ops::assess::{Network, TrackAssessment, predicted_path};
+use crate::ops::assess::{Network, SectionAssessment, TrackAssessment, predicted_path};
 use crate::ops::config::DecisionConfig;
 use crate::ops::corridor::PredictedPath;
 use crate::ops::evaluate::Recommendation;
 use crate::ops::geo::{Enu, LocalFrame, bearing, point_segment_distance};
+use crate::ops::line::Section;
 use crate::ops::track::VortexTrack;
 use crate::physics::coefficients::Structure;
 use crate::physics::encounter::Encounter;
@@ -223,15 +224,12 @@ pub fn vortex_of(track: &VortexTrack, assessment: &TrackAssessment) -> Option<Dy
     ))
 }
 
-/// The check's inputs for every section of `assessment` that needs one
-/// (CONTINUE or RESTRICT outside tunnels), soonest window first.
-pub fn section_inputs<'n>(
-    track: &VortexTrack,
+/// The sections of `assessment` that need the check (CONTINUE or RESTRICT
+/// outside tunnels), soonest window first, each with its master data.
+pub fn sections_to_check<'a, 'n>(
     network: &'n Network,
-    assessment: &TrackAssessment,
-) -> Vec<SectionInput<'n>> {
-    let frame = LocalFrame::new(track.centre.into());
-    let path = predicted_path(track, &frame);
+    assessment: &'a TrackAssessment,
+) -> Vec<(&'a SectionAssessment, &'n Section)> {
     let mut order: Vec<_> = assessment.sections.iter().collect();
     order.sort_by_key(|s| s.window.start);
     order
@@ -240,9 +238,22 @@ pub fn section_inputs<'n>(
         .filter_map(|s| {
             let line = network.lines.iter().find(|l| l.version.id == s.line.id)?;
             let section = line.line.features.iter().find(|f| f.id == s.section_id)?;
-            if section.properties.structure.kind == Structure::Tunnel {
-                return None;
-            }
+            (section.properties.structure.kind != Structure::Tunnel).then_some((s, section))
+        })
+        .collect()
+}
+
+/// The check's inputs for every section of [`sections_to_check`], in its order.
+pub fn section_inputs<'n>(
+    track: &VortexTrack,
+    network: &'n Network,
+    assessment: &TrackAssessment,
+) -> Vec<SectionInput<'n>> {
+    let frame = LocalFrame::new(track.centre.into());
+    let path = predicted_path(track, &frame);
+    sections_to_check(network, assessment)
+        .into_iter()
+        .map(|(s, section)| {
             let polyline = frame.project_lon_lat(&section.geometry.coordinates);
             let (tau_in, tau_out) = (s.window.tau_in_s, s.window.tau_out_s);
             let rolling_stock = section
@@ -251,7 +262,7 @@ pub fn section_inputs<'n>(
                 .iter()
                 .filter_map(|id| network.rolling_stock.get(id).map(|(_, v)| v))
                 .collect();
-            Some(SectionInput {
+            SectionInput {
                 section_id: s.section_id.clone(),
                 structure: section.properties.structure.kind,
                 line_speed_kmh: s.line_speed_kmh,
@@ -264,7 +275,7 @@ pub fn section_inputs<'n>(
                 ),
                 quasi_static: s.evaluation.recommendation,
                 rolling_stock,
-            })
+            }
         })
         .collect()
 }
