@@ -321,9 +321,10 @@ pub async fn submit_track(
     };
     let stored = match state.store.append_decisions(&records, Some(&receipt)).await {
         Ok(stored) => stored,
-        Err(e) if dynamic.is_some() => {
+        Err(e) => {
             abandon_check(state.store.as_ref(), dynamic, &e).await;
             return match e {
+                // A concurrent identical retry won the race: answer as a retry.
                 StoreError::Conflict(_) => stored_answer(state.store.as_ref(), &track, &track_hash)
                     .await?
                     .ok_or_else(|| {
@@ -332,15 +333,6 @@ pub async fn submit_track(
                 e => Err(e.into()),
             };
         }
-        // A concurrent identical retry won the race: answer as a retry.
-        Err(StoreError::Conflict(_)) => {
-            return stored_answer(state.store.as_ref(), &track, &track_hash)
-                .await?
-                .ok_or_else(|| {
-                    ApiError::conflict("a track with this identity was stored concurrently")
-                });
-        }
-        Err(e) => return Err(e.into()),
     };
     for (s, d) in response.sections.iter_mut().zip(&stored) {
         s.audit_hash = d.hash.clone();
