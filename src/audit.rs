@@ -11,7 +11,7 @@
 //! ([`DecisionIndex::from_record`]); verification re-derives them, so a column
 //! changed behind the service's back is found like a changed record.
 
-use crate::canonical::{canonical_json, sha256_hex};
+use crate::canonical::{canonical_json, canonical_value, sha256_hex};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use time::OffsetDateTime;
@@ -142,11 +142,7 @@ impl DecisionIndex {
 /// The hash of link `seq` of the chain: SHA-256 of the canonical JSON of
 /// `{"prev_hash", "record", "seq"}`.
 pub fn link_hash(seq: i64, prev_hash: &str, record: &Value) -> String {
-    link_hash_canonical(
-        seq,
-        prev_hash,
-        &canonical_json(record).expect("JSON values serialise"),
-    )
+    link_hash_canonical(seq, prev_hash, &canonical_value(record))
 }
 
 /// [`link_hash`] of a record already in canonical form. Canonical JSON
@@ -199,10 +195,10 @@ pub fn verify_links(last: &mut (i64, String), links: &[StoredDecision]) -> Resul
         }
         let record: Value = serde_json::from_str(&d.record)
             .map_err(|e| broken(format!("record is not JSON: {e}")))?;
-        if canonical_json(&record).ok().as_deref() != Some(d.record.as_str()) {
+        if canonical_value(&record) != d.record {
             return Err(broken("record is not in canonical form".into()));
         }
-        if link_hash(d.seq, &d.prev_hash, &record) != d.hash {
+        if link_hash_canonical(d.seq, &d.prev_hash, &d.record) != d.hash {
             return Err(broken("hash does not match the record".into()));
         }
         match DecisionIndex::from_record(&record) {

@@ -6,7 +6,7 @@ use tornado_guard::ops::assess::{
     DataVersion, IndexedNetwork, LineSnapshot, Network, assess, assess_memoised, wind_radius,
 };
 use tornado_guard::ops::config::DecisionConfig;
-use tornado_guard::ops::evaluate::{Recommendation, evaluate_section, standing_safe};
+use tornado_guard::ops::evaluate::{Recommendation, StockRef, evaluate_section, standing_safe};
 use tornado_guard::ops::line::Line;
 use tornado_guard::ops::track::VortexTrack;
 use tornado_guard::physics::coefficients::Structure;
@@ -269,20 +269,15 @@ fn twinned_network(variant: bool) -> IndexedNetwork {
 }
 
 /// The stock a section names, as `assess` resolves it.
-fn stock_of(
-    network: &Network,
-    section: &tornado_guard::ops::line::Section,
-) -> Vec<(String, Option<RollingStock>)> {
+fn stock_of<'n>(
+    network: &'n Network,
+    section: &'n tornado_guard::ops::line::Section,
+) -> Vec<StockRef<'n>> {
     section
         .properties
         .rolling_stock
         .iter()
-        .map(|id| {
-            (
-                id.clone(),
-                network.rolling_stock.get(id).map(|(_, v)| v.clone()),
-            )
-        })
+        .map(|id| (id.as_str(), network.rolling_stock.get(id).map(|(_, v)| v)))
         .collect()
 }
 

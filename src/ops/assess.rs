@@ -8,14 +8,15 @@
 //! distinct RTRI case once.
 
 use crate::ops::config::DecisionConfig;
-use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage};
-use crate::ops::evaluate::{EvaluationMemo, Evaluator, SectionEvaluation};
+use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage, reach};
+use crate::ops::evaluate::{EvaluationMemo, Evaluator, SectionEvaluation, StockRef};
 use crate::ops::geo::{Enu, LatLon, LocalFrame, metres_per_degree};
-use crate::ops::line::{Line, Section};
+use crate::ops::line::{Line, Section, SectionProperties};
 use crate::ops::section_index::SectionIndex;
 use crate::ops::track::{TrackStatus, VortexTrack};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vortex::VortexModel;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::ops::Deref;
@@ -238,39 +239,63 @@ pub fn assess_memoised(
         format!("{} predicted points", track.path.len())
     };
 
-    let reach = corridor.max_radius() + config.holding_search_m;
+    let search = corridor.max_radius() + config.holding_search_m;
     let candidates =
         network
             .index
-            .within(&search_box(track.centre.into(), &path, &corridor, reach));
+            .within(&search_box(track.centre.into(), &path, &corridor, search));
 
     let wider = Corridor {
         position_uncertainty_m: corridor.position_uncertainty_m + config.holding_search_m,
         ..corridor
     };
+    let found: Vec<(usize, Found)> = candidates
+        .into_par_iter()
+        .filter_map(|i| {
+            let (_, section) = network.section(i);
+            let polyline = frame.project_lon_lat(&section.geometry.coordinates);
+            match passage(&path, &corridor, &polyline) {
+                Some(p) => Some((i, Found::Affected(p))),
+                None => reach(&path, &wider, &polyline).map(|c| (i, Found::Near(c))),
+            }
+        })
+        .collect();
+
     let mut evaluator = Evaluator::resume(design, config, memo);
+    let (running, standing): (Vec<_>, Vec<_>) = found
+        .iter()
+        .partition(|(_, f)| matches!(f, Found::Affected(_)));
+    let stock_of = |(i, _): &&(usize, Found)| stored_stock(network.section(*i).1, network);
+    evaluator.prefetch(
+        running.iter().flat_map(stock_of),
+        standing
+            .iter()
+            .filter(|_| design.is_some())
+            .flat_map(stock_of),
+    );
     let mut affected = Vec::new();
     let mut holding = Vec::new();
-    for i in candidates {
+    for (i, found) in found {
         let (line, section) = network.section(i);
-        let polyline = frame.project_lon_lat(&section.geometry.coordinates);
         let stock = resolve_stock(section, network);
-        if let Some(p) = passage(&path, &corridor, &polyline) {
-            let versions = stock_versions(section, network);
-            let evaluation = evaluator.section(&section.properties, &stock);
-            affected.push(section_assessment(
-                track, line, section, &p, evaluation, versions, config,
-            ));
-        } else if let Some(p) = passage(&path, &wider, &polyline)
-            && design.is_some()
-            && evaluator.standing_safe(&section.properties, &stock)
-        {
-            holding.push(HoldingPlace {
-                section_id: section.id.clone(),
-                section_name: section.properties.name.clone(),
-                line_id: line.version.id.clone(),
-                closest_m: p.closest_m,
-            });
+        match found {
+            Found::Affected(p) => {
+                let versions = stock_versions(section, network);
+                let evaluation = evaluator.section(&section.properties, &stock);
+                affected.push(section_assessment(
+                    track, line, section, &p, evaluation, versions, config,
+                ));
+            }
+            Found::Near(closest_m) => {
+                if design.is_some() && evaluator.standing_safe(&section.properties, &stock) {
+                    holding.push(HoldingPlace {
+                        section_id: section.id.clone(),
+                        section_name: section.properties.name.clone(),
+                        line_id: line.version.id.clone(),
+                        closest_m,
+                    });
+                }
+            }
         }
     }
     let assessment = TrackAssessment {
@@ -280,6 +305,15 @@ pub fn assess_memoised(
         holding_places: holding,
     };
     (assessment, evaluator.into_memo())
+}
+
+/// What the geometry found for a candidate section.
+enum Found {
+    /// Inside the corridor: its window.
+    Affected(Passage),
+    /// Outside the corridor but inside the holding-place search's wider
+    /// one: its closest distance, m.
+    Near(f64),
 }
 
 /// The predicted path of the centre in the local plane about the observed centre.
@@ -392,18 +426,26 @@ fn search_box(
     ]
 }
 
-fn resolve_stock(section: &Section, network: &Network) -> Vec<(String, Option<RollingStock>)> {
+fn resolve_stock<'n>(section: &'n Section, network: &'n Network) -> Vec<StockRef<'n>> {
     section
         .properties
         .rolling_stock
         .iter()
-        .map(|id| {
-            (
-                id.clone(),
-                network.rolling_stock.get(id).map(|(_, v)| v.clone()),
-            )
-        })
+        .map(|id| (id.as_str(), network.rolling_stock.get(id).map(|(_, v)| v)))
         .collect()
+}
+
+/// The section with each stored type that runs there (missing ones are absent).
+fn stored_stock<'n>(
+    section: &'n Section,
+    network: &'n Network,
+) -> impl Iterator<Item = (&'n SectionProperties, &'n RollingStock)> {
+    section
+        .properties
+        .rolling_stock
+        .iter()
+        .filter_map(|id| network.rolling_stock.get(id))
+        .map(|(_, vehicle)| (&section.properties, vehicle))
 }
 
 /// The stored versions of the rolling stock a section names (missing ones are absent).

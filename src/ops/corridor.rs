@@ -5,7 +5,7 @@
 //! the predicted path c(τ) with radius r(τ) = r_wind + r₀ + σ·τ. A section
 //! (a polyline) is inside at τ when its distance to c(τ) is at most r(τ).
 
-use crate::ops::geo::{Enu, point_polyline_distance};
+use crate::ops::geo::{Enu, point_polyline_distance, segment_polyline_distance};
 
 /// The predicted path of the vortex centre in the local plane, as timed
 /// points τ (seconds after the observation) → position. Linear between
@@ -66,6 +66,19 @@ impl PredictedPath {
         )
     }
 
+    /// The centre's trace over [0, `horizon`] as a polyline: c(0), the timed
+    /// points strictly between, c(`horizon`).
+    fn trace(&self, horizon: f64) -> impl Iterator<Item = Enu> + '_ {
+        std::iter::once(self.at(0.0))
+            .chain(
+                self.points
+                    .iter()
+                    .filter(move |(t, _)| *t > 0.0 && *t < horizon)
+                    .map(|(_, p)| *p),
+            )
+            .chain(std::iter::once(self.at(horizon)))
+    }
+
     /// The largest speed along the path, m/s (a Lipschitz bound of c(τ)).
     pub fn max_speed(&self) -> f64 {
         let tail = self.tail_velocity.east.hypot(self.tail_velocity.north);
@@ -119,38 +132,91 @@ const INSIDE_STEP_S: f64 = 1.0;
 /// Boundary refinement, s.
 const BOUNDARY_TOL_S: f64 = 0.01;
 
-/// When `section` is inside the moving disc, or None if never within
-/// [0, T_h].
+/// The least distance, m, from the centre to `section` over
+/// τ ∈ [0, `horizon`]: c(τ) is linear between the path's points, so this is
+/// the distance between the path's trace and the section, exactly.
+pub fn closest_approach(path: &PredictedPath, horizon: f64, section: &[Enu]) -> f64 {
+    let mut closest = f64::INFINITY;
+    let mut previous: Option<Enu> = None;
+    for vertex in path.trace(horizon) {
+        if let Some(a) = previous {
+            closest = closest.min(segment_polyline_distance(a, vertex, section));
+        }
+        previous = Some(vertex);
+    }
+    closest
+}
+
+/// f(τ) = dist(c(τ), section) − r(τ) − margin, the scan both [`passage`]
+/// and [`reach`] step along.
 ///
-/// f(τ) = dist(c(τ), section) − r(τ) changes no faster than
-/// L = max|ċ| + σ, so while f > 0 a step of f/L cannot skip a crossing;
-/// a margin L·MIN_STEP_S counts a graze as inside (conservative). Entry and
-/// exit are refined by bisection and rounded outward.
+/// f changes no faster than L = max|ċ| + σ, so while f > 0 a step of f/L
+/// cannot skip a crossing; the margin L·MIN_STEP_S counts a graze as inside
+/// (conservative).
+struct Gap<'a> {
+    path: &'a PredictedPath,
+    corridor: &'a Corridor,
+    section: &'a [Enu],
+    lipschitz: f64,
+    margin: f64,
+}
+
+impl<'a> Gap<'a> {
+    fn new(path: &'a PredictedPath, corridor: &'a Corridor, section: &'a [Enu]) -> Self {
+        let lipschitz = path.max_speed() + corridor.uncertainty_growth_ms.abs() + 1e-9;
+        Gap {
+            path,
+            corridor,
+            section,
+            lipschitz,
+            margin: lipschitz * MIN_STEP_S,
+        }
+    }
+
+    /// f(τ); ≤ 0 is inside.
+    fn at(&self, tau: f64) -> f64 {
+        point_polyline_distance(self.path.at(tau), self.section)
+            - self.corridor.radius(tau)
+            - self.margin
+    }
+
+    /// Whether the closest approach rules the whole horizon out: the
+    /// distance never falls below `closest_m` and r(τ) never exceeds r(T_h).
+    fn never_inside(&self, closest_m: f64) -> bool {
+        closest_m - self.corridor.max_radius() - self.margin > 0.0
+    }
+
+    /// The next τ to look at from an outside τ with gap `g` > 0.
+    fn step_outside(&self, tau: f64, g: f64) -> f64 {
+        (tau + (g / self.lipschitz).max(MIN_STEP_S)).min(self.corridor.horizon_s)
+    }
+}
+
+/// When `section` is inside the moving disc, or None if never within
+/// [0, T_h]. Entry and exit are refined by bisection and rounded outward;
+/// inside, the scan steps [`INSIDE_STEP_S`].
 pub fn passage(path: &PredictedPath, corridor: &Corridor, section: &[Enu]) -> Option<Passage> {
-    let lipschitz = path.max_speed() + corridor.uncertainty_growth_ms.abs() + 1e-9;
-    let margin = lipschitz * MIN_STEP_S;
-    let gap =
-        |tau: f64| point_polyline_distance(path.at(tau), section) - corridor.radius(tau) - margin;
+    let gap = Gap::new(path, corridor, section);
+    let closest = closest_approach(path, corridor.horizon_s, section);
+    if gap.never_inside(closest) {
+        return None;
+    }
     let horizon = corridor.horizon_s;
     let mut first: Option<f64> = None;
     let mut last = 0.0;
-    let mut closest = f64::INFINITY;
     let mut tau = 0.0;
     let mut inside_prev: Option<bool> = None;
     let mut prev_tau = 0.0;
     loop {
-        // gap(τ), with the distance kept for `closest`: one distance per step
-        let distance = point_polyline_distance(path.at(tau), section);
-        let g = distance - corridor.radius(tau) - margin;
-        closest = closest.min(distance);
+        let g = gap.at(tau);
         let inside = g <= 0.0;
         match (inside_prev, inside) {
             (None, true) => first = Some(0.0),
             (Some(false), true) => {
-                let t_in = refine(&gap, prev_tau, tau, true);
+                let t_in = refine(&|t| gap.at(t), prev_tau, tau, true);
                 first.get_or_insert(t_in);
             }
-            (Some(true), false) => last = refine(&gap, prev_tau, tau, false),
+            (Some(true), false) => last = refine(&|t| gap.at(t), prev_tau, tau, false),
             _ => {}
         }
         if inside {
@@ -161,18 +227,44 @@ pub fn passage(path: &PredictedPath, corridor: &Corridor, section: &[Enu]) -> Op
         }
         prev_tau = tau;
         inside_prev = Some(inside);
-        let step = if inside {
-            INSIDE_STEP_S
+        tau = if inside {
+            (tau + INSIDE_STEP_S).min(horizon)
         } else {
-            (g / lipschitz).max(MIN_STEP_S)
+            gap.step_outside(tau, g)
         };
-        tau = (tau + step).min(horizon);
     }
     first.map(|tau_in| Passage {
         tau_in_s: tau_in,
         tau_out_s: last,
         closest_m: closest,
     })
+}
+
+/// The closest approach to `section` if it comes inside the corridor at
+/// some τ ∈ [0, T_h], else None: [`passage`]'s test without the window,
+/// so the scan stops at the first τ inside. Used for the wide search of
+/// holding places, where most sections are near and no window is needed.
+pub fn reach(path: &PredictedPath, corridor: &Corridor, section: &[Enu]) -> Option<f64> {
+    let gap = Gap::new(path, corridor, section);
+    let closest = closest_approach(path, corridor.horizon_s, section);
+    if gap.never_inside(closest) {
+        return None;
+    }
+    // r(τ) ≥ r(0): at the closest approach's τ the section is inside.
+    if closest - corridor.radius(0.0) - gap.margin <= 0.0 {
+        return Some(closest);
+    }
+    let mut tau = 0.0;
+    loop {
+        let g = gap.at(tau);
+        if g <= 0.0 {
+            return Some(closest);
+        }
+        if tau >= corridor.horizon_s {
+            return None;
+        }
+        tau = gap.step_outside(tau, g);
+    }
 }
 
 /// Bisect the boundary between `a` (outside when `entering`) and `b`;
@@ -278,5 +370,82 @@ mod tests {
         assert_eq!(path.at(150.0), Enu::new(1000.0, 250.0));
         assert_eq!(path.at(300.0), Enu::new(1000.0, 1000.0));
         assert!((path.max_speed() - 10.0).abs() < 1e-12);
+    }
+
+    /// A vortex moving east along y = 300 m from x = −5000 m at 10 m/s passes
+    /// the section (0, 0)–(0, 100) at 200 m, at τ = 500 s; with a 400 s
+    /// horizon it gets no nearer than its position then, (−1000, 300):
+    /// √(1000² + 200²).
+    #[test]
+    fn closest_approach_closed_form() {
+        let path =
+            PredictedPath::straight(Enu::new(-5000.0, 300.0), 10.0, std::f64::consts::FRAC_PI_2);
+        let section = [Enu::new(0.0, 0.0), Enu::new(0.0, 100.0)];
+        assert!((closest_approach(&path, 900.0, &section) - 200.0).abs() < 1e-9);
+        let short = closest_approach(&path, 400.0, &section);
+        assert!((short - (1000f64.powi(2) + 200f64.powi(2)).sqrt()).abs() < 1e-9);
+        // a timed path that turns south through the section's top
+        let bent = PredictedPath::through(
+            vec![
+                (0.0, Enu::new(-5000.0, 300.0)),
+                (500.0, Enu::new(0.0, 50.0)),
+            ],
+            Enu::default(),
+        );
+        assert_eq!(closest_approach(&bent, 900.0, &section), 0.0);
+    }
+
+    #[test]
+    fn reach_on_the_closed_forms() {
+        let east = std::f64::consts::FRAC_PI_2;
+        let path = PredictedPath::straight(Enu::new(-5000.0, 0.0), 10.0, east);
+        let section = [Enu::new(0.0, -100.0), Enu::new(0.0, 100.0)];
+        assert_eq!(reach(&path, &corridor(1000.0, 0.0), &section), Some(0.0));
+        let far = [Enu::new(20_000.0, 0.0), Enu::new(21_000.0, 0.0)];
+        assert_eq!(reach(&path, &corridor(1000.0, 3.0), &far), None);
+        let graze = PredictedPath::straight(Enu::new(-20_000.0, 999.9), 50.0, east);
+        let point = [Enu::new(0.0, 0.0), Enu::new(0.0, 0.0)];
+        assert!(reach(&graze, &corridor(1000.0, 0.0), &point).is_some());
+    }
+
+    proptest::proptest! {
+        /// `reach` finds exactly the sections `passage` finds, with the same
+        /// closest distance, and no sampled τ comes nearer than the closest
+        /// approach.
+        #[test]
+        fn reach_agrees_with_passage(
+            (x0, y0) in (-30_000.0..30_000.0f64, -30_000.0..30_000.0f64),
+            speed in 0.0..40.0f64,
+            heading in 0.0..std::f64::consts::TAU,
+            turn in proptest::option::of((-20_000.0..20_000.0f64, -20_000.0..20_000.0f64)),
+            // the section starts near the centre's position at τ = t_s
+            (t_s, ox, oy) in (0.0..900.0f64, -8000.0..8000.0f64, -8000.0..8000.0f64),
+            (dx, dy) in (-500.0..500.0f64, -500.0..500.0f64),
+            (r, sigma) in (100.0..5000.0f64, 0.0..5.0f64),
+        ) {
+            let start = Enu::new(x0, y0);
+            let path = match turn {
+                None => PredictedPath::straight(start, speed, heading),
+                Some((tx, ty)) => PredictedPath::through(
+                    vec![(0.0, start), (300.0, Enu::new(tx, ty))],
+                    Enu::default(),
+                ),
+            };
+            let near = path.at(t_s);
+            let (sx, sy) = (near.east + ox, near.north + oy);
+            let section = [
+                Enu::new(sx, sy),
+                Enu::new(sx + dx, sy + dy),
+                Enu::new(sx + 2.0 * dx, sy),
+            ];
+            let c = corridor(r, sigma);
+            let p = passage(&path, &c, &section);
+            proptest::prop_assert_eq!(p.map(|p| p.closest_m), reach(&path, &c, &section));
+            let closest = closest_approach(&path, c.horizon_s, &section);
+            for k in 0..=900 {
+                let d = point_polyline_distance(path.at(k as f64), &section);
+                proptest::prop_assert!(closest <= d + 1e-6, "τ = {k}: {d} < {closest}");
+            }
+        }
     }
 }

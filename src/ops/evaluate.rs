@@ -16,10 +16,11 @@ use crate::ops::config::DecisionConfig;
 use crate::ops::line::SectionProperties;
 use crate::physics::coefficients::Structure;
 use crate::physics::rolling_stock::RollingStock;
-use crate::physics::rtri::{self, DValue, RtriCase, SafeSpeedOutcome, WindSide};
+use crate::physics::rtri::{self, DValue, RtriCase, SpeedCheck, WindSide, WorstD, steps_below};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use utoipa::ToSchema;
 
 /// What trains may do in a section during its window.
@@ -80,6 +81,17 @@ pub struct Curvature {
     /// None on straight track.
     pub radius_m: Option<f64>,
     pub cant_m: f64,
+}
+
+impl Curvature {
+    /// From a curvature case of [`SectionProperties::curvature_cases`]
+    /// (radius ∞ on straight track).
+    fn new(radius: f64, cant: f64) -> Self {
+        Curvature {
+            radius_m: radius.is_finite().then_some(radius),
+            cant_m: cant,
+        }
+    }
 }
 
 /// The RTRI result for one rolling stock type in one section.
@@ -153,12 +165,16 @@ fn d_number(d: DValue) -> f64 {
     d.value()
 }
 
+/// One rolling stock id a section names, with its stored type (None when
+/// it is not stored).
+pub type StockRef<'a> = (&'a str, Option<&'a RollingStock>);
+
 /// Evaluate a section: `stock` holds, for each id the section names, the
 /// stored type or None when it is missing. `design_wind_ms` is V_d, None
 /// when the track has no V_max.
 pub fn evaluate_section(
     section: &SectionProperties,
-    stock: &[(String, Option<RollingStock>)],
+    stock: &[StockRef<'_>],
     design_wind_ms: Option<f64>,
     config: &DecisionConfig,
 ) -> SectionEvaluation {
@@ -169,7 +185,7 @@ pub fn evaluate_section(
 /// that runs there (D_HBN(V_d, 0) < D_ops)? Tunnels are; missing data is not.
 pub fn standing_safe(
     section: &SectionProperties,
-    stock: &[(String, Option<RollingStock>)],
+    stock: &[StockRef<'_>],
     v_d: f64,
     config: &DecisionConfig,
 ) -> bool {
@@ -206,14 +222,14 @@ impl CaseKey {
 pub struct EvaluationMemo {
     /// Results at a section line speed (by its bits).
     cases: HashMap<(CaseKey, u64), StockResult>,
-    /// D_HBN(V_d, 0) < D_ops.
-    standing: HashMap<CaseKey, bool>,
+    /// Each case's solver, with the checks computed on it.
+    solvers: HashMap<CaseKey, Solver>,
 }
 
 impl EvaluationMemo {
-    /// How many cases are remembered.
+    /// How many results and case solvers are remembered.
     pub fn len(&self) -> usize {
-        self.cases.len() + self.standing.len()
+        self.cases.len() + self.solvers.len()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -261,7 +277,7 @@ impl<'a> Evaluator<'a> {
     pub fn section(
         &mut self,
         section: &SectionProperties,
-        stock: &[(String, Option<RollingStock>)],
+        stock: &[StockRef<'_>],
     ) -> SectionEvaluation {
         if section.structure.kind == Structure::Tunnel {
             return SectionEvaluation {
@@ -290,11 +306,7 @@ impl<'a> Evaluator<'a> {
 
     /// Whether a standing train is safe at V_d, as [`standing_safe`]; false
     /// without a design wind speed.
-    pub fn standing_safe(
-        &mut self,
-        section: &SectionProperties,
-        stock: &[(String, Option<RollingStock>)],
-    ) -> bool {
+    pub fn standing_safe(&mut self, section: &SectionProperties, stock: &[StockRef<'_>]) -> bool {
         if section.structure.kind == Structure::Tunnel {
             return true;
         }
@@ -321,21 +333,100 @@ impl<'a> Evaluator<'a> {
         cant: f64,
     ) -> bool {
         let key = CaseKey::new(vehicle, section.structure.kind, radius, cant);
-        let config = self.config;
-        *self.memo.standing.entry(key).or_insert_with(|| {
-            let geometry = if radius.is_finite() {
-                rtri::Section::curve(radius.abs(), cant)
-            } else {
-                rtri::Section::STRAIGHT
-            };
-            geometry
-                .validate(vehicle.contact_half_distance_m)
-                .is_empty()
-                && RtriCase::new(vehicle, section.structure.kind, geometry).is_ok_and(|case| {
-                    let d = case.speed_check(v_d, 0.0, config.d_ops).worst.d;
-                    d.value().is_finite() && d.value() < config.d_ops
-                })
+        let d_ops = self.config.d_ops;
+        let solver = self.memo.solvers.entry(key).or_insert_with(|| {
+            solver(
+                vehicle,
+                section.structure.kind,
+                Curvature::new(radius, cant),
+                v_d,
+                d_ops,
+            )
+        });
+        solver.as_mut().is_ok_and(|s| {
+            let d = s.check(0.0).worst.d;
+            d.value().is_finite() && d.value() < d_ops
         })
+    }
+
+    /// Compute, in parallel on rayon's pool, one task per case solver, what
+    /// is not remembered yet of the running cases of `running` (a section and
+    /// one type that runs there) and of the standing checks of `standing`,
+    /// so that the [`Evaluator::section`] and [`Evaluator::standing_safe`]
+    /// calls that follow find them all. Each result is computed as those
+    /// calls would compute it, so the results are the same, bit for bit;
+    /// only the wall time changes.
+    pub fn prefetch<'s>(
+        &mut self,
+        running: impl IntoIterator<Item = (&'s SectionProperties, &'s RollingStock)>,
+        standing: impl IntoIterator<Item = (&'s SectionProperties, &'s RollingStock)>,
+    ) {
+        let Some(v_d) = self.design_wind_ms else {
+            return;
+        };
+        let mut work: HashMap<CaseKey, SolverWork<'s>> = HashMap::new();
+        let mut seen = HashSet::new();
+        for (section, vehicle) in running {
+            for (radius, cant) in open_curvature_cases(section) {
+                let key = running_key(section, vehicle, radius, cant);
+                if !self.memo.cases.contains_key(&key) && seen.insert(key.clone()) {
+                    let curvature = Curvature::new(radius, cant);
+                    work.entry(key.0.clone())
+                        .or_insert_with(|| SolverWork::new(vehicle, section, curvature))
+                        .running
+                        .push(RunningCase {
+                            key,
+                            section,
+                            curvature,
+                        });
+                }
+            }
+        }
+        for (section, vehicle) in standing {
+            for (radius, cant) in open_curvature_cases(section) {
+                let key = CaseKey::new(vehicle, section.structure.kind, radius, cant);
+                if !self.memo.solvers.contains_key(&key) {
+                    work.entry(key).or_insert_with(|| {
+                        SolverWork::new(vehicle, section, Curvature::new(radius, cant))
+                    });
+                }
+            }
+        }
+        let work: Vec<_> = work
+            .into_iter()
+            .map(|(key, w)| (self.memo.solvers.remove(&key), key, w))
+            .collect();
+        let config = self.config;
+        let done: Vec<_> = work
+            .into_par_iter()
+            .map(|(found, key, w)| {
+                let mut solver = found.unwrap_or_else(|| {
+                    solver(w.vehicle, w.structure, w.curvature, v_d, config.d_ops)
+                });
+                if let Ok(s) = &mut solver {
+                    s.check(0.0);
+                }
+                let results: Vec<_> = w
+                    .running
+                    .into_iter()
+                    .map(|c| {
+                        let r = evaluate_running(
+                            &mut solver,
+                            c.section,
+                            w.vehicle,
+                            c.curvature,
+                            config,
+                        );
+                        (c.key, r)
+                    })
+                    .collect();
+                (key, solver, results)
+            })
+            .collect();
+        for (key, solver, results) in done {
+            self.memo.solvers.insert(key, solver);
+            self.memo.cases.extend(results);
+        }
     }
 
     /// The worst curvature case of the section for one type.
@@ -347,18 +438,17 @@ impl<'a> Evaluator<'a> {
     ) -> StockResult {
         let mut worst: Option<StockResult> = None;
         for (radius, cant) in section.curvature_cases() {
-            let key = (
-                CaseKey::new(vehicle, section.structure.kind, radius, cant),
-                section.line_speed_kmh.to_bits(),
-            );
-            let config = self.config;
-            let result = self.memo.cases.entry(key).or_insert_with(|| {
-                let curvature = Curvature {
-                    radius_m: radius.is_finite().then_some(radius),
-                    cant_m: cant,
-                };
-                evaluate_case(section, vehicle, v_d, curvature, config)
-            });
+            let key = running_key(section, vehicle, radius, cant);
+            let curvature = Curvature::new(radius, cant);
+            if !self.memo.cases.contains_key(&key) {
+                let d_ops = self.config.d_ops;
+                let solver = self.memo.solvers.entry(key.0.clone()).or_insert_with(|| {
+                    solver(vehicle, section.structure.kind, curvature, v_d, d_ops)
+                });
+                let result = evaluate_running(solver, section, vehicle, curvature, self.config);
+                self.memo.cases.insert(key.clone(), result);
+            }
+            let result = &self.memo.cases[&key];
             let replace = worst.as_ref().is_none_or(|w| {
                 result.recommendation.severity_cmp(&w.recommendation) == Ordering::Greater
             });
@@ -368,6 +458,148 @@ impl<'a> Evaluator<'a> {
         }
         worst.expect("a section has at least one curvature case")
     }
+}
+
+/// The curvature cases of a section outside tunnels (a tunnel is
+/// sheltered: nothing is computed for it).
+fn open_curvature_cases(section: &SectionProperties) -> Vec<(f64, f64)> {
+    if section.structure.kind == Structure::Tunnel {
+        return Vec::new();
+    }
+    section.curvature_cases()
+}
+
+/// What one prefetch task computes on one case solver: the solver's
+/// inputs and the running cases (sections and their line speeds) to
+/// evaluate on it.
+struct SolverWork<'s> {
+    vehicle: &'s RollingStock,
+    structure: Structure,
+    curvature: Curvature,
+    running: Vec<RunningCase<'s>>,
+}
+
+impl<'s> SolverWork<'s> {
+    fn new(vehicle: &'s RollingStock, section: &SectionProperties, curvature: Curvature) -> Self {
+        SolverWork {
+            vehicle,
+            structure: section.structure.kind,
+            curvature,
+            running: Vec::new(),
+        }
+    }
+}
+
+/// A running case to compute: its memo key and the section with its line
+/// speed.
+struct RunningCase<'s> {
+    key: (CaseKey, u64),
+    section: &'s SectionProperties,
+    curvature: Curvature,
+}
+
+/// One rolling stock type on one structure and curvature case at one V_d:
+/// the prepared RTRI case with every speed check and critical wind computed
+/// on it. Sections that differ only in line speed share it, and with it
+/// their checks below the line speed.
+#[derive(Debug, Clone)]
+struct CaseSolver {
+    case: RtriCase,
+    v_d: f64,
+    d_ops: f64,
+    /// D_HBN(V_d, v) at the worst direction, by the bits of v (km/h).
+    checks: HashMap<u64, SpeedCheck>,
+    /// U_cr (D = 1) at the worst direction, m/s, by the bits of v (km/h).
+    critical: HashMap<u64, Option<f64>>,
+    /// The worst direction of the last check computed, where the next
+    /// speed is tried first.
+    hint: Option<WorstD>,
+}
+
+/// A case's solver, or the reason the case cannot be evaluated.
+type Solver = Result<CaseSolver, String>;
+
+/// The solver of `vehicle` on `structure` and `curvature` at V_d `v_d`.
+fn solver(
+    vehicle: &RollingStock,
+    structure: Structure,
+    curvature: Curvature,
+    v_d: f64,
+    d_ops: f64,
+) -> Solver {
+    let id = vehicle.id.as_str();
+    let geometry = match curvature.radius_m {
+        Some(r) => rtri::Section::curve(r.abs(), curvature.cant_m),
+        None => rtri::Section::STRAIGHT,
+    };
+    if let Some(e) = geometry.validate(vehicle.contact_half_distance_m).first() {
+        return Err(format!("curve unusable for `{id}`: {}", e.message));
+    }
+    let case = RtriCase::new(vehicle, structure, geometry)
+        .map_err(|e| format!("rolling stock `{id}`: {e}"))?;
+    Ok(CaseSolver {
+        case,
+        v_d,
+        d_ops,
+        checks: HashMap::new(),
+        critical: HashMap::new(),
+        hint: None,
+    })
+}
+
+impl CaseSolver {
+    /// D_HBN(V_d, `kmh`) at the worst direction, against D_ops.
+    fn check(&mut self, kmh: f64) -> SpeedCheck {
+        if let Some(c) = self.checks.get(&kmh.to_bits()) {
+            return *c;
+        }
+        let c = self.case.speed_check(self.v_d, kmh, self.d_ops);
+        self.hint = Some(c.worst);
+        self.checks.insert(kmh.to_bits(), c);
+        c
+    }
+
+    /// `check(kmh).safe`, with less work where the speed is unsafe: D at or
+    /// above D_ops at the last check's worst grid direction proves it
+    /// ([`RtriCase::exceeds_on_grid`]), without the full search.
+    fn is_safe(&mut self, kmh: f64) -> bool {
+        if let Some(c) = self.checks.get(&kmh.to_bits()) {
+            return c.safe;
+        }
+        let proven_unsafe = self.hint.is_some_and(|h| {
+            self.case.exceeds_on_grid(
+                self.v_d,
+                kmh / 3.6,
+                h.direction_deg,
+                h.wind_side,
+                self.d_ops,
+            )
+        });
+        !proven_unsafe && self.check(kmh).safe
+    }
+
+    /// U_cr at D = 1 and the worst direction for a train at `kmh`.
+    fn critical_wind(&mut self, kmh: f64) -> Option<f64> {
+        let case = &self.case;
+        *self.critical.entry(kmh.to_bits()).or_insert_with(|| {
+            case.worst_direction(kmh / 3.6, 1.0)
+                .critical_wind
+                .speed_ms()
+        })
+    }
+}
+
+/// The memo key of a running case: the type's case and the section's line speed.
+fn running_key(
+    section: &SectionProperties,
+    vehicle: &RollingStock,
+    radius: f64,
+    cant: f64,
+) -> (CaseKey, u64) {
+    (
+        CaseKey::new(vehicle, section.structure.kind, radius, cant),
+        section.line_speed_kmh.to_bits(),
+    )
 }
 
 fn fail_safe(reason: &str) -> SectionEvaluation {
@@ -401,58 +633,57 @@ fn combine(results: Vec<StockResult>) -> SectionEvaluation {
     }
 }
 
-fn evaluate_case(
+/// The result of one type on one curvature case of a section (`operations.md`
+/// §3): the line speed, else the highest 5 km/h step below it with
+/// D_HBN < D_ops, checked for the slower trains too.
+fn evaluate_running(
+    solver: &mut Solver,
     section: &SectionProperties,
     vehicle: &RollingStock,
-    v_d: f64,
     curvature: Curvature,
     config: &DecisionConfig,
 ) -> StockResult {
     let id = vehicle.id.as_str();
-    let geometry = match curvature.radius_m {
-        Some(r) => rtri::Section::curve(r.abs(), curvature.cant_m),
-        None => rtri::Section::STRAIGHT,
-    };
-    if let Some(e) = geometry.validate(vehicle.contact_half_distance_m).first() {
-        return StockResult::failed(id, format!("curve unusable for `{id}`: {}", e.message));
-    }
-    let case = match RtriCase::new(vehicle, section.structure.kind, geometry) {
-        Ok(c) => c,
-        Err(e) => return StockResult::failed(id, format!("rolling stock `{id}`: {e}")),
+    let s = match solver {
+        Ok(s) => s,
+        Err(reason) => return StockResult::failed(id, reason.clone()),
     };
     let line_speed = section.line_speed_kmh.min(vehicle.max_speed_kmh);
-    let safe = case.safe_speed(v_d, config.d_ops, line_speed, config.speed_step_kmh);
-    let standing = case.speed_check(v_d, 0.0, config.d_ops);
+    let line = s.check(line_speed);
+    let allowed = if line.safe {
+        Some(line_speed)
+    } else {
+        steps_below(line_speed, config.speed_step_kmh).find(|&v| s.is_safe(v))
+    };
     let mut reasons = Vec::new();
-    let recommendation = match safe.outcome {
-        SafeSpeedOutcome::LineSpeedSafe => {
+    let recommendation = match allowed {
+        Some(_) if line.safe => {
             reasons.push(format!(
                 "D_HBN < {} at line speed {line_speed} km/h",
                 config.d_ops
             ));
             Recommendation::Continue
         }
-        SafeSpeedOutcome::Restricted { speed_kmh, .. } if speed_kmh >= config.restrict_min_kmh => {
+        Some(speed_kmh) if speed_kmh >= config.restrict_min_kmh => {
             reasons.push(format!(
                 "D_HBN ≥ {} at line speed; < {} at {speed_kmh} km/h",
                 config.d_ops, config.d_ops
             ));
             Recommendation::Restrict { speed_kmh }
         }
-        SafeSpeedOutcome::Restricted { speed_kmh, .. } => {
+        Some(speed_kmh) => {
             reasons.push(format!(
                 "the highest safe speed {speed_kmh} km/h is below the restriction minimum {} km/h",
                 config.restrict_min_kmh
             ));
             Recommendation::Stop
         }
-        SafeSpeedOutcome::NoSafeSpeed => {
+        None => {
             reasons.push(format!("D_HBN ≥ {} even at standstill", config.d_ops));
             Recommendation::Stop
         }
     };
-    let recommendation =
-        slower_speeds_safe(&case, v_d, line_speed, recommendation, config, &mut reasons);
+    let recommendation = slower_speeds_safe(s, line_speed, recommendation, config, &mut reasons);
     if line_speed < section.line_speed_kmh {
         reasons.push(format!(
             "evaluated at the type's maximum speed {line_speed} km/h"
@@ -462,26 +693,17 @@ fn evaluate_case(
         Recommendation::Continue => line_speed,
         _ => 0.0,
     });
-    let at_recommended = safe
-        .checks
-        .iter()
-        .find(|c| c.train_speed_kmh == recommended_speed)
-        .copied()
-        .unwrap_or_else(|| case.speed_check(v_d, recommended_speed, config.d_ops));
-    let u_cr = |kmh: f64| {
-        case.worst_direction(kmh / 3.6, 1.0)
-            .critical_wind
-            .speed_ms()
-    };
+    let at_recommended = s.check(recommended_speed);
+    let standing = s.check(0.0);
     let mut result = StockResult {
         rolling_stock_id: id.to_string(),
         recommendation,
         evaluated_line_speed_kmh: Some(line_speed),
-        d_hbn_line_speed: Some(d_number(safe.checks[0].worst.d)),
+        d_hbn_line_speed: Some(d_number(line.worst.d)),
         d_hbn_recommended: Some(d_number(at_recommended.worst.d)),
-        u_cr_line_speed_ms: u_cr(line_speed),
-        u_cr_recommended_ms: u_cr(recommended_speed),
-        u_cr_standstill_ms: u_cr(0.0),
+        u_cr_line_speed_ms: s.critical_wind(line_speed),
+        u_cr_recommended_ms: s.critical_wind(recommended_speed),
+        u_cr_standstill_ms: s.critical_wind(0.0),
         worst_direction_deg: Some(at_recommended.worst.direction_deg),
         wind_side: Some(at_recommended.worst.wind_side),
         standing_safe: standing.safe,
@@ -491,11 +713,7 @@ fn evaluate_case(
     };
     fail_safe_on_numbers(
         &mut result,
-        &[
-            safe.checks[0].worst.d,
-            at_recommended.worst.d,
-            standing.worst.d,
-        ],
+        &[line.worst.d, at_recommended.worst.d, standing.worst.d],
     );
     result
 }
@@ -508,8 +726,7 @@ fn evaluate_case(
 /// speed is lowered below the first unsafe step, or the section is STOP when
 /// the restriction minimum itself is unsafe.
 fn slower_speeds_safe(
-    case: &RtriCase,
-    v_d: f64,
+    solver: &mut CaseSolver,
     line_speed: f64,
     recommendation: Recommendation,
     config: &DecisionConfig,
@@ -524,7 +741,7 @@ fn slower_speeds_safe(
     let mut v = (config.restrict_min_kmh / step).ceil() * step;
     let mut highest_safe: Option<f64> = None;
     while v < top {
-        if !case.speed_check(v_d, v, config.d_ops).safe {
+        if !solver.is_safe(v) {
             reasons.push(format!(
                 "D_HBN ≥ {} at {v} km/h, below the otherwise safe {top} km/h: slower trains would be at risk",
                 config.d_ops
@@ -585,8 +802,9 @@ mod tests {
         }
     }
 
-    fn stock() -> Vec<(String, Option<RollingStock>)> {
-        vec![("commuter-lead-car".into(), Some(commuter()))]
+    fn stock() -> Vec<StockRef<'static>> {
+        static COMMUTER: std::sync::OnceLock<RollingStock> = std::sync::OnceLock::new();
+        vec![("commuter-lead-car", Some(COMMUTER.get_or_init(commuter)))]
     }
 
     #[test]
@@ -692,14 +910,14 @@ mod tests {
         let e = evaluate_section(&flat, &stock(), None, &c);
         assert_eq!(e.recommendation, Recommendation::Stop);
         assert!(e.reasons[0].contains("v_max_ms"));
-        let e = evaluate_section(&flat, &[("ghost".into(), None)], Some(15.0), &c);
+        let e = evaluate_section(&flat, &[("ghost", None)], Some(15.0), &c);
         assert_eq!(e.recommendation, Recommendation::Stop);
         assert!(e.reasons[0].contains("ghost"));
         let mut no_bridge = commuter();
         no_bridge.aerodynamics.remove(&Structure::Bridge);
         let e = evaluate_section(
             &section(Structure::Bridge, 120.0),
-            &[("c".into(), Some(no_bridge))],
+            &[("c", Some(&no_bridge))],
             Some(15.0),
             &c,
         );
@@ -767,5 +985,91 @@ mod tests {
             .allowed_speed_kmh()
             .unwrap_or(0.0);
         assert!(e.recommendation.speed_kmh().unwrap_or(0.0) <= plain);
+    }
+
+    /// Prefetching computes every running case and standing check of the
+    /// sections given (here a curve with its straight rest, on several
+    /// structures and speeds, and a tunnel, which has none), in parallel, to
+    /// the same values the one-by-one evaluation gives; the evaluations
+    /// after it compute nothing.
+    #[test]
+    fn prefetched_cases_equal_the_ones_computed_in_turn() {
+        let c = DecisionConfig::default();
+        let vehicle = commuter();
+        let mut curved = section(Structure::Embankment, 95.0);
+        curved.curves = vec![CurvePiece {
+            km_start: Some(0.2),
+            km_end: Some(0.6),
+            radius_m: -600.0,
+            cant_m: 0.08,
+        }];
+        let sections = [
+            curved,
+            section(Structure::Flat, 120.0),
+            section(Structure::Bridge, 85.0),
+            section(Structure::Flat, 120.0),
+            section(Structure::Tunnel, 120.0),
+        ];
+        let mut one_by_one = Evaluator::new(Some(32.0), &c);
+        let expected: Vec<_> = sections
+            .iter()
+            .map(|s| one_by_one.section(s, &stock()))
+            .collect();
+
+        let mut prefetched = Evaluator::new(Some(32.0), &c);
+        prefetched.prefetch(sections.iter().map(|s| (s, &vehicle)), []);
+        assert_eq!(prefetched.memo.cases.len(), 4);
+        let got: Vec<_> = sections
+            .iter()
+            .map(|s| prefetched.section(s, &stock()))
+            .collect();
+        assert_eq!(prefetched.memo.cases.len(), 4);
+        assert_eq!(got, expected);
+
+        // standing checks alone: one solver per curvature case and structure
+        let standing: Vec<bool> = sections
+            .iter()
+            .map(|s| one_by_one.standing_safe(s, &stock()))
+            .collect();
+        let mut prefetched = Evaluator::new(Some(32.0), &c);
+        prefetched.prefetch([], sections.iter().map(|s| (s, &vehicle)));
+        assert_eq!(prefetched.memo.solvers.len(), 4);
+        let got: Vec<bool> = sections
+            .iter()
+            .map(|s| prefetched.standing_safe(s, &stock()))
+            .collect();
+        assert_eq!(prefetched.memo.solvers.len(), 4);
+        assert_eq!(got, standing);
+    }
+
+    /// The unsafe shortcut never changes a verdict: at winds around the
+    /// limit, on straight track and on a canted curve, `is_safe` at every
+    /// 5 km/h step (tried on the worst direction of the check before it)
+    /// equals the full search's verdict, and it does take the shortcut.
+    #[test]
+    fn unsafe_shortcut_agrees_with_the_full_search() {
+        let vehicle = commuter();
+        let mut shortcuts = 0;
+        for u in [25.0, 30.0, 35.0, 40.0] {
+            for curvature in [
+                Curvature::new(f64::INFINITY, 0.0),
+                Curvature::new(-400.0, 0.105),
+            ] {
+                let make = || solver(&vehicle, Structure::Bridge, curvature, u, 0.85).unwrap();
+                let (mut fast, mut full) = (make(), make());
+                fast.check(130.0);
+                for k in (0..=26).rev() {
+                    let v = k as f64 * 5.0;
+                    let before = fast.checks.len();
+                    assert_eq!(
+                        fast.is_safe(v),
+                        full.check(v).safe,
+                        "U {u}, {curvature:?}, {v} km/h"
+                    );
+                    shortcuts += usize::from(fast.checks.len() == before && v != 130.0);
+                }
+            }
+        }
+        assert!(shortcuts > 0);
     }
 }

@@ -125,6 +125,38 @@ pub fn point_polyline_distance(p: Enu, line: &[Enu]) -> f64 {
     }
 }
 
+/// Distance between the segments `a`–`b` and `c`–`d`: zero where they
+/// cross, otherwise the least distance from an end of one to the other
+/// (the minimum of a distance between two segments that do not cross is
+/// attained at an end of one of them).
+pub fn segment_segment_distance(a: Enu, b: Enu, c: Enu, d: Enu) -> f64 {
+    let cross = |o: Enu, p: Enu, q: Enu| {
+        let (u, v) = (p.sub(o), q.sub(o));
+        u.east * v.north - u.north * v.east
+    };
+    let (o1, o2) = (cross(a, b, c), cross(a, b, d));
+    let (o3, o4) = (cross(c, d, a), cross(c, d, b));
+    if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
+        return 0.0;
+    }
+    point_segment_distance(a, c, d)
+        .min(point_segment_distance(b, c, d))
+        .min(point_segment_distance(c, a, b))
+        .min(point_segment_distance(d, a, b))
+}
+
+/// Distance from the segment `a`–`b` to a polyline (at least one vertex).
+pub fn segment_polyline_distance(a: Enu, b: Enu, line: &[Enu]) -> f64 {
+    match line {
+        [] => f64::INFINITY,
+        [only] => point_segment_distance(*only, a, b),
+        _ => line
+            .windows(2)
+            .map(|w| segment_segment_distance(a, b, w[0], w[1]))
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
 /// Initial bearing from `a` to `b`, radians clockwise from north, in the
 /// local plane.
 pub fn bearing(a: Enu, b: Enu) -> f64 {
@@ -217,5 +249,38 @@ mod tests {
         let o = Enu::default();
         assert!((bearing(o, Enu::new(0.0, 1.0))).abs() < 1e-12);
         assert!((bearing(o, Enu::new(1.0, 0.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    /// Closed forms: crossing segments are 0 apart; parallel ones their
+    /// offset; skew ones the distance from the nearer end (here (3, 1) to
+    /// the segment on the x axis ending at (2, 0): √2).
+    #[test]
+    fn segment_distances_closed_form() {
+        let e = Enu::new;
+        let d = segment_segment_distance;
+        assert_eq!(
+            d(e(-1.0, -1.0), e(1.0, 1.0), e(-1.0, 1.0), e(1.0, -1.0)),
+            0.0
+        );
+        assert_eq!(d(e(0.0, 0.0), e(10.0, 0.0), e(2.0, 3.0), e(8.0, 3.0)), 3.0);
+        let skew = d(e(0.0, 0.0), e(2.0, 0.0), e(3.0, 1.0), e(5.0, 4.0));
+        assert!((skew - 2f64.sqrt()).abs() < 1e-12);
+        // touching at an end, and symmetric in the order of the segments
+        assert_eq!(d(e(0.0, 0.0), e(1.0, 0.0), e(1.0, 0.0), e(1.0, 5.0)), 0.0);
+        assert_eq!(skew, d(e(3.0, 1.0), e(5.0, 4.0), e(0.0, 0.0), e(2.0, 0.0)));
+    }
+
+    /// A polyline's distance is its nearest segment's; a one-vertex polyline
+    /// is a point.
+    #[test]
+    fn segment_to_polyline() {
+        let e = Enu::new;
+        let zigzag = [e(0.0, 5.0), e(5.0, 1.0), e(10.0, 5.0)];
+        let d = segment_polyline_distance(e(0.0, 0.0), e(10.0, 0.0), &zigzag);
+        assert!((d - 1.0).abs() < 1e-12);
+        assert_eq!(
+            segment_polyline_distance(e(0.0, 0.0), e(10.0, 0.0), &[e(4.0, -2.0)]),
+            2.0
+        );
     }
 }

@@ -263,16 +263,46 @@ struct PreparedDecision {
     canonical: String,
 }
 
+/// Index and canonical JSON of each record, in parallel (rayon): the
+/// records of one track are hundreds of kilobytes of JSON.
 fn prepare_decisions(records: &[serde_json::Value]) -> Result<Vec<PreparedDecision>, StoreError> {
+    use rayon::prelude::*;
     records
-        .iter()
+        .par_iter()
         .map(|record| {
             Ok(PreparedDecision {
                 index: crate::audit::DecisionIndex::from_record(record)
                     .map_err(|e| StoreError::Internal(e.to_string()))?,
-                canonical: crate::canonical::canonical_json(record)
-                    .map_err(|e| StoreError::Internal(e.to_string()))?,
+                canonical: crate::canonical::canonical_value(record),
             })
+        })
+        .collect()
+}
+
+/// Rows per INSERT statement when appending decisions (17 parameters a
+/// row, well inside both databases' limits on bound parameters).
+const APPEND_BATCH: usize = 100;
+
+/// Link `prepared` onto the chain after its last link `last` (seq, hash;
+/// None for an empty chain): each decision gets the next seq and the hash
+/// of its link over the previous one.
+fn link_decisions(
+    prepared: Vec<PreparedDecision>,
+    last: Option<(i64, String)>,
+) -> Vec<crate::audit::StoredDecision> {
+    let (mut seq, mut prev) = last.unwrap_or((0, crate::audit::GENESIS_HASH.to_string()));
+    prepared
+        .into_iter()
+        .map(|d| {
+            seq += 1;
+            let hash = crate::audit::link_hash_canonical(seq, &prev, &d.canonical);
+            crate::audit::StoredDecision {
+                seq,
+                index: d.index,
+                record: d.canonical,
+                prev_hash: std::mem::replace(&mut prev, hash.clone()),
+                hash,
+            }
         })
         .collect()
 }

@@ -2,13 +2,11 @@
 //! instances behind a load balancer.
 
 use super::{
-    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterVersion,
-    MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition,
-    parse_role, prepare_decisions, sorted,
+    APPEND_BATCH, Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
+    MasterVersion, MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt,
+    check_precondition, link_decisions, parse_role, prepare_decisions, sorted,
 };
-use crate::audit::{
-    DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash_canonical,
-};
+use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -355,44 +353,33 @@ impl Store for PostgresStore {
             sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
                 .fetch_optional(&mut *tx)
                 .await?;
-        let (mut seq, mut prev) = last.unwrap_or((0, GENESIS_HASH.to_string()));
-        let mut stored = Vec::with_capacity(prepared.len());
-        for d in prepared {
-            seq += 1;
-            let hash = link_hash_canonical(seq, &prev, &d.canonical);
-            let i = &d.index;
-            sqlx::query(
+        let stored = link_decisions(prepared, last);
+        for batch in stored.chunks(APPEND_BATCH) {
+            let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(
                 "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
-                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)",
-            )
-            .bind(seq)
-            .bind(i.id)
-            .bind(i.kind.as_str())
-            .bind(&i.section_id)
-            .bind(&i.line_id)
-            .bind(&i.radar_id)
-            .bind(&i.vortex_id)
-            .bind(i.observed_at)
-            .bind(&i.recommendation)
-            .bind(i.speed_kmh)
-            .bind(i.window_start)
-            .bind(i.window_end)
-            .bind(i.amends)
-            .bind(i.created_at)
-            .bind(&d.canonical)
-            .bind(&prev)
-            .bind(&hash)
-            .execute(&mut *tx)
-            .await?;
-            stored.push(StoredDecision {
-                seq,
-                index: d.index,
-                record: d.canonical,
-                prev_hash: prev,
-                hash: hash.clone(),
+                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
+            );
+            q.push_values(batch, |mut row, d| {
+                let i = &d.index;
+                row.push_bind(d.seq)
+                    .push_bind(i.id)
+                    .push_bind(i.kind.as_str())
+                    .push_bind(&i.section_id)
+                    .push_bind(&i.line_id)
+                    .push_bind(&i.radar_id)
+                    .push_bind(&i.vortex_id)
+                    .push_bind(i.observed_at)
+                    .push_bind(&i.recommendation)
+                    .push_bind(i.speed_kmh)
+                    .push_bind(i.window_start)
+                    .push_bind(i.window_end)
+                    .push_bind(i.amends)
+                    .push_bind(i.created_at)
+                    .push_bind(&d.record)
+                    .push_bind(&d.prev_hash)
+                    .push_bind(&d.hash);
             });
-            prev = hash;
+            q.build().execute(&mut *tx).await?;
         }
         tx.commit().await?;
         Ok(stored)

@@ -4,15 +4,19 @@
 //! on, and every multi-statement write in `BEGIN IMMEDIATE` so that a write
 //! transaction takes the write lock at its start instead of failing halfway.
 //! SQLite serves one process well; several instances must share PostgreSQL.
+//!
+//! Checkpoints (copying the WAL back into the database file, with an fsync)
+//! run in a background task every [`CHECKPOINT_INTERVAL`], not in the commit
+//! that happens to cross SQLite's automatic threshold: a track's decisions
+//! are about a megabyte of WAL, so the automatic checkpoint stalled every
+//! few tracks' answers by hundreds of milliseconds.
 
 use super::{
-    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterVersion,
-    MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt, check_precondition,
-    parse_role, prepare_decisions, sorted,
+    APPEND_BATCH, Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
+    MasterVersion, MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt,
+    check_precondition, link_decisions, parse_role, prepare_decisions, sorted,
 };
-use crate::audit::{
-    DecisionIndex, DecisionKind, GENESIS_HASH, StoredDecision, link_hash_canonical,
-};
+use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -27,8 +31,35 @@ static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
 /// How long a connection waits for a lock before it reports busy.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
 
+/// How often the background task checkpoints the WAL.
+const CHECKPOINT_INTERVAL: Duration = Duration::from_secs(1);
+
 pub struct SqliteStore {
     pool: SqlitePool,
+    /// The checkpoint task, stopped with the store.
+    checkpointer: tokio::task::JoinHandle<()>,
+}
+
+impl Drop for SqliteStore {
+    fn drop(&mut self) {
+        self.checkpointer.abort();
+    }
+}
+
+/// PASSIVE checkpoints (they wait for no reader or writer) every
+/// [`CHECKPOINT_INTERVAL`]; a failure is logged and retried at the next tick.
+async fn checkpoint_periodically(pool: SqlitePool) {
+    let mut ticks = tokio::time::interval(CHECKPOINT_INTERVAL);
+    ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        ticks.tick().await;
+        if let Err(e) = sqlx::query("PRAGMA wal_checkpoint(PASSIVE)")
+            .execute(&pool)
+            .await
+        {
+            tracing::warn!(error = %e, "WAL checkpoint failed; retrying at the next tick");
+        }
+    }
 }
 
 impl SqliteStore {
@@ -39,13 +70,15 @@ impl SqliteStore {
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Normal)
             .busy_timeout(BUSY_TIMEOUT)
-            .foreign_keys(true);
+            .foreign_keys(true)
+            .pragma("wal_autocheckpoint", "0");
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .acquire_timeout(Duration::from_secs(5))
             .connect_with(options)
             .await?;
-        Ok(Self { pool })
+        let checkpointer = tokio::spawn(checkpoint_periodically(pool.clone()));
+        Ok(Self { pool, checkpointer })
     }
 
     /// Start a write transaction that holds the write lock from its start.
@@ -379,44 +412,33 @@ impl Store for SqliteStore {
             sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
                 .fetch_optional(&mut *tx)
                 .await?;
-        let (mut seq, mut prev) = last.unwrap_or((0, GENESIS_HASH.to_string()));
-        let mut stored = Vec::with_capacity(prepared.len());
-        for d in prepared {
-            seq += 1;
-            let hash = link_hash_canonical(seq, &prev, &d.canonical);
-            let i = &d.index;
-            sqlx::query(
+        let stored = link_decisions(prepared, last);
+        for batch in stored.chunks(APPEND_BATCH) {
+            let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
                 "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            )
-            .bind(seq)
-            .bind(i.id.to_string())
-            .bind(i.kind.as_str())
-            .bind(&i.section_id)
-            .bind(&i.line_id)
-            .bind(&i.radar_id)
-            .bind(&i.vortex_id)
-            .bind(i.observed_at)
-            .bind(&i.recommendation)
-            .bind(i.speed_kmh)
-            .bind(i.window_start)
-            .bind(i.window_end)
-            .bind(i.amends.map(|u| u.to_string()))
-            .bind(i.created_at)
-            .bind(&d.canonical)
-            .bind(&prev)
-            .bind(&hash)
-            .execute(&mut *tx)
-            .await?;
-            stored.push(StoredDecision {
-                seq,
-                index: d.index,
-                record: d.canonical,
-                prev_hash: prev,
-                hash: hash.clone(),
+                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
+            );
+            q.push_values(batch, |mut row, d| {
+                let i = &d.index;
+                row.push_bind(d.seq)
+                    .push_bind(i.id.to_string())
+                    .push_bind(i.kind.as_str())
+                    .push_bind(&i.section_id)
+                    .push_bind(&i.line_id)
+                    .push_bind(&i.radar_id)
+                    .push_bind(&i.vortex_id)
+                    .push_bind(i.observed_at)
+                    .push_bind(&i.recommendation)
+                    .push_bind(i.speed_kmh)
+                    .push_bind(i.window_start)
+                    .push_bind(i.window_end)
+                    .push_bind(i.amends.map(|u| u.to_string()))
+                    .push_bind(i.created_at)
+                    .push_bind(&d.record)
+                    .push_bind(&d.prev_hash)
+                    .push_bind(&d.hash);
             });
-            prev = hash;
+            q.build().execute(&mut *tx).await?;
         }
         tx.commit().await?;
         Ok(stored)
@@ -634,5 +656,47 @@ impl Store for SqliteStore {
 
     async fn close(&self) {
         self.pool.close().await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With automatic checkpoints off, only the background task moves the
+    /// WAL into the database file: the file grows within a few intervals of
+    /// a write, and the WAL is left with nothing to copy.
+    #[tokio::test]
+    async fn the_wal_is_checkpointed_in_the_background() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.db");
+        let store = SqliteStore::connect(&format!("sqlite://{}", path.display()))
+            .await
+            .unwrap();
+        sqlx::query("CREATE TABLE blob (b TEXT)")
+            .execute(&store.pool)
+            .await
+            .unwrap();
+        let before = std::fs::metadata(&path).unwrap().len();
+        sqlx::query("INSERT INTO blob VALUES (?)")
+            .bind("x".repeat(1 << 20))
+            .execute(&store.pool)
+            .await
+            .unwrap();
+        let mut grown = false;
+        for _ in 0..50 {
+            tokio::time::sleep(CHECKPOINT_INTERVAL / 10).await;
+            if std::fs::metadata(&path).unwrap().len() > before + (1 << 19) {
+                grown = true;
+                break;
+            }
+        }
+        assert!(grown, "the database file did not receive the WAL's pages");
+        let (_, log, checkpointed): (i64, i64, i64) =
+            sqlx::query_as("PRAGMA wal_checkpoint(PASSIVE)")
+                .fetch_one(&store.pool)
+                .await
+                .unwrap();
+        assert_eq!(log, checkpointed);
     }
 }

@@ -8,6 +8,7 @@ use super::equation::{Condition, DValue, RtriCase};
 use super::section::WindSide;
 use super::solve::{Bracket, brent_root, golden_section_min};
 use serde::Serialize;
+use std::sync::LazyLock;
 
 /// Upper end of the wind-speed search interval (m/s).
 pub const MAX_WIND_MS: f64 = 150.0;
@@ -22,6 +23,14 @@ pub const SCAN_STEP_MS: f64 = 0.5;
 pub const COARSE_TOLERANCE_MS: f64 = 1e-2;
 /// Direction grid step (degrees).
 const GRID_STEP_DEG: f64 = 1.0;
+
+/// Directions on the grid over β ∈ [0°, 180°].
+const GRID_POINTS: usize = (180.0 / GRID_STEP_DEG) as usize + 1;
+
+/// (sin β, cos β) of every grid direction, computed once as
+/// [`RtriCase::evaluate`] computes them (the same bits).
+static GRID_TRIG: LazyLock<[(f64, f64); GRID_POINTS]> =
+    LazyLock::new(|| std::array::from_fn(|k| (k as f64 * GRID_STEP_DEG).to_radians().sin_cos()));
 
 /// The critical wind speed at one direction, or why there is none.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
@@ -371,7 +380,7 @@ impl RtriCase {
         d_limit: f64,
         bound: f64,
     ) -> Vec<Option<CriticalWind>> {
-        let n = (180.0 / GRID_STEP_DEG) as usize + 1;
+        let n = GRID_POINTS;
         let centre = n / 2;
         let mut grid: Vec<Option<CriticalWind>> = vec![None; n];
         let mut lowest = bound;
@@ -413,6 +422,44 @@ impl RtriCase {
             }
         }
         grid
+    }
+
+    /// Whether D at the grid direction nearest `direction_deg` (1° grid) on
+    /// `wind_side` is at or above `d_limit`. Then so is [`RtriCase::worst_d`]
+    /// at these speeds, whose grid holds that very point: a one-evaluation
+    /// proof that a running speed is unsafe, which leaves the search's
+    /// answer unchanged.
+    pub fn exceeds_on_grid(
+        &self,
+        wind_speed_ms: f64,
+        train_speed_ms: f64,
+        direction_deg: f64,
+        wind_side: WindSide,
+        d_limit: f64,
+    ) -> bool {
+        let k = (direction_deg / GRID_STEP_DEG)
+            .round()
+            .clamp(0.0, (GRID_POINTS - 1) as f64) as usize;
+        self.d_on_grid(wind_speed_ms, train_speed_ms, k, wind_side)
+            .value()
+            >= d_limit
+    }
+
+    /// D at grid direction `k` (β = k × 1°), with the grid's trigonometry.
+    fn d_on_grid(
+        &self,
+        wind_speed_ms: f64,
+        train_speed_ms: f64,
+        k: usize,
+        wind_side: WindSide,
+    ) -> DValue {
+        let c = Condition {
+            wind_speed_ms,
+            direction_deg: k as f64 * GRID_STEP_DEG,
+            train_speed_ms,
+            wind_side,
+        };
+        self.evaluate_with_trig(&c, GRID_TRIG[k]).d
     }
 
     /// D < limit at wind speed `u` from direction `beta`.
@@ -457,15 +504,15 @@ impl RtriCase {
             })
             .d
         };
-        let n = (180.0 / GRID_STEP_DEG) as usize + 1;
+        let on_grid = |k: usize| self.d_on_grid(wind_speed_ms, train_speed_ms, k, side);
         let mut best = WorstD {
-            d: at(0.0),
+            d: on_grid(0),
             direction_deg: 0.0,
             wind_side: side,
         };
-        for k in 1..n {
+        for k in 1..GRID_POINTS {
             let beta = k as f64 * GRID_STEP_DEG;
-            let d = at(beta);
+            let d = on_grid(k);
             if d.value() > best.d.value() {
                 best = WorstD {
                     d,

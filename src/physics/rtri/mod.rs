@@ -35,7 +35,7 @@ pub use equation::{
     SuspensionResponse, Terms,
 };
 pub use section::{Section, WindSide};
-pub use speed::{SafeSpeed, SafeSpeedOutcome, SpeedCheck};
+pub use speed::{SafeSpeed, SafeSpeedOutcome, SpeedCheck, steps_below};
 
 /// Standard gravity (m/s²).
 pub const G: f64 = 9.80665;

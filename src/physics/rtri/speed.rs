@@ -66,6 +66,14 @@ impl SafeSpeed {
     }
 }
 
+/// The step speeds below `line_speed_kmh`, highest first: every multiple
+/// of `step_kmh` under it, down to 0 (the speeds [`RtriCase::safe_speed`]
+/// tries after the line speed).
+pub fn steps_below(line_speed_kmh: f64, step_kmh: f64) -> impl Iterator<Item = f64> {
+    let top = (line_speed_kmh / step_kmh).ceil() as i64 - 1;
+    (0..=top).rev().map(move |k| k as f64 * step_kmh)
+}
+
 impl RtriCase {
     /// D_HBN(U, v) at the worst direction and wind side, v in km/h, and
     /// whether it is below `d_limit`.
@@ -116,9 +124,7 @@ impl RtriCase {
             outcome = SafeSpeedOutcome::LineSpeedSafe;
         } else {
             let mut unsafe_above = (line_speed_kmh, checks[0].worst.d.value() - d_limit);
-            let top = (line_speed_kmh / step_kmh).ceil() as i64 - 1;
-            for k in (0..=top).rev() {
-                let v = k as f64 * step_kmh;
+            for v in steps_below(line_speed_kmh, step_kmh) {
                 let c = check(v);
                 checks.push(c);
                 let f = c.worst.d.value() - d_limit;
