@@ -129,8 +129,8 @@ pub fn instructions(data: &DemoData, base_url: &str) -> String {
         .map(|(_, t)| t.as_str())
         .unwrap_or("");
     out.push_str(&format!(
-        "Submit a sample track (its time set to now; tracks more than 10 min off the server clock are rejected):\n  \
-         sed \"s/2026-12-13T10:00:00Z/$(date -u +%Y-%m-%dT%H:%M:%SZ)/\" data/tracks/crossing-bridge.json | \\\n    \
+        "Submit a sample track (`retime` moves it to now; tracks more than 10 min off the server clock are rejected):\n  \
+         cargo run --release -q -- retime data/tracks/crossing-bridge.json | \\\n    \
          curl -s -X POST -H 'Authorization: Bearer {dispatcher}' -H 'content-type: application/json' --data @- {base_url}/v1/vortex-tracks\n  \
          (also data/tracks/parallel.json, missing.json, dissipating.json; add \"dynamic_check\": true for the 42-DOF check,\n   \
          then poll the answer's dynamic_check.href with the operator token)\n\

@@ -8,6 +8,7 @@ mod common;
 pub mod loads;
 mod migrate;
 mod openapi;
+mod retime;
 pub mod rtri;
 mod serve;
 pub mod simulate;
@@ -50,6 +51,9 @@ pub enum Command {
     /// Parameter studies: the paper's (Figures 5–12, Table 2, verdicts on its
     /// nine findings), the worst case over all seven parameters, user grids.
     Study(study::StudyArgs),
+    /// Print a recorded vortex track moved to now (its path moved with it),
+    /// ready for `POST /v1/vortex-tracks`.
+    Retime(retime::RetimeArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -67,6 +71,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Rtri(args) => rtri::run(*args),
         Command::Modes(args) => modes::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Retime(args) => retime::run(&args),
         Command::Study(args) => study::run(args),
     };
     match result {
