@@ -72,7 +72,7 @@ mod tests {
     use serde_json::json;
 
     /// RFC 8785 §3.2.2 and §3.2.3: keys sorted by UTF-16 code units, numbers
-    /// in their shortest ECMAScript form.
+    /// in their shortest ECMAScript form; the library and the direct writer.
     #[test]
     fn canonical_form_of_rfc_8785_examples() {
         // The input of RFC 8785 §3.2.2, as text (its numbers are not all
@@ -83,13 +83,17 @@ mod tests {
                 "literals": [null, true, false]}"#,
         )
         .unwrap();
-        assert_eq!(
-            canonical_json(&v).unwrap(),
-            "{\"literals\":[null,true,false],\"numbers\":[333333333.3333333,1e+30,4.5,0.002,1e-27],\"string\":\"€$\\u000f\\nA'B\\\"\\\\\\\\\\\"/\"}"
-        );
+        let expected = "{\"literals\":[null,true,false],\"numbers\":[333333333.3333333,1e+30,4.5,0.002,1e-27],\"string\":\"€$\\u000f\\nA'B\\\"\\\\\\\\\\\"/\"}";
+        assert_eq!(canonical_json(&v).unwrap(), expected);
+        assert_eq!(canonical_value(&v), expected);
         let a = json!({"b": 1, "a": {"d": 2, "c": 3}});
         let b = json!({"a": {"c": 3, "d": 2}, "b": 1});
         assert_eq!(canonical_json(&a).unwrap(), canonical_json(&b).unwrap());
+        // keys by UTF-16 code units: U+10000 (D800 DC00) sorts before U+E000
+        let keys = json!({"\u{e000}": 1, "\u{10000}": 2});
+        let expected = "{\"\u{10000}\":2,\"\u{e000}\":1}";
+        assert_eq!(canonical_json(&keys).unwrap(), expected);
+        assert_eq!(canonical_value(&keys), expected);
     }
 
     #[test]
@@ -137,22 +141,5 @@ mod tests {
         fn canonical_value_equals_the_library(v in json_value()) {
             proptest::prop_assert_eq!(canonical_value(&v), canonical_json(&v).unwrap());
         }
-    }
-
-    #[test]
-    fn canonical_value_of_rfc_8785_example() {
-        let v: serde_json::Value = serde_json::from_str(
-            r#"{"numbers": [333333333.33333329, 1E30, 4.50, 2e-3, 0.000000000000000000000000001],
-                "string": "\u20ac$\u000F\u000aA'\u0042\u0022\u005c\\\"\/",
-                "literals": [null, true, false]}"#,
-        )
-        .unwrap();
-        assert_eq!(
-            canonical_value(&v),
-            "{\"literals\":[null,true,false],\"numbers\":[333333333.3333333,1e+30,4.5,0.002,1e-27],\"string\":\"€$\\u000f\\nA'B\\\"\\\\\\\\\\\"/\"}"
-        );
-        // keys by UTF-16 code units: U+10000 (D800 DC00) sorts before U+E000
-        let keys = serde_json::json!({"\u{e000}": 1, "\u{10000}": 2});
-        assert_eq!(canonical_value(&keys), "{\"\u{10000}\":2,\"\u{e000}\":1}");
     }
 }

@@ -268,10 +268,7 @@ pub fn assess_memoised(
     let stock_of = |(i, _): &&(usize, Found)| stored_stock(network.section(*i).1, network);
     evaluator.prefetch(
         running.iter().flat_map(stock_of),
-        standing
-            .iter()
-            .filter(|_| design.is_some())
-            .flat_map(stock_of),
+        standing.iter().flat_map(stock_of),
     );
     let mut affected = Vec::new();
     let mut holding = Vec::new();
