@@ -8,6 +8,7 @@ pub mod aero;
 pub mod coefficients;
 pub mod encounter;
 pub mod load_series;
+pub mod quasi_static;
 pub mod response;
 pub mod rolling_stock;
 pub mod rtri;

@@ -90,6 +90,8 @@ pub struct EncounterSettings {
     pub event_substeps: usize,
     /// Return the decimated time series.
     pub include_series: bool,
+    /// The largest run accepted.
+    pub limits: RunLimits,
 }
 
 impl Default for EncounterSettings {
@@ -98,6 +100,27 @@ impl Default for EncounterSettings {
             step_s: None,
             event_substeps: DEFAULT_EVENT_SUBSTEPS,
             include_series: false,
+            limits: RunLimits::default(),
+        }
+    }
+}
+
+/// The largest run a simulation accepts: a longer one is refused before it
+/// starts. The default ([`MAX_SIMULATED_S`], [`MAX_STEPS`]) bounds a request
+/// to the service; offline studies may allow more.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunLimits {
+    /// Settle + pass, s.
+    pub max_simulated_s: f64,
+    /// Integration steps of the encounter and the steady run together.
+    pub max_steps: usize,
+}
+
+impl Default for RunLimits {
+    fn default() -> Self {
+        Self {
+            max_simulated_s: MAX_SIMULATED_S,
+            max_steps: MAX_STEPS,
         }
     }
 }
@@ -425,15 +448,17 @@ fn steady_reference(
 }
 
 /// Checked inputs: the model, the coefficient set and the kinematics.
-struct Prepared<'a> {
-    vehicle: Vehicle,
-    coefficients: &'a CoefficientSet,
+pub(super) struct Prepared<'a> {
+    pub(super) vehicle: Vehicle,
+    pub(super) coefficients: &'a CoefficientSet,
     structure: Structure,
-    kin: crate::physics::encounter::Kinematics,
-    strips: usize,
+    pub(super) kin: crate::physics::encounter::Kinematics,
+    pub(super) strips: usize,
 }
 
-fn prepare<'a>(
+/// Validate the inputs of an encounter run (every error with its JSON
+/// pointer) and build the model at the train's speed.
+pub(super) fn prepare<'a>(
     stock: &'a RollingStock,
     encounter: &Encounter,
     structure: Structure,
@@ -560,16 +585,20 @@ pub fn simulate_encounter_with_progress(
     let steady_steps = ((SETTLE_RAMP_S + SETTLE_HOLD_S + STEADY_AVERAGE_S) / h).round() as usize;
     let total_steps = n_settle + n_pass + steady_steps;
     let simulated = settle + pass;
-    if simulated > MAX_SIMULATED_S || total_steps > MAX_STEPS {
+    let RunLimits {
+        max_simulated_s,
+        max_steps,
+    } = settings.limits;
+    if simulated > max_simulated_s || total_steps > max_steps {
         return Err(EncounterError::Invalid(vec![FieldError::new(
-            if simulated > MAX_SIMULATED_S {
+            if simulated > max_simulated_s {
                 "/encounter"
             } else {
                 "/dt_s"
             },
             format!(
                 "the run would simulate {simulated:.1} s in {total_steps} steps (with the steady \
-                 reference); at most {MAX_SIMULATED_S} s and {MAX_STEPS} steps"
+                 reference); at most {max_simulated_s} s and {max_steps} steps"
             ),
         )]));
     }

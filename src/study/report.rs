@@ -6,6 +6,7 @@
 use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{SETTLE_HOLD_S, SETTLE_RAMP_S, STEADY_AVERAGE_S};
+use crate::physics::vehicle::{Vehicle, modes};
 use crate::study::row::{Quantity, Row};
 use crate::study::run::RunSettings;
 use crate::study::search::{self, Objective, SearchResult, SearchSettings};
@@ -25,18 +26,20 @@ pub struct RunSummary<'a> {
 /// The verdict table: finding, figure, verdict, reason (Markdown).
 pub fn verdict_table(findings: &[Finding]) -> String {
     let mut s = String::from(
-        "| # | paper's finding | figure | verdict | reason |\n| --- | --- | --- | --- | --- |\n",
+        "| # | paper's finding | figure | verdict | reason | where it differs |\n\
+         | --- | --- | --- | --- | --- | --- |\n",
     );
     for f in findings {
         let _ = writeln!(
             s,
-            "| {} | {} | [{}]({}) | **{}** | {} |",
+            "| {} | {} | [{}]({}) | **{}** | {} | {} |",
             f.number,
             f.statement.replace('|', "\\|"),
             f.figure,
             figure_file(f),
             f.verdict.as_str(),
-            f.reason().replace('|', "\\|")
+            f.reason().replace('|', "\\|"),
+            f.likely_reason().replace('|', "\\|")
         );
     }
     s
@@ -44,14 +47,16 @@ pub fn verdict_table(findings: &[Finding]) -> String {
 
 /// The short verdict table: finding, verdict, how many checks hold (Markdown).
 pub fn summary_table(findings: &[Finding]) -> String {
-    let mut s =
-        String::from("| # | paper's finding | verdict | checks |\n| --- | --- | --- | --- |\n");
+    let mut s = String::from(
+        "| # | paper's finding | verdict | checks | failed checks differ in |\n\
+             | --- | --- | --- | --- | --- |\n",
+    );
     for f in findings {
         let held = f.checks.iter().filter(|c| c.holds == Some(true)).count();
         let open = f.checks.iter().filter(|c| c.holds.is_none()).count();
         let _ = writeln!(
             s,
-            "| {} | {} | **{}** | {held} of {} hold{} |",
+            "| {} | {} | **{}** | {held} of {} hold{} | {} |",
             f.number,
             f.statement.replace('|', "\\|"),
             f.verdict.as_str(),
@@ -60,7 +65,8 @@ pub fn summary_table(findings: &[Finding]) -> String {
                 format!(", {open} not evaluable (no D)")
             } else {
                 String::new()
-            }
+            },
+            f.loci_summary()
         );
     }
     s
@@ -71,10 +77,11 @@ fn fmt(v: Option<f64>) -> String {
 }
 
 /// A compact table of a curve: per point, the varied value, D_max, D_S,
-/// DAF, D_HBN, lift-off or the failure.
+/// DAF, D_HBN, D_qs and DAF's two factors, lift-off or the failure.
 fn curve_table(c: &CurveData) -> String {
     let mut s = format!(
-        "| {} | D_max | D_S | DAF | D_HBN | note |\n| --- | --- | --- | --- | --- | --- |\n",
+        "| {} | D_max | D_S | DAF | D_HBN | D_qs | load factor | dynamic factor | note |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
         c.varied.label()
     );
     for r in &c.rows {
@@ -86,11 +93,14 @@ fn curve_table(c: &CurveData) -> String {
         };
         let _ = writeln!(
             s,
-            "| {x} | {} | {} | {} | {} | {} |",
+            "| {x} | {} | {} | {} | {} | {} | {} | {} | {} |",
             fmt(r.get(Quantity::DMax)),
             fmt(r.get(Quantity::DS)),
             fmt(r.get(Quantity::Daf)),
             fmt(r.get(Quantity::DHbn)),
+            fmt(r.get(Quantity::DQs)),
+            fmt(r.get(Quantity::LoadFactor)),
+            fmt(r.get(Quantity::DynamicFactor)),
             note(r)
         );
     }
@@ -102,14 +112,17 @@ fn note(r: &Row) -> String {
         let first = r.status.split(':').take(2).collect::<Vec<_>>().join(":");
         return format!("no D ({first})");
     }
+    let mut notes = Vec::new();
     if r.lifted() {
-        format!(
+        notes.push(format!(
             "wheel lift ({:.3} s)",
             r.lift_off_longest_s.unwrap_or_default()
-        )
-    } else {
-        String::new()
+        ));
     }
+    if !r.quasi_static_error.is_empty() {
+        notes.push(format!("no D_qs ({})", r.quasi_static_error));
+    }
+    notes.join("; ")
 }
 
 /// The file a finding links to: its figure's SVG, or Table 2's CSV.
@@ -121,6 +134,21 @@ fn figure_file(f: &Finding) -> String {
     }
 }
 
+/// A row of a finding's check table; a part of a failed check is indented.
+fn check_row(s: &mut String, c: &crate::study::verdicts::Check, indent: &str) {
+    let _ = writeln!(
+        s,
+        "| {indent}{} | {} | {} |",
+        c.claim.replace('|', "\\|"),
+        match c.holds {
+            Some(true) => "yes",
+            Some(false) => "**no**",
+            None => "not evaluable",
+        },
+        c.evidence.replace('|', "\\|")
+    );
+}
+
 fn finding_section(s: &mut String, f: &Finding, figure: Option<&FigureData>) {
     let _ = writeln!(s, "## Finding {}\n", f.number);
     let _ = writeln!(s, "> {}\n", f.statement);
@@ -130,17 +158,10 @@ fn finding_section(s: &mut String, f: &Finding, figure: Option<&FigureData>) {
     let _ = writeln!(s, "Data: [`{}.csv`]({}.csv).\n", f.figure, f.figure);
     s.push_str("| check | holds | numbers |\n| --- | --- | --- |\n");
     for c in &f.checks {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |",
-            c.claim,
-            match c.holds {
-                Some(true) => "yes",
-                Some(false) => "**no**",
-                None => "not evaluable",
-            },
-            c.evidence
-        );
+        check_row(s, c, "");
+        for part in &c.parts {
+            check_row(s, part, "↳ ");
+        }
     }
     let _ = writeln!(
         s,
@@ -148,6 +169,10 @@ fn finding_section(s: &mut String, f: &Finding, figure: Option<&FigureData>) {
         f.verdict.as_str(),
         f.reason()
     );
+    let why = f.likely_reason();
+    if !why.is_empty() {
+        let _ = writeln!(s, "**Where it differs:** {why}.\n");
+    }
     for n in &f.notes {
         let _ = writeln!(s, "- {n}");
     }
@@ -213,6 +238,14 @@ fn data_section(s: &mut String, stock: &RollingStock, set: Option<&CoefficientSe
             "`vehicle-model.md` §3 defaults"
         }
     );
+    if let Some(modes) = sway_modes(stock) {
+        let _ = writeln!(
+            s,
+            "- The car body's sway modes (lateral + roll, the ones a side load excites; \
+             undamped, standing, `tornado-guard modes`): {modes}. The dampers are those of \
+             `vehicle-model.md` §3 (secondary lateral 20 kN·s/m per air spring)."
+        );
+    }
     if let Some(c) = set {
         let at90 = |v: &[f64]| {
             c.yaw_deg
@@ -240,6 +273,26 @@ fn data_section(s: &mut String, stock: &RollingStock, set: Option<&CoefficientSe
     s.push('\n');
 }
 
+/// The body sway modes of the car's eigen-analysis, "name f Hz (period T s)".
+fn sway_modes(stock: &RollingStock) -> Option<String> {
+    let vehicle = Vehicle::from_rolling_stock(stock).ok()?;
+    let eq = vehicle.static_equilibrium().ok()?;
+    let listed: Vec<String> = modes::analyse(&vehicle, &eq)
+        .modes
+        .iter()
+        .filter(|m| m.name.starts_with("body") && m.name.contains("sway"))
+        .map(|m| {
+            format!(
+                "{} {:.3} Hz (period {:.2} s)",
+                m.name,
+                m.frequency_hz,
+                1.0 / m.frequency_hz
+            )
+        })
+        .collect();
+    (!listed.is_empty()).then(|| listed.join(", "))
+}
+
 fn method_section(s: &mut String, run: &RunSummary) {
     let _ = writeln!(
         s,
@@ -250,13 +303,26 @@ fn method_section(s: &mut String, run: &RunSummary) {
          {STEADY_AVERAGE_S} s averaged). D_max and D_S are the filtered worst wheel \
          (`physics.md` §6); DAF = D_max / D_S; D_HBN is the RTRI detailed equation \
          (reconstructed) at U = V_max, β = 90°, V_v, straight track.\n\
+         - D_qs, the quasi-static response (`physics::quasi_static`): the car's static \
+         equilibrium under the encounter's loads at each instant of the pass ({} samples per \
+         R_c/V_r), its largest D (worst wheel). It splits the amplification exactly: DAF = \
+         (D_qs/D_S) · (D_max/D_qs), the **load factor** (how much more the encounter's worst \
+         instant loads the car than the steady wind of V_max at 90°) times the **dynamic \
+         factor** (what the car's inertia, damping and modes add over its static response to \
+         the same load history). A check that fails is made again on the parts (D_qs for \
+         D_max; both factors for DAF, rows marked ↳): where they fail says whether this \
+         product differs from the paper in the quasi-static response or in the dynamics.\n\
          - RK4 step: 0.1 ms × max(V_v, V_r)/V_r, capped at {} s (1.67 ms at 120 km/h, 0.1 ms \
-         standing); lift-off sub-steps {}.\n\
+         standing); lift-off sub-steps {}; runs up to {} s simulated and {} steps (longer \
+         ones are refused, and their rows say so).\n\
          - Rotation counter-clockwise (σ = +1), ρ = 1.225 kg/m³, structure `{}`.\n\
          - {} rows in the figure CSVs, {} distinct simulations (a point shared by figures is \
          simulated once).\n",
+        crate::physics::quasi_static::SAMPLES_PER_CORE_TIME,
         run.settings.max_step_s,
         run.settings.event_substeps,
+        run.settings.limits.max_simulated_s,
+        run.settings.limits.max_steps,
         run.structure.as_str(),
         run.rows,
         run.simulations

@@ -54,6 +54,17 @@ pub struct Row {
     /// D_HBN at the worst wind direction at U = V_max, and that direction.
     pub d_hbn_worst: Option<f64>,
     pub d_hbn_worst_direction_deg: Option<f64>,
+    /// D_qs: the largest D of the car's static equilibrium under the
+    /// encounter's loads over the pass (`physics::quasi_static`), its time
+    /// and its wheel (2·(axle − 1) + 0 left / 1 right).
+    pub d_qs: Option<f64>,
+    pub t_d_qs_s: Option<f64>,
+    /// The load factor D_qs / D_S and the dynamic factor D_max / D_qs:
+    /// DAF = load factor × dynamic factor.
+    pub load_factor: Option<f64>,
+    pub dynamic_factor: Option<f64>,
+    /// Why there is no D_qs (empty when there is one, or no simulation).
+    pub quasi_static_error: String,
     /// V_r, the relative speed of car and vortex centre, m/s.
     pub relative_speed_ms: Option<f64>,
     /// X₀ of the simulated window, m, and whether its ends met the 2 % criterion.
@@ -81,6 +92,12 @@ pub enum Quantity {
     DS,
     Daf,
     DHbn,
+    /// D_qs, the quasi-static response to the encounter's loads.
+    DQs,
+    /// D_qs / D_S.
+    LoadFactor,
+    /// D_max / D_qs.
+    DynamicFactor,
 }
 
 impl Quantity {
@@ -90,7 +107,29 @@ impl Quantity {
             Quantity::DS => "D_S",
             Quantity::Daf => "DAF",
             Quantity::DHbn => "D_HBN",
+            Quantity::DQs => "D_qs",
+            Quantity::LoadFactor => "load factor D_qs/D_S",
+            Quantity::DynamicFactor => "dynamic factor D_max/D_qs",
         }
+    }
+
+    /// The factors of the quantity, quasi-static first
+    /// (`physics::quasi_static`): D_max = D_qs × dynamic factor, DAF = load
+    /// factor × dynamic factor; the others none.
+    pub fn parts(self) -> &'static [Quantity] {
+        match self {
+            Quantity::DMax => &[Quantity::DQs, Quantity::DynamicFactor],
+            Quantity::Daf => &[Quantity::LoadFactor, Quantity::DynamicFactor],
+            _ => &[],
+        }
+    }
+
+    /// A ratio (baseline 1, tolerance of DAF) rather than a D (baseline 0).
+    pub fn is_ratio(self) -> bool {
+        matches!(
+            self,
+            Quantity::Daf | Quantity::LoadFactor | Quantity::DynamicFactor
+        )
     }
 }
 
@@ -128,6 +167,11 @@ impl Row {
             d_hbn: None,
             d_hbn_worst: None,
             d_hbn_worst_direction_deg: None,
+            d_qs: None,
+            t_d_qs_s: None,
+            load_factor: None,
+            dynamic_factor: None,
+            quasi_static_error: String::new(),
             relative_speed_ms: None,
             window_x0_m: None,
             window_within_tolerance: None,
@@ -167,6 +211,9 @@ impl Row {
             Quantity::DS => self.d_s,
             Quantity::Daf => self.daf,
             Quantity::DHbn => self.d_hbn,
+            Quantity::DQs => self.d_qs,
+            Quantity::LoadFactor => self.load_factor,
+            Quantity::DynamicFactor => self.dynamic_factor,
         }
     }
 

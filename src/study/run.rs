@@ -5,10 +5,11 @@
 use crate::physics::aero::{StripCar, strip_count};
 use crate::physics::coefficients::Structure;
 use crate::physics::encounter::DEFAULT_AIR_DENSITY;
+use crate::physics::quasi_static::quasi_static_response;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{Condition, RtriCase, Section, WindSide};
 use crate::physics::simulation::{
-    DEFAULT_EVENT_SUBSTEPS, EncounterResult, EncounterSettings, Side, capped_step,
+    DEFAULT_EVENT_SUBSTEPS, EncounterResult, EncounterSettings, RunLimits, Side, capped_step,
     simulate_encounter,
 };
 use crate::physics::vehicle::Vehicle;
@@ -26,6 +27,16 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// against h/4 at 2 ms for the Table 2 encounter.
 pub const STUDY_MAX_STEP_S: f64 = 2e-3;
 
+/// The study's largest run: ten times the service's step budget (about a
+/// minute of one core) and 1 000 s simulated, so that a standing train in a
+/// large vortex (Figure 9 at R_c = 80 m: about 2.4 million steps of 0.1 ms)
+/// is simulated instead of refused. Slower encounters are still refused
+/// (c_t → 0 makes the pass arbitrarily long) and their rows say so.
+pub const STUDY_LIMITS: RunLimits = RunLimits {
+    max_simulated_s: 1_000.0,
+    max_steps: 20_000_000,
+};
+
 /// How the study runs each simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSettings {
@@ -33,6 +44,8 @@ pub struct RunSettings {
     pub max_step_s: f64,
     /// Sub-steps near and in a lift-off.
     pub event_substeps: usize,
+    /// The largest run simulated.
+    pub limits: RunLimits,
 }
 
 impl Default for RunSettings {
@@ -40,6 +53,7 @@ impl Default for RunSettings {
         Self {
             max_step_s: STUDY_MAX_STEP_S,
             event_substeps: DEFAULT_EVENT_SUBSTEPS,
+            limits: STUDY_LIMITS,
         }
     }
 }
@@ -195,6 +209,7 @@ impl Runner {
             step_s: Some(row.step_s),
             event_substeps: self.settings.event_substeps,
             include_series: false,
+            limits: self.settings.limits,
         };
         match simulate_encounter(&self.stock, &p.encounter(), self.structure, None, &settings) {
             Ok(r) => self.fill(row, p, &r),
@@ -254,6 +269,16 @@ impl Runner {
         row.d_hbn = finite(hbn);
         row.d_hbn_worst = finite(worst.d.value());
         row.d_hbn_worst_direction_deg = Some(worst.direction_deg);
+        match quasi_static_response(&self.stock, &p.encounter(), self.structure, None) {
+            Ok(qs) => {
+                let d_max = r.d_max.filtered.wheel;
+                row.d_qs = Some(qs.d_max);
+                row.t_d_qs_s = Some(qs.t_s);
+                row.load_factor = (r.d_s.d.wheel > 0.0).then(|| qs.d_max / r.d_s.d.wheel);
+                row.dynamic_factor = (qs.d_max > 0.0).then(|| d_max / qs.d_max);
+            }
+            Err(e) => row.quasi_static_error = e.to_string(),
+        }
         row.relative_speed_ms = kin.map(|k| k.relative_speed());
         row.window_x0_m = Some(r.window.x0);
         row.window_within_tolerance = Some(r.window.within_tolerance);

@@ -69,6 +69,99 @@ pub struct Check {
     pub claim: String,
     pub holds: Option<bool>,
     pub evidence: String,
+    /// A check that fails, made again on the parts of its quantity
+    /// ([`Quantity::parts`]: D_max = D_qs × dynamic factor, DAF = load
+    /// factor × dynamic factor), the quasi-static part first. Which part
+    /// fails tells where this product differs ([`Locus`]).
+    pub parts: Vec<Check>,
+    /// For a part: how much it varies along the curve, max / min.
+    pub spread: Option<f64>,
+}
+
+/// Where a failed check's difference from the paper lies, from its parts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Locus {
+    /// Only the quasi-static part (D_qs, or the load factor) fails the
+    /// claim: the loads the encounter puts on the car and its static response.
+    QuasiStatic,
+    /// Only the dynamic factor fails the claim (or, for D_HBN > D_max, the
+    /// RTRI equation covers D_qs and not D_max): the car's dynamics.
+    Dynamic,
+    /// Both parts fail, or both hold and only their product fails: the part
+    /// that varies more along the curve shapes it.
+    MostlyQuasiStatic,
+    MostlyDynamic,
+    /// A part could not be checked (no D_qs).
+    Unknown,
+}
+
+impl Locus {
+    pub const ALL: [Locus; 5] = [
+        Locus::QuasiStatic,
+        Locus::MostlyQuasiStatic,
+        Locus::Dynamic,
+        Locus::MostlyDynamic,
+        Locus::Unknown,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Locus::QuasiStatic => "quasi-static",
+            Locus::Dynamic => "dynamic",
+            Locus::MostlyQuasiStatic => "mostly quasi-static",
+            Locus::MostlyDynamic => "mostly dynamic",
+            Locus::Unknown => "not located",
+        }
+    }
+
+    /// What the locus points at.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Locus::QuasiStatic => {
+                "only the quasi-static part fails the claim: the car's static response to the \
+                 encounter's loads already differs (the loads of the wind field on the shipped \
+                 coefficients and their yaw shape, or the car's static suspension; both \
+                 representative, not the paper's)"
+            }
+            Locus::MostlyQuasiStatic => {
+                "both parts fail the claim (or both hold and their product does not), and the \
+                 quasi-static part varies more along the curve"
+            }
+            Locus::Dynamic => {
+                "only the dynamic factor fails the claim: the car's static response follows the \
+                 paper, and its inertia, damping and modes against the timing of the loads \
+                 (representative suspension) change the result"
+            }
+            Locus::MostlyDynamic => {
+                "both parts fail the claim (or both hold and their product does not), and the \
+                 dynamic factor varies more along the curve"
+            }
+            Locus::Unknown => "a part could not be checked (no D_qs)",
+        }
+    }
+}
+
+impl Check {
+    /// Where the difference of a failed check lies (`None` unless it failed
+    /// and has parts). Parts: the quasi-static one, then the dynamic factor.
+    pub fn locus(&self) -> Option<Locus> {
+        if self.holds != Some(false) || self.parts.is_empty() {
+            return None;
+        }
+        let holds: Vec<Option<bool>> = self.parts.iter().map(|p| p.holds).collect();
+        Some(match holds.as_slice() {
+            [Some(false)] => Locus::QuasiStatic,
+            [Some(true)] => Locus::Dynamic,
+            [Some(false), Some(true)] => Locus::QuasiStatic,
+            [Some(true), Some(false)] => Locus::Dynamic,
+            [Some(a), Some(b)] if a == b => match (self.parts[0].spread, self.parts[1].spread) {
+                (Some(qs), Some(dy)) if dy > qs => Locus::MostlyDynamic,
+                (Some(_), Some(_)) => Locus::MostlyQuasiStatic,
+                _ => Locus::Unknown,
+            },
+            _ => Locus::Unknown,
+        })
+    }
 }
 
 /// Agreement of this product with one finding.
@@ -165,6 +258,44 @@ impl Finding {
             s.push_str(&format!("; not evaluable (no D): {}", open.join("; ")));
         }
         s
+    }
+}
+
+impl Finding {
+    /// Where this product differs from the finding, from the failed checks'
+    /// parts ([`Check::locus`]): how many failed checks differ in the
+    /// quasi-static response, in the dynamics, in both or in neither part,
+    /// each with what that points at. Empty when every check holds.
+    pub fn likely_reason(&self) -> String {
+        let loci: Vec<Locus> = self.checks.iter().filter_map(Check::locus).collect();
+        let n = loci.len();
+        Locus::ALL
+            .iter()
+            .filter_map(|&l| {
+                let k = loci.iter().filter(|&&x| x == l).count();
+                (k > 0).then(|| {
+                    format!(
+                        "{} in {k} of {n} failed checks ({})",
+                        l.as_str(),
+                        l.meaning()
+                    )
+                })
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    }
+
+    /// [`Finding::likely_reason`] in short: failed checks per locus.
+    pub fn loci_summary(&self) -> String {
+        let loci: Vec<Locus> = self.checks.iter().filter_map(Check::locus).collect();
+        Locus::ALL
+            .iter()
+            .filter_map(|&l| {
+                let k = loci.iter().filter(|&&x| x == l).count();
+                (k > 0).then(|| format!("{} {k}", l.as_str()))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
@@ -274,17 +405,49 @@ fn check(claim: String, test: impl FnOnce() -> Option<(bool, String)>) -> Check 
             claim,
             holds: Some(holds),
             evidence,
+            parts: Vec::new(),
+            spread: None,
         },
         None => Check {
             claim,
             holds: None,
             evidence: "not evaluable: too few points with a value".into(),
+            parts: Vec::new(),
+            spread: None,
         },
     }
 }
 
+/// The check `build(q)`; when it fails, also made on each of `parts`,
+/// each with its spread along the curve.
+fn split(
+    curve: &CurveData,
+    q: Quantity,
+    parts: &[Quantity],
+    build: impl Fn(Quantity) -> Check,
+) -> Check {
+    let mut c = build(q);
+    if c.holds == Some(false) {
+        c.parts = parts
+            .iter()
+            .map(|&p| Check {
+                spread: spread(&curve.series(p)),
+                ..build(p)
+            })
+            .collect();
+    }
+    c
+}
+
+/// max / min of a positive series.
+fn spread(s: &[(f64, f64)]) -> Option<f64> {
+    let lo = s.iter().map(|p| p.1).reduce(f64::min)?;
+    let hi = s.iter().map(|p| p.1).reduce(f64::max)?;
+    (lo > 0.0).then(|| hi / lo)
+}
+
 fn tol(q: Quantity) -> f64 {
-    if q == Quantity::Daf { TOL_DAF } else { TOL_D }
+    if q.is_ratio() { TOL_DAF } else { TOL_D }
 }
 
 /// The evidence with the count of the curve's points that have no value.
@@ -321,32 +484,36 @@ fn located(
     (lo, hi): (f64, f64),
     paper: &str,
 ) -> Check {
-    let w = word(largest);
-    check(
-        format!(
-            "{}: {} {w} {paper} (centre of the tied values within {lo}…{hi})",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let e = extreme(&curve.series(q), q, largest)?;
-            Some((
-                (lo..=hi).contains(&e.centre()),
-                with_missing(curve, q, format!("{w} {}", e.describe())),
-            ))
-        },
-    )
+    split(curve, q, q.parts(), |q| {
+        let w = word(largest);
+        check(
+            format!(
+                "{}: {} {w} {paper} (centre of the tied values within {lo}…{hi})",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let e = extreme(&curve.series(q), q, largest)?;
+                Some((
+                    (lo..=hi).contains(&e.centre()),
+                    with_missing(curve, q, format!("{w} {}", e.describe())),
+                ))
+            },
+        )
+    })
 }
 
 /// "q grows along the curve" (or, `reverse`, as the parameter falls).
 fn growing(curve: &CurveData, q: Quantity, reverse: bool, words: &str) -> Check {
-    check(format!("{}: {} {words}", curve.label, q.label()), || {
-        let mut s = curve.series(q);
-        if reverse {
-            s.reverse();
-        }
-        let (holds, evidence) = grows(&s, tol(q))?;
-        Some((holds, with_missing(curve, q, evidence)))
+    split(curve, q, q.parts(), |q| {
+        check(format!("{}: {} {words}", curve.label, q.label()), || {
+            let mut s = curve.series(q);
+            if reverse {
+                s.reverse();
+            }
+            let (holds, evidence) = grows(&s, tol(q))?;
+            Some((holds, with_missing(curve, q, evidence)))
+        })
     })
 }
 
@@ -354,106 +521,114 @@ const MODEL_NAMES: [&str; 3] = ["Rankine", "Burgers–Rott", "Sullivan"];
 
 /// Burgers–Rott (index 1) at least as large as the others, within tolerance.
 fn model_largest(curve: &CurveData, q: Quantity, suffix: &str) -> Check {
-    check(
-        format!(
-            "{}: Burgers–Rott gives the largest {}{suffix}",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let s = curve.series(q);
-            let br = at(&s, 1.0)?;
-            let others = s
-                .iter()
-                .filter(|(x, _)| *x != 1.0)
-                .map(|&(_, v)| v)
-                .reduce(f64::max)?;
-            let values: Vec<String> = s
-                .iter()
-                .map(|&(x, v)| format!("{} {v:.3}", MODEL_NAMES[x as usize]))
-                .collect();
-            let tied = (br - others).abs() <= tol(q);
-            Some((
-                br >= others - tol(q),
-                with_missing(
-                    curve,
-                    q,
-                    format!("{}{}", values.join(", "), if tied { " (tied)" } else { "" }),
-                ),
-            ))
-        },
-    )
+    split(curve, q, q.parts(), |q| {
+        check(
+            format!(
+                "{}: Burgers–Rott gives the largest {}{suffix}",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let s = curve.series(q);
+                let br = at(&s, 1.0)?;
+                let others = s
+                    .iter()
+                    .filter(|(x, _)| *x != 1.0)
+                    .map(|&(_, v)| v)
+                    .reduce(f64::max)?;
+                let values: Vec<String> = s
+                    .iter()
+                    .map(|&(x, v)| format!("{} {v:.3}", MODEL_NAMES[x as usize]))
+                    .collect();
+                let tied = (br - others).abs() <= tol(q);
+                Some((
+                    br >= others - tol(q),
+                    with_missing(
+                        curve,
+                        q,
+                        format!("{}{}", values.join(", "), if tied { " (tied)" } else { "" }),
+                    ),
+                ))
+            },
+        )
+    })
 }
 
 /// The maximum falls off toward both ends of the curve.
 fn interior_peak(curve: &CurveData, q: Quantity, why: &str) -> Check {
-    check(
-        format!(
-            "{}: {} falls off on both sides of its peak ({why})",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let s = curve.series(q);
-            let e = maximum(&s, tol(q))?;
-            let (first, last) = (s.first()?, s.last()?);
-            Some((
-                first.1 < e.value - tol(q) && last.1 < e.value - tol(q),
-                with_missing(
-                    curve,
-                    q,
-                    format!(
-                        "{:.3} at {}, peak {}, {:.3} at {}",
-                        first.1,
-                        first.0,
-                        e.describe(),
-                        last.1,
-                        last.0
+    split(curve, q, q.parts(), |q| {
+        check(
+            format!(
+                "{}: {} falls off on both sides of its peak ({why})",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let s = curve.series(q);
+                let e = maximum(&s, tol(q))?;
+                let (first, last) = (s.first()?, s.last()?);
+                Some((
+                    first.1 < e.value - tol(q) && last.1 < e.value - tol(q),
+                    with_missing(
+                        curve,
+                        q,
+                        format!(
+                            "{:.3} at {}, peak {}, {:.3} at {}",
+                            first.1,
+                            first.0,
+                            e.describe(),
+                            last.1,
+                            last.0
+                        ),
                     ),
-                ),
-            ))
-        },
-    )
+                ))
+            },
+        )
+    })
 }
 
 fn about_constant(curve: &CurveData, q: Quantity) -> Check {
-    check(
-        format!(
-            "{}: {} about constant ((max − min)/mean ≤ {CONSTANT_SPREAD})",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let s = curve.series(q);
-            let spread = relative_spread(&s)?;
-            let (lo, hi) = (minimum(&s, 0.0)?, maximum(&s, 0.0)?);
-            Some((
-                spread <= CONSTANT_SPREAD,
-                with_missing(
-                    curve,
-                    q,
-                    format!(
-                        "from {} to {}, spread {spread:.3}",
-                        lo.describe(),
-                        hi.describe()
+    split(curve, q, q.parts(), |q| {
+        check(
+            format!(
+                "{}: {} about constant ((max − min)/mean ≤ {CONSTANT_SPREAD})",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let s = curve.series(q);
+                let spread = relative_spread(&s)?;
+                let (lo, hi) = (minimum(&s, 0.0)?, maximum(&s, 0.0)?);
+                Some((
+                    spread <= CONSTANT_SPREAD,
+                    with_missing(
+                        curve,
+                        q,
+                        format!(
+                            "from {} to {}, spread {spread:.3}",
+                            lo.describe(),
+                            hi.describe()
+                        ),
                     ),
-                ),
-            ))
-        },
-    )
+                ))
+            },
+        )
+    })
 }
 
 /// The extreme is at the curve's end `x` (within tolerance).
 fn at_end(curve: &CurveData, q: Quantity, largest: bool, x: f64) -> Check {
-    let w = word(largest);
-    check(format!("{}: {} {w} at {x}", curve.label, q.label()), || {
-        let s = curve.series(q);
-        let e = extreme(&s, q, largest)?;
-        let there = at(&s, x)?;
-        Some((
-            (e.x_lo..=e.x_hi).contains(&x),
-            with_missing(curve, q, format!("{w} {}; {there:.3} at {x}", e.describe())),
-        ))
+    split(curve, q, q.parts(), |q| {
+        let w = word(largest);
+        check(format!("{}: {} {w} at {x}", curve.label, q.label()), || {
+            let s = curve.series(q);
+            let e = extreme(&s, q, largest)?;
+            let there = at(&s, x)?;
+            Some((
+                (e.x_lo..=e.x_hi).contains(&x),
+                with_missing(curve, q, format!("{w} {}; {there:.3} at {x}", e.describe())),
+            ))
+        })
     })
 }
 
@@ -461,54 +636,59 @@ fn at_end(curve: &CurveData, q: Quantity, largest: bool, x: f64) -> Check {
 /// (0 for D, 1 for DAF: no amplification) at most SMALL_FRACTION of the
 /// curve's largest excess.
 fn small_for_negative(curve: &CurveData, q: Quantity) -> Check {
-    let base = if q == Quantity::Daf { 1.0 } else { 0.0 };
-    check(
-        format!(
-            "{}: {} small for negative ψ (excess over {base} at most {SMALL_FRACTION} × the curve's largest)",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let s = curve.series(q);
-            let all = maximum(&s, 0.0)?;
-            let negative: Vec<(f64, f64)> = s.iter().copied().filter(|(x, _)| *x < 0.0).collect();
-            let neg = maximum(&negative, 0.0)?;
-            let limit = base + SMALL_FRACTION * (all.value - base);
-            Some((
-                neg.value <= limit,
-                with_missing(
-                    curve,
-                    q,
-                    format!(
-                        "largest for ψ < 0 {} (limit {limit:.3}); maximum {}",
-                        neg.describe(),
-                        all.describe()
+    split(curve, q, q.parts(), |q| {
+        let base = if q.is_ratio() { 1.0 } else { 0.0 };
+        check(
+            format!(
+                "{}: {} small for negative ψ (excess over {base} at most {SMALL_FRACTION} × the curve's largest)",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let s = curve.series(q);
+                let all = maximum(&s, 0.0)?;
+                let negative: Vec<(f64, f64)> =
+                    s.iter().copied().filter(|(x, _)| *x < 0.0).collect();
+                let neg = maximum(&negative, 0.0)?;
+                let limit = base + SMALL_FRACTION * (all.value - base);
+                Some((
+                    neg.value <= limit,
+                    with_missing(
+                        curve,
+                        q,
+                        format!(
+                            "largest for ψ < 0 {} (limit {limit:.3}); maximum {}",
+                            neg.describe(),
+                            all.describe()
+                        ),
                     ),
-                ),
-            ))
-        },
-    )
+                ))
+            },
+        )
+    })
 }
 
 fn differs(curve: &CurveData, q: Quantity, what: &str) -> Check {
-    check(
-        format!(
-            "{}: {} differs between +{what} and −{what} (largest |difference| > {DIFFER})",
-            curve.label,
-            q.label()
-        ),
-        || {
-            let (x, diff) = asymmetry(&curve.series(q))?;
-            Some((
-                diff > DIFFER,
-                with_missing(
-                    curve,
-                    q,
-                    format!("largest |f(x) − f(−x)| = {diff:.3} at x = ±{x}"),
-                ),
-            ))
-        },
-    )
+    split(curve, q, q.parts(), |q| {
+        check(
+            format!(
+                "{}: {} differs between +{what} and −{what} (largest |difference| > {DIFFER})",
+                curve.label,
+                q.label()
+            ),
+            || {
+                let (x, diff) = asymmetry(&curve.series(q))?;
+                Some((
+                    diff > DIFFER,
+                    with_missing(
+                        curve,
+                        q,
+                        format!("largest |f(x) − f(−x)| = {diff:.3} at x = ±{x}"),
+                    ),
+                ))
+            },
+        )
+    })
 }
 
 /// D_max where DAF peaks is "small" (≤ SMALL_FRACTION of the largest D_max).
@@ -932,32 +1112,36 @@ fn finding9(d: &StudyData) -> Finding {
     Finding::new(9, "fig12", STATEMENTS[8], checks, notes)
 }
 
-/// D_HBN > D_max at every speed (every speed needs both).
+/// D_HBN > D_max at every speed (every speed needs both); when it fails,
+/// also D_HBN > D_qs: whether the RTRI equation covers the car's static
+/// response to the vortex and not its dynamics, or neither.
 fn hbn_above(c: &CurveData) -> Check {
-    check("D_HBN > D_max at every speed".into(), || {
-        let pairs: Vec<(f64, f64, f64)> = c
-            .rows
-            .iter()
-            .map(|r| Some((r.train_speed_kmh, r.d_max?, r.d_hbn?)))
-            .collect::<Option<_>>()?;
-        let below: Vec<String> = pairs
-            .iter()
-            .filter(|(_, m, h)| h <= m)
-            .map(|(v, m, h)| format!("{v} km/h (D_HBN {h:.3} ≤ D_max {m:.3})"))
-            .collect();
-        Some((
-            below.is_empty(),
-            if below.is_empty() {
-                format!("at all {} speeds", pairs.len())
-            } else {
-                format!(
-                    "not at {} of {} speeds: {}",
-                    below.len(),
-                    pairs.len(),
-                    below.join(", ")
-                )
-            },
-        ))
+    split(c, Quantity::DMax, &[Quantity::DQs], |q| {
+        check(format!("D_HBN > {} at every speed", q.label()), || {
+            let pairs: Vec<(f64, f64, f64)> = c
+                .rows
+                .iter()
+                .map(|r| Some((r.train_speed_kmh, r.get(q)?, r.d_hbn?)))
+                .collect::<Option<_>>()?;
+            let below: Vec<String> = pairs
+                .iter()
+                .filter(|(_, m, h)| h <= m)
+                .map(|(v, m, h)| format!("{v} km/h (D_HBN {h:.3} ≤ {} {m:.3})", q.label()))
+                .collect();
+            Some((
+                below.is_empty(),
+                if below.is_empty() {
+                    format!("at all {} speeds", pairs.len())
+                } else {
+                    format!(
+                        "not at {} of {} speeds: {}",
+                        below.len(),
+                        pairs.len(),
+                        below.join(", ")
+                    )
+                },
+            ))
+        })
     })
 }
 
@@ -1178,5 +1362,99 @@ mod tests {
         let f = finding2(&StudyData { figures: &figs });
         let held: Vec<bool> = f.checks.iter().map(|c| c.holds == Some(true)).collect();
         assert_eq!(held, [true, false, true]);
+    }
+
+    /// The row with its quasi-static part: D_qs, and the two factors.
+    fn with_qs(mut r: Row, d_qs: f64) -> Row {
+        r.d_qs = Some(d_qs);
+        r.load_factor = Some(d_qs / r.d_s.unwrap());
+        r.dynamic_factor = Some(r.d_max.unwrap() / d_qs);
+        r
+    }
+
+    fn part(holds: bool, spread: f64) -> Check {
+        Check {
+            spread: Some(spread),
+            ..check(String::new(), || Some((holds, String::new())))
+        }
+    }
+
+    /// The locus is the part that fails alone; when both fail (or both
+    /// hold), the part that varies more; none for a check that holds.
+    #[test]
+    fn locus_follows_the_failing_part() {
+        let failed = |parts: Vec<Check>| Check {
+            parts,
+            ..check(String::new(), || Some((false, String::new())))
+        };
+        let cases = [
+            (vec![part(false, 1.1), part(true, 1.5)], Locus::QuasiStatic),
+            (vec![part(true, 1.5), part(false, 1.1)], Locus::Dynamic),
+            (
+                vec![part(false, 1.1), part(false, 1.5)],
+                Locus::MostlyDynamic,
+            ),
+            (
+                vec![part(true, 1.5), part(true, 1.1)],
+                Locus::MostlyQuasiStatic,
+            ),
+            (vec![part(false, 1.0)], Locus::QuasiStatic),
+            (vec![part(true, 1.0)], Locus::Dynamic),
+        ];
+        for (parts, locus) in cases {
+            assert_eq!(failed(parts.clone()).locus(), Some(locus), "{parts:?}");
+        }
+        let open = Check {
+            holds: None,
+            ..part(true, 1.0)
+        };
+        assert_eq!(
+            failed(vec![open, part(true, 1.0)]).locus(),
+            Some(Locus::Unknown)
+        );
+        let held = Check {
+            parts: vec![part(false, 1.0)],
+            ..part(true, 1.0)
+        };
+        assert_eq!(held.locus(), None);
+    }
+
+    /// Finding 1 when the encounter's loads follow the paper (Burgers–Rott
+    /// gives the largest D_qs) and the dynamics do not (Sullivan's larger
+    /// dynamic factor gives it the largest D_max): the failed D_max check is
+    /// made on both parts and located in the dynamics.
+    #[test]
+    fn a_difference_of_the_dynamics_is_located_there() {
+        use crate::physics::vortex::VortexModel::{BurgersRott, Rankine, Sullivan};
+        let rows = [
+            (Rankine, 0.70, 0.61),
+            (BurgersRott, 0.65, 0.645),
+            (Sullivan, 0.80, 0.635),
+        ]
+        .into_iter()
+        .map(|(m, d_max, qs)| {
+            let p = BASIC.with(Parameter::Model, Value::Model(m)).unwrap();
+            with_qs(row(p, d_max, 0.9), qs)
+        })
+        .collect();
+        let c = CurveData {
+            label: "c".into(),
+            varied: Parameter::Model,
+            rows,
+        };
+        let f = finding1(&StudyData {
+            figures: &one("fig05", c),
+        });
+        let d_max = &f.checks[0];
+        assert_eq!(d_max.holds, Some(false));
+        let held: Vec<Option<bool>> = d_max.parts.iter().map(|p| p.holds).collect();
+        assert_eq!(held, [Some(true), Some(false)], "{:?}", d_max.parts);
+        assert_eq!(d_max.locus(), Some(Locus::Dynamic));
+        assert!(
+            f.likely_reason().starts_with("dynamic in"),
+            "{}",
+            f.likely_reason()
+        );
+        assert!(f.loci_summary().contains("dynamic"));
     }
 }

@@ -182,3 +182,86 @@ pub fn solve_from(
         iterations: MAX_ITERATIONS,
     })
 }
+
+/// Residual tolerance of [`Follower`] relative to W: a wheel-load error below
+/// 10⁻⁷ W (about 0.03 N for the shipped commuter car, 10⁻⁶ of P₀).
+const FOLLOW_TOLERANCE: f64 = 1e-7;
+/// Chord iterations before the Jacobian is refreshed.
+const CHORD_ITERATIONS: usize = 25;
+
+/// Equilibria along a slowly changing load history (the quasi-static
+/// response to an encounter): each solve starts from the previous solution
+/// and iterates q ← q − J⁺ r(q) with the pseudo-inverse J⁺ of the last
+/// Jacobian (the chord method: one residual per iteration, no Jacobian).
+/// When the chord iteration stalls or diverges, Newton ([`solve_from`]) runs
+/// from the previous solution and its Jacobian becomes the new J⁺; the
+/// design geometry ([`solve`]) is the last resort.
+pub struct Follower<'a> {
+    vehicle: &'a Vehicle,
+    q: Coords,
+    inverse: Option<SMatrix<f64, N_DOF, N_DOF>>,
+    refreshes: usize,
+}
+
+impl<'a> Follower<'a> {
+    /// A follower starting from the design geometry.
+    pub fn new(vehicle: &'a Vehicle) -> Self {
+        Follower {
+            vehicle,
+            q: Coords::zeros(),
+            inverse: None,
+            refreshes: 0,
+        }
+    }
+
+    /// How many times the Jacobian was computed.
+    pub fn refreshes(&self) -> usize {
+        self.refreshes
+    }
+
+    /// The equilibrium under `loads`, from the previous one.
+    pub fn solve(&mut self, loads: &Loads) -> Result<Equilibrium, VehicleError> {
+        if let Some(eq) = self.chord(loads) {
+            return Ok(eq);
+        }
+        let eq =
+            solve_from(self.vehicle, loads, &self.q).or_else(|_| solve(self.vehicle, loads))?;
+        self.q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
+        self.refresh(loads);
+        Ok(eq)
+    }
+
+    fn chord(&mut self, loads: &Loads) -> Option<Equilibrium> {
+        let inverse = self.inverse.as_ref()?;
+        let weight: f64 = self.vehicle.masses().iter().sum::<f64>() * GRAVITY;
+        let mut q = self.q;
+        let mut r = residual(self.vehicle, &q, loads);
+        let mut norm = r.amax();
+        for it in 0..CHORD_ITERATIONS {
+            if norm <= FOLLOW_TOLERANCE * weight {
+                self.q = q;
+                return Some(Equilibrium {
+                    state: state_of(&q),
+                    snapshot: self.vehicle.evaluate(&state_of(&q), loads),
+                    iterations: it,
+                    residual: norm,
+                });
+            }
+            q -= inverse * r;
+            r = residual(self.vehicle, &q, loads);
+            let next = r.amax();
+            if next.is_nan() || next >= norm {
+                return None; // diverging or stalled: refresh the Jacobian
+            }
+            norm = next;
+        }
+        None
+    }
+
+    fn refresh(&mut self, loads: &Loads) {
+        self.refreshes += 1;
+        let svd = jacobian(self.vehicle, &self.q, loads).svd(true, true);
+        let eps = 1e-12 * svd.singular_values.max();
+        self.inverse = svd.pseudo_inverse(eps).ok();
+    }
+}
