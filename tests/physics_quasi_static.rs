@@ -135,3 +135,22 @@ fn the_follower_finds_the_equilibrium_newton_finds() {
         follower.refreshes()
     );
 }
+
+/// A stationary vortex (c_t = 0) of R_c = 20 m on the basic crossing loads
+/// the standing equilibrium until a wheel's tangential force reaches its
+/// friction limit: Newton then stalls at a floor of a fraction of a newton
+/// in a wheelset's spin moment (0.285 N here, just above the strict 10⁻⁶ W
+/// of the gravity equilibrium). The follower accepts the floor up to 10⁻⁵ W
+/// and says how large it was; the wheel loads do not depend on it.
+#[test]
+fn a_saturated_wheel_leaves_a_reported_floor() {
+    let mut e = table2();
+    e.core_radius_m = 20.0;
+    e.c_t = Some(0.0);
+    e.psi_deg = 90.0;
+    e.y_m = 0.0;
+    let qs = quasi_static_response(&stock(), &e, Structure::Flat, None).unwrap();
+    let weight = 9.80665 * (18_000.0 + 2.0 * 5_500.0);
+    assert!(qs.max_residual <= 1e-5 * weight, "{qs:?}");
+    assert!(qs.d_max > 0.6 && qs.d_max < 1.0, "{qs:?}");
+}

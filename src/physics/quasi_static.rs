@@ -58,6 +58,8 @@ pub struct QuasiStatic {
     /// Equilibria solved and Jacobians computed.
     pub samples: usize,
     pub jacobians: usize,
+    /// The largest residual force or moment of an accepted equilibrium, N or N·m.
+    pub max_residual: f64,
 }
 
 /// The quasi-static response of `stock` to `encounter` (the coefficient set
@@ -90,9 +92,12 @@ pub fn quasi_static_response(
         wheel: 0,
         samples: times.len(),
         jacobians: 0,
+        max_residual: 0.0,
     };
     for t in times {
-        let loads = follower.solve(&p.kin.loads(&car, t))?.wheel_loads();
+        let eq = follower.solve(&p.kin.loads(&car, t))?;
+        best.max_residual = best.max_residual.max(eq.residual);
+        let loads = eq.wheel_loads();
         for (w, (p, p0)) in loads.iter().zip(&p0).enumerate() {
             let d = 1.0 - p / p0;
             if d > best.d_max {

@@ -145,7 +145,11 @@ fn check_row(s: &mut String, c: &crate::study::verdicts::Check, indent: &str) {
             Some(false) => "**no**",
             None => "not evaluable",
         },
-        c.evidence.replace('|', "\\|")
+        match c.spread {
+            Some(x) => format!("{}; max/min along the curve {x:.3}", c.evidence),
+            None => c.evidence.clone(),
+        }
+        .replace('|', "\\|")
     );
 }
 
@@ -397,6 +401,9 @@ fn parameters_table(s: &mut String, rows: &[(&str, &Row)]) {
     line(s, "D_max side-averaged", &|r| fmt(r.d_max_side));
     line(s, "D_S", &|r| fmt(r.d_s));
     line(s, "DAF", &|r| fmt(r.daf));
+    line(s, "D_qs (quasi-static)", &|r| fmt(r.d_qs));
+    line(s, "load factor D_qs/D_S", &|r| fmt(r.load_factor));
+    line(s, "dynamic factor D_max/D_qs", &|r| fmt(r.dynamic_factor));
     line(s, "D_HBN (β = 90°)", &|r| fmt(r.d_hbn));
     line(s, "status", &|r| r.status.clone());
 }

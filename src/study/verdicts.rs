@@ -119,24 +119,24 @@ impl Locus {
         match self {
             Locus::QuasiStatic => {
                 "only the quasi-static part fails the claim: the car's static response to the \
-                 encounter's loads already differs (the loads of the wind field on the shipped \
-                 coefficients and their yaw shape, or the car's static suspension; both \
-                 representative, not the paper's)"
+                 encounter's loads already differs from the paper's — the loads of the wind \
+                 field on the shipped coefficients, or the car's static suspension, both \
+                 representative"
             }
             Locus::MostlyQuasiStatic => {
-                "both parts fail the claim (or both hold and their product does not), and the \
+                "both parts fail the claim, or both hold and only their product fails; the \
                  quasi-static part varies more along the curve"
             }
             Locus::Dynamic => {
                 "only the dynamic factor fails the claim: the car's static response follows the \
-                 paper, and its inertia, damping and modes against the timing of the loads \
-                 (representative suspension) change the result"
+                 paper, and the dynamics of the representative car — inertia, damping, modes \
+                 against the timing of the loads — change the result"
             }
             Locus::MostlyDynamic => {
-                "both parts fail the claim (or both hold and their product does not), and the \
+                "both parts fail the claim, or both hold and only their product fails; the \
                  dynamic factor varies more along the curve"
             }
-            Locus::Unknown => "a part could not be checked (no D_qs)",
+            Locus::Unknown => "a part could not be checked: no D_qs",
         }
     }
 }

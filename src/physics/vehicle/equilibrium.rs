@@ -116,6 +116,17 @@ pub fn solve_from(
     loads: &Loads,
     guess: &Coords,
 ) -> Result<Equilibrium, VehicleError> {
+    newton(vehicle, loads, guess, LOOSE_TOLERANCE)
+}
+
+/// Newton from `guess`; a stalled iteration is converged when its residual
+/// is at most `floor` × W (the round-off and saturation floor).
+fn newton(
+    vehicle: &Vehicle,
+    loads: &Loads,
+    guess: &Coords,
+    floor: f64,
+) -> Result<Equilibrium, VehicleError> {
     let weight: f64 = vehicle.masses().iter().sum::<f64>() * GRAVITY;
     let tol = RELATIVE_TOLERANCE * weight;
     let mut q = *guess;
@@ -139,7 +150,7 @@ pub fn solve_from(
         let Ok(step) = svd.solve(&(-r), eps) else {
             break;
         };
-        if step.amax() < STEP_TOLERANCE && norm <= LOOSE_TOLERANCE * weight {
+        if step.amax() < STEP_TOLERANCE && norm <= floor * weight {
             // converged to round-off (stiff cases: the residual cannot fall further)
             return Ok(Equilibrium {
                 state: state_of(&q),
@@ -162,7 +173,7 @@ pub fn solve_from(
             alpha *= 0.5;
             if alpha < 1e-3 {
                 // no descent left: round-off floor (converged if small) or failure
-                if norm <= LOOSE_TOLERANCE * weight {
+                if norm <= floor * weight {
                     return Ok(Equilibrium {
                         state: state_of(&q),
                         snapshot: vehicle.evaluate(&state_of(&q), loads),
@@ -186,6 +197,12 @@ pub fn solve_from(
 /// Residual tolerance of [`Follower`] relative to W: a wheel-load error below
 /// 10⁻⁷ W (about 0.03 N for the shipped commuter car, 10⁻⁶ of P₀).
 const FOLLOW_TOLERANCE: f64 = 1e-7;
+/// The saturation floor [`Follower`] accepts from Newton, relative to W:
+/// 10⁻⁵ W (about 3 N for the shipped car, 10⁻⁴ of P₀). A wheel whose
+/// tangential force is at its friction limit leaves a fraction of a newton
+/// in a wheelset's spin moment that Newton cannot remove; it does not move
+/// the wheel loads. The largest residual accepted is reported.
+const FOLLOW_FLOOR: f64 = 1e-5;
 /// Chord iterations before the Jacobian is refreshed.
 const CHORD_ITERATIONS: usize = 25;
 
@@ -193,9 +210,10 @@ const CHORD_ITERATIONS: usize = 25;
 /// response to an encounter): each solve starts from the previous solution
 /// and iterates q ← q − J⁺ r(q) with the pseudo-inverse J⁺ of the last
 /// Jacobian (the chord method: one residual per iteration, no Jacobian).
-/// When the chord iteration stalls or diverges, Newton ([`solve_from`]) runs
-/// from the previous solution and its Jacobian becomes the new J⁺; the
-/// design geometry ([`solve`]) is the last resort.
+/// When the chord iteration stalls or diverges, Newton runs from the
+/// previous solution, then from the design geometry (both accepting the
+/// saturation floor [`FOLLOW_FLOOR`]), and its Jacobian becomes the new J⁺;
+/// load continuation ([`solve`]) is the last resort.
 pub struct Follower<'a> {
     vehicle: &'a Vehicle,
     q: Coords,
@@ -224,8 +242,9 @@ impl<'a> Follower<'a> {
         if let Some(eq) = self.chord(loads) {
             return Ok(eq);
         }
-        let eq =
-            solve_from(self.vehicle, loads, &self.q).or_else(|_| solve(self.vehicle, loads))?;
+        let eq = newton(self.vehicle, loads, &self.q, FOLLOW_FLOOR)
+            .or_else(|_| newton(self.vehicle, loads, &Coords::zeros(), FOLLOW_FLOOR))
+            .or_else(|_| solve(self.vehicle, loads))?;
         self.q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
         self.refresh(loads);
         Ok(eq)
