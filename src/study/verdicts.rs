@@ -267,22 +267,32 @@ impl Finding {
     /// quasi-static response, in the dynamics, in both or in neither part,
     /// each with what that points at. Empty when every check holds.
     pub fn likely_reason(&self) -> String {
+        let failed = self
+            .checks
+            .iter()
+            .filter(|c| c.holds == Some(false))
+            .count();
         let loci: Vec<Locus> = self.checks.iter().filter_map(Check::locus).collect();
-        let n = loci.len();
-        Locus::ALL
+        let mut parts: Vec<String> = Locus::ALL
             .iter()
             .filter_map(|&l| {
                 let k = loci.iter().filter(|&&x| x == l).count();
                 (k > 0).then(|| {
                     format!(
-                        "{} in {k} of {n} failed checks ({})",
+                        "{} in {k} of {failed} failed checks ({})",
                         l.as_str(),
                         l.meaning()
                     )
                 })
             })
-            .collect::<Vec<_>>()
-            .join("; ")
+            .collect();
+        let unsplit = failed - loci.len();
+        if unsplit > 0 {
+            parts.push(format!(
+                "{unsplit} of {failed} failed checks not split into parts (they check D_max and DAF together, or the whole study)"
+            ));
+        }
+        parts.join("; ")
     }
 
     /// [`Finding::likely_reason`] in short: failed checks per locus.
@@ -1456,5 +1466,32 @@ mod tests {
             f.likely_reason()
         );
         assert!(f.loci_summary().contains("dynamic"));
+    }
+
+    /// The reason counts every failed check: located ones by locus, the
+    /// others as not split; a finding whose checks hold has none.
+    #[test]
+    fn likely_reason_counts_every_failed_check() {
+        let fail = |parts: Vec<Check>| Check {
+            parts,
+            ..check(String::new(), || Some((false, String::new())))
+        };
+        let f = Finding::new(
+            1,
+            "fig05",
+            STATEMENTS[0],
+            vec![
+                fail(vec![part(true, 1.0), part(false, 1.2)]),
+                fail(vec![]),
+                part(true, 1.0),
+            ],
+            vec![],
+        );
+        let why = f.likely_reason();
+        assert!(why.starts_with("dynamic in 1 of 2 failed checks"), "{why}");
+        assert!(why.contains("1 of 2 failed checks not split"), "{why}");
+        assert_eq!(f.loci_summary(), "dynamic 1");
+        let agrees = Finding::new(1, "fig05", STATEMENTS[0], vec![part(true, 1.0)], vec![]);
+        assert_eq!(agrees.likely_reason(), "");
     }
 }
