@@ -54,9 +54,13 @@ impl Scene {
 
     async fn status(&self, section: &str, t: Option<OffsetDateTime>) -> Value {
         let q = t.map(|t| format!("?at={}", at(t))).unwrap_or_default();
+        self.get(&format!("/v1/sections/{section}/status{q}")).await
+    }
+
+    async fn get(&self, path: &str) -> Value {
         let r = self
             .app
-            .get(&format!("/v1/sections/{section}/status{q}"))
+            .get(path)
             .bearer_auth(&self.operator)
             .send()
             .await
@@ -72,8 +76,93 @@ on_both_backends!(
     release_ends_a_decision,
     list_and_replay,
     stale_tracks_are_flagged,
-    dissipation_ends_decisions_after_the_hold
+    dissipation_ends_decisions_after_the_hold,
+    status_as_the_service_knew_it
 );
+
+/// `as_of`: the status as the service knew it at a time. Two scans of one
+/// vortex and a release; asked at the same `at`, the status changes with
+/// what had been stored by `as_of` — nothing before the first scan, the first
+/// scan's STOP before the second (which then does not supersede it), the
+/// second scan's decision after it, released after the release. Without
+/// `as_of` everything stored counts.
+async fn status_as_the_service_knew_it(db: &TestDb) {
+    let s = scene(db).await;
+    let pause = || tokio::time::sleep(std::time::Duration::from_millis(20));
+    let before = OffsetDateTime::now_utc();
+    pause().await;
+    let first = s
+        .submit(&track_now(
+            include_str!("../data/tracks/crossing-bridge.json"),
+            60,
+        ))
+        .await;
+    pause().await;
+    let after_first = OffsetDateTime::now_utc();
+    pause().await;
+    let mut weaker = track_now(include_str!("../data/tracks/crossing-bridge.json"), 0);
+    weaker["v_max_ms"] = json!(16.0);
+    let second = s.submit(&weaker).await;
+    let decision_of = |answer: &Value| {
+        answer["sections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["section_id"] == "CL-05")
+            .unwrap()
+            .clone()
+    };
+    let (d1, d2) = (decision_of(&first), decision_of(&second));
+    let t =
+        OffsetDateTime::now_utc().max(time_of(&d2["window"]["start"])) + time::Duration::seconds(1);
+    let scene = &s;
+    let known = move |k: OffsetDateTime| {
+        let path = format!("/v1/sections/CL-05/status?at={}&as_of={}", at(t), at(k));
+        async move { scene.get(&path).await }
+    };
+
+    let nothing = known(before).await;
+    assert_eq!(nothing["covering"], json!([]), "{nothing}");
+    assert_eq!(nothing["recommendation"], Value::Null);
+    assert_eq!(time_of(&nothing["as_of"]), before);
+
+    let then = known(after_first).await;
+    assert_eq!(
+        then["governing"]["decision_id"], d1["decision_id"],
+        "{then}"
+    );
+    assert_eq!(then["recommendation"], "STOP");
+    assert_eq!(then["covering"].as_array().unwrap().len(), 1);
+    assert_eq!(then["covering"][0]["superseded"], false);
+
+    let everything = s.status("CL-05", Some(t)).await;
+    assert_eq!(everything["governing"]["decision_id"], d2["decision_id"]);
+    assert_eq!(everything["as_of"], Value::Null);
+
+    pause().await;
+    let after_second = OffsetDateTime::now_utc();
+    pause().await;
+    let id = d2["decision_id"].as_str().unwrap();
+    let r = s
+        .app
+        .post(&format!("/v1/decisions/{id}/release"))
+        .bearer_auth(&s.dispatcher)
+        .json(&json!({"reason": "track confirmed clear by the line patrol"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let unreleased = known(after_second).await;
+    assert_eq!(unreleased["governing"]["decision_id"], d2["decision_id"]);
+    let released = s.status("CL-05", Some(t)).await;
+    let covering = released["covering"].as_array().unwrap();
+    let d2_now = covering
+        .iter()
+        .find(|c| c["decision_id"] == d2["decision_id"])
+        .unwrap();
+    assert!(d2_now["released_by"].is_string(), "{released}");
+    assert_ne!(released["governing"]["decision_id"], d2["decision_id"]);
+}
 
 /// operations.md §4: a scan reporting the vortex dissipated supersedes the
 /// active scans; its decisions end at observation + hold, earlier than the

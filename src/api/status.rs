@@ -27,25 +27,51 @@ use uuid::Uuid;
 /// Roles that read operational status.
 const STATUS_READERS: [Role; 3] = [Role::Operator, Role::Dispatcher, Role::Auditor];
 
-/// `?at=` (RFC 3339; default: now).
+/// `?at=…&as_of=…` (RFC 3339).
 #[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 pub struct AtQuery {
-    /// The time of the status, RFC 3339; default now.
+    /// The time the status is for, RFC 3339; default now.
     #[serde(default, with = "time::serde::rfc3339::option")]
     #[param(value_type = Option<String>, format = DateTime)]
     pub at: Option<OffsetDateTime>,
+    /// What the service knew: only decisions, releases and scans it had
+    /// stored by this time count, RFC 3339; default everything stored. An
+    /// auditor sets it to see the status as the service answered it then.
+    #[serde(default, with = "time::serde::rfc3339::option")]
+    #[param(value_type = Option<String>, format = DateTime)]
+    pub as_of: Option<OffsetDateTime>,
 }
 
-/// `?line=…&at=…`.
+/// `?line=…&at=…&as_of=…`.
 #[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 pub struct LineStatusQuery {
     /// Line id.
     pub line: String,
+    /// The time the status is for, RFC 3339; default now.
     #[serde(default, with = "time::serde::rfc3339::option")]
     #[param(value_type = Option<String>, format = DateTime)]
     pub at: Option<OffsetDateTime>,
+    /// What the service knew (see the section status); default everything stored.
+    #[serde(default, with = "time::serde::rfc3339::option")]
+    #[param(value_type = Option<String>, format = DateTime)]
+    pub as_of: Option<OffsetDateTime>,
+}
+
+/// The two times of a status: the time it is for, and the knowledge it
+/// uses (`None`: everything stored).
+#[derive(Debug, Clone, Copy)]
+struct When {
+    at: OffsetDateTime,
+    as_of: Option<OffsetDateTime>,
+}
+
+impl When {
+    /// Whether a row stored at `t` was known.
+    fn knows(&self, t: OffsetDateTime) -> bool {
+        self.as_of.is_none_or(|k| t <= k)
+    }
 }
 
 /// The status of every section of a line.
@@ -55,6 +81,10 @@ pub struct LineStatus {
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub at: OffsetDateTime,
+    /// The knowledge time asked for; null: everything stored.
+    #[serde(with = "time::serde::rfc3339::option")]
+    #[schema(value_type = Option<String>, format = DateTime)]
+    pub as_of: Option<OffsetDateTime>,
     pub sections: Vec<SectionStatus>,
 }
 
@@ -79,9 +109,10 @@ fn stored_recommendation(d: &StoredDecision) -> Recommendation {
 fn released_by(
     releases: &BTreeMap<Uuid, StoredDecision>,
     d: &StoredDecision,
-    at: OffsetDateTime,
+    when: When,
 ) -> Option<Uuid> {
-    let in_force = |r: &&StoredDecision| r.index.created_at <= at;
+    let in_force =
+        |r: &&StoredDecision| r.index.created_at <= when.at && when.knows(r.index.created_at);
     if let Some(r) = releases.get(&d.index.id).filter(in_force) {
         return Some(r.index.id);
     }
@@ -94,13 +125,17 @@ fn released_by(
         .map(|r| r.index.id)
 }
 
-/// The covering decisions of a section at `at`, with supersession and release.
+/// The covering decisions of a section at `when.at` known by `when.as_of`,
+/// with supersession and release.
 async fn covering(
     store: &dyn Store,
     section_id: &str,
-    at: OffsetDateTime,
+    when: When,
 ) -> Result<Vec<CoveringDecision>, ApiError> {
-    let decisions = store.section_decisions_covering(section_id, at).await?;
+    let mut decisions = store
+        .section_decisions_covering(section_id, when.at)
+        .await?;
+    decisions.retain(|d| when.knows(d.index.created_at));
     // Each decision's own id, and for escalations the decision they amend.
     let ids: Vec<Uuid> = decisions
         .iter()
@@ -134,7 +169,9 @@ async fn covering(
         let newest = match newest_scans.get(&key) {
             Some(newest) => *newest,
             None => {
-                let newest = store.newest_scan(radar, vortex, Some(at)).await?;
+                let newest = store
+                    .newest_scan(radar, vortex, Some(when.at), when.as_of)
+                    .await?;
                 newest_scans.insert(key, newest);
                 newest
             }
@@ -162,26 +199,31 @@ async fn covering(
                 .map(str::to_string),
             reasons: serde_json::from_value(reasons.clone()).unwrap_or_default(),
             superseded: newest.is_some_and(|n| n > observed),
-            released_by: released_by(&releases, &d, at),
+            released_by: released_by(&releases, &d, when),
         });
     }
     Ok(out)
 }
 
-/// Vortices of active decisions whose newest scan is older than `stale_after_s`.
+/// Vortices of active decisions whose newest scan known by `as_of` is
+/// older than `stale_after_s` at `as_of` (default: all scans, now).
 async fn stale_tracks(
     store: &dyn Store,
     active: &[&CoveringDecision],
-    now: OffsetDateTime,
+    as_of: Option<OffsetDateTime>,
     stale_after_s: f64,
 ) -> Result<Vec<StaleTrack>, ApiError> {
+    let now = as_of.unwrap_or_else(now_utc_millis);
     let mut vortices = BTreeMap::new();
     for d in active {
         vortices.insert((d.radar_id.clone(), d.vortex_id.clone()), ());
     }
     let mut out = Vec::new();
     for (radar_id, vortex_id) in vortices.into_keys() {
-        if let Some(newest) = store.newest_scan(&radar_id, &vortex_id, None).await? {
+        if let Some(newest) = store
+            .newest_scan(&radar_id, &vortex_id, None, as_of)
+            .await?
+        {
             let age_s = (now - newest).as_seconds_f64();
             if age_s > stale_after_s {
                 out.push(StaleTrack {
@@ -200,14 +242,14 @@ async fn section_status(
     state: &AppState,
     section_id: &str,
     line_id: &str,
-    at: OffsetDateTime,
+    when: When,
 ) -> Result<SectionStatus, ApiError> {
-    let covering = covering(state.store.as_ref(), section_id, at).await?;
+    let covering = covering(state.store.as_ref(), section_id, when).await?;
     let active: Vec<&CoveringDecision> = covering.iter().filter(|d| d.is_active()).collect();
     let stale = stale_tracks(
         state.store.as_ref(),
         &active,
-        now_utc_millis(),
+        when.as_of,
         state.decisions.stale_after_s,
     )
     .await?;
@@ -215,7 +257,8 @@ async fn section_status(
     Ok(SectionStatus {
         section_id: section_id.to_string(),
         line_id: line_id.to_string(),
-        at,
+        at: when.at,
+        as_of: when.as_of,
         recommendation: gov.as_ref().map(|g| g.recommendation.as_str().to_string()),
         speed_kmh: gov.as_ref().and_then(|g| g.recommendation.speed_kmh()),
         governing: gov,
@@ -248,8 +291,11 @@ pub async fn get_section_status(
         .section_line(&id)
         .await?
         .ok_or_else(|| ApiError::not_found(format!("no section `{id}`")))?;
-    let at = query.at.unwrap_or_else(now_utc_millis);
-    Ok(Json(section_status(&state, &id, &line_id, at).await?))
+    let when = When {
+        at: query.at.unwrap_or_else(now_utc_millis),
+        as_of: query.as_of,
+    };
+    Ok(Json(section_status(&state, &id, &line_id, when).await?))
 }
 
 /// The status of every section of a line at a time.
@@ -272,14 +318,18 @@ pub async fn get_line_status(
     caller.require(&STATUS_READERS)?;
     let record = current_or_404(state.store.as_ref(), MasterKind::Line, &query.line).await?;
     let line: Line = parse_stored(&record)?;
-    let at = query.at.unwrap_or_else(now_utc_millis);
+    let when = When {
+        at: query.at.unwrap_or_else(now_utc_millis),
+        as_of: query.as_of,
+    };
     let mut sections = Vec::with_capacity(line.features.len());
     for s in &line.features {
-        sections.push(section_status(&state, &s.id, &query.line, at).await?);
+        sections.push(section_status(&state, &s.id, &query.line, when).await?);
     }
     Ok(Json(LineStatus {
         line_id: query.line,
-        at,
+        at: when.at,
+        as_of: when.as_of,
         sections,
     }))
 }

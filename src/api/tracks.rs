@@ -251,7 +251,7 @@ pub async fn submit_track(
     }
     let older = state
         .store
-        .newest_scan(&track.radar_id, &track.vortex_id, None)
+        .newest_scan(&track.radar_id, &track.vortex_id, None, None)
         .await?
         .is_some_and(|newest| newest > track.observed_at);
     let network = state.networks.current(state.store.as_ref()).await?;

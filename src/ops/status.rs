@@ -66,6 +66,11 @@ pub struct SectionStatus {
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub at: OffsetDateTime,
+    /// The knowledge time asked for: only what was stored by then counts;
+    /// null: everything stored.
+    #[serde(with = "time::serde::rfc3339::option")]
+    #[schema(value_type = Option<String>, format = DateTime)]
+    pub as_of: Option<OffsetDateTime>,
     /// STOP, RESTRICT or CONTINUE from the governing decision; null when no
     /// decision is active (tornado-guard restricts nothing there).
     pub recommendation: Option<String>,

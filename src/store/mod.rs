@@ -425,13 +425,15 @@ pub trait Store: Send + Sync + 'static {
         limit: i64,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
-    /// The newest observation time stored for a vortex, at or before `at`
-    /// (None for `at`: the newest of all).
+    /// The newest observation time stored for a vortex, observed at or
+    /// before `observed_by` and received at or before `received_by` (None:
+    /// no bound).
     async fn newest_scan(
         &self,
         radar_id: &str,
         vortex_id: &str,
-        at: Option<OffsetDateTime>,
+        observed_by: Option<OffsetDateTime>,
+        received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError>;
 
     /// Recommendations and escalations for a section whose window covers `at`

@@ -504,26 +504,19 @@ impl Store for SqliteStore {
         &self,
         radar_id: &str,
         vortex_id: &str,
-        at: Option<OffsetDateTime>,
+        observed_by: Option<OffsetDateTime>,
+        received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError> {
-        let newest: Option<OffsetDateTime> = match at {
-            None => sqlx::query_scalar(
-                "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ?",
-            )
-            .bind(radar_id)
-            .bind(vortex_id)
-            .fetch_one(&self.pool)
-            .await?,
-            Some(at) => sqlx::query_scalar(
-                "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? AND observed_at <= ?",
-            )
-            .bind(radar_id)
-            .bind(vortex_id)
-            .bind(at)
-            .fetch_one(&self.pool)
-            .await?,
-        };
-        Ok(newest)
+        Ok(sqlx::query_scalar(
+            "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? \
+             AND observed_at <= COALESCE(?, observed_at) AND received_at <= COALESCE(?, received_at)",
+        )
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_by)
+        .bind(received_by)
+        .fetch_one(&self.pool)
+        .await?)
     }
 
     async fn section_decisions_covering(
