@@ -13,6 +13,16 @@ fn time_of(v: &Value) -> OffsetDateTime {
     OffsetDateTime::parse(v.as_str().unwrap(), &Rfc3339).unwrap()
 }
 
+/// The entry of section `id` in a track answer.
+fn section<'a>(answer: &'a Value, id: &str) -> &'a Value {
+    answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["section_id"] == id)
+        .unwrap()
+}
+
 fn at(t: OffsetDateTime) -> String {
     t.format(&Rfc3339).unwrap().replace('+', "%2B")
 }
@@ -103,16 +113,7 @@ async fn status_as_the_service_knew_it(db: &TestDb) {
     let mut weaker = track_now(include_str!("../data/tracks/crossing-bridge.json"), 0);
     weaker["v_max_ms"] = json!(16.0);
     let second = s.submit(&weaker).await;
-    let decision_of = |answer: &Value| {
-        answer["sections"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|x| x["section_id"] == "CL-05")
-            .unwrap()
-            .clone()
-    };
-    let (d1, d2) = (decision_of(&first), decision_of(&second));
+    let (d1, d2) = (section(&first, "CL-05"), section(&second, "CL-05"));
     let t =
         OffsetDateTime::now_utc().max(time_of(&d2["window"]["start"])) + time::Duration::seconds(1);
     let scene = &s;
@@ -237,13 +238,7 @@ async fn status_over_time(db: &TestDb) {
             5,
         ))
         .await;
-    let bridge = answer["sections"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["section_id"] == "CL-05")
-        .unwrap()
-        .clone();
+    let bridge = section(&answer, "CL-05").clone();
     let (start, end) = (
         time_of(&bridge["window"]["start"]),
         time_of(&bridge["window"]["end"]),
@@ -334,13 +329,7 @@ async fn supersession_and_out_of_order(db: &TestDb) {
     let mut weaker = track_now(include_str!("../data/tracks/crossing-bridge.json"), 0);
     weaker["v_max_ms"] = json!(16.0);
     let second = s.submit(&weaker).await;
-    let bridge2 = second["sections"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["section_id"] == "CL-05")
-        .unwrap()
-        .clone();
+    let bridge2 = section(&second, "CL-05").clone();
     let now = OffsetDateTime::now_utc();
     let st = s
         .status(
@@ -352,13 +341,7 @@ async fn supersession_and_out_of_order(db: &TestDb) {
         st["governing"]["decision_id"], bridge2["decision_id"],
         "the newest scan governs: {st}"
     );
-    let old_id = first["sections"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["section_id"] == "CL-05")
-        .unwrap()["decision_id"]
-        .clone();
+    let old_id = section(&first, "CL-05")["decision_id"].clone();
     let old = st["covering"]
         .as_array()
         .unwrap()
@@ -392,13 +375,7 @@ async fn release_ends_a_decision(db: &TestDb) {
             5,
         ))
         .await;
-    let bridge = answer["sections"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["section_id"] == "CL-05")
-        .unwrap()
-        .clone();
+    let bridge = section(&answer, "CL-05").clone();
     let id = bridge["decision_id"].as_str().unwrap();
     let during = time_of(&bridge["window"]["start"]).max(OffsetDateTime::now_utc())
         + time::Duration::seconds(30);
@@ -603,13 +580,7 @@ async fn stale_tracks_are_flagged(db: &TestDb) {
             300,
         ))
         .await;
-    let bridge = answer["sections"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["section_id"] == "CL-05")
-        .unwrap()
-        .clone();
+    let bridge = section(&answer, "CL-05").clone();
     let t = time_of(&bridge["window"]["start"]).max(OffsetDateTime::now_utc())
         + time::Duration::seconds(1);
     let st = s.status("CL-05", Some(t)).await;
