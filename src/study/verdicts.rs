@@ -262,34 +262,45 @@ impl Finding {
 }
 
 impl Finding {
-    /// Where this product differs from the finding, from the failed checks'
-    /// parts ([`Check::locus`]): how many failed checks differ in the
-    /// quasi-static response, in the dynamics, in both or in neither part,
-    /// each with what that points at. Empty when every check holds.
-    pub fn likely_reason(&self) -> String {
+    /// The failed checks per locus, in [`Locus::ALL`] order, loci without
+    /// one left out; and how many failed checks there are in all.
+    fn loci(&self) -> (Vec<(Locus, usize)>, usize) {
         let failed = self
             .checks
             .iter()
             .filter(|c| c.holds == Some(false))
             .count();
         let loci: Vec<Locus> = self.checks.iter().filter_map(Check::locus).collect();
-        let mut parts: Vec<String> = Locus::ALL
+        let counts = Locus::ALL
             .iter()
-            .filter_map(|&l| {
-                let k = loci.iter().filter(|&&x| x == l).count();
-                (k > 0).then(|| {
-                    format!(
-                        "{} in {k} of {failed} failed checks ({})",
-                        l.as_str(),
-                        l.meaning()
-                    )
-                })
+            .map(|&l| (l, loci.iter().filter(|&&x| x == l).count()))
+            .filter(|&(_, k)| k > 0)
+            .collect();
+        (counts, failed)
+    }
+
+    /// Where this product differs from the finding, from the failed checks'
+    /// parts ([`Check::locus`]): how many failed checks differ in the
+    /// quasi-static response, in the dynamics, or mostly in one of them,
+    /// each with what that points at; and how many are not split. Empty
+    /// when every check holds.
+    pub fn likely_reason(&self) -> String {
+        let (counts, failed) = self.loci();
+        let mut parts: Vec<String> = counts
+            .iter()
+            .map(|&(l, k)| {
+                format!(
+                    "{} in {k} of {failed} failed checks ({})",
+                    l.as_str(),
+                    l.meaning()
+                )
             })
             .collect();
-        let unsplit = failed - loci.len();
+        let unsplit = failed - counts.iter().map(|&(_, k)| k).sum::<usize>();
         if unsplit > 0 {
             parts.push(format!(
-                "{unsplit} of {failed} failed checks not split into parts (they check D_max and DAF together, or the whole study)"
+                "{unsplit} of {failed} failed checks not split into parts (they check D_max and \
+                 DAF together, or the whole study)"
             ));
         }
         parts.join("; ")
@@ -297,13 +308,10 @@ impl Finding {
 
     /// [`Finding::likely_reason`] in short: failed checks per locus.
     pub fn loci_summary(&self) -> String {
-        let loci: Vec<Locus> = self.checks.iter().filter_map(Check::locus).collect();
-        Locus::ALL
+        self.loci()
+            .0
             .iter()
-            .filter_map(|&l| {
-                let k = loci.iter().filter(|&&x| x == l).count();
-                (k > 0).then(|| format!("{} {k}", l.as_str()))
-            })
+            .map(|&(l, k)| format!("{} {k}", l.as_str()))
             .collect::<Vec<_>>()
             .join(", ")
     }
