@@ -6,7 +6,9 @@
 use tornado_guard::physics::aero::{StripCar, strip_count};
 use tornado_guard::physics::coefficients::Structure;
 use tornado_guard::physics::encounter::Encounter;
-use tornado_guard::physics::quasi_static::quasi_static_response;
+use tornado_guard::physics::quasi_static::{
+    SAMPLES_PER_CORE_TIME, quasi_static_response, quasi_static_response_sampled,
+};
 use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::simulation::{EncounterSettings, simulate_encounter};
 use tornado_guard::physics::vehicle::Vehicle;
@@ -153,4 +155,25 @@ fn a_saturated_wheel_leaves_a_reported_floor() {
     let weight = 9.80665 * (18_000.0 + 2.0 * 5_500.0);
     assert!(qs.max_residual <= 1e-5 * weight, "{qs:?}");
     assert!(qs.d_max > 0.6 && qs.d_max < 1.0, "{qs:?}");
+}
+
+/// The sampling finds the peak: twice as many samples of L(t) move D_qs
+/// of the Table 2 encounter and of a small fast vortex by less than 10⁻³.
+#[test]
+fn the_sampling_finds_the_peak() {
+    let mut small = table2();
+    small.core_radius_m = 10.0;
+    for e in [table2(), small] {
+        let at = |n: f64| {
+            quasi_static_response_sampled(&stock(), &e, Structure::Flat, None, n)
+                .unwrap()
+                .d_max
+        };
+        let (coarse, fine) = (at(SAMPLES_PER_CORE_TIME), at(2.0 * SAMPLES_PER_CORE_TIME));
+        assert!(
+            (coarse - fine).abs() < 1e-3 * fine,
+            "R_c {}: {coarse} against {fine}",
+            e.core_radius_m
+        );
+    }
 }

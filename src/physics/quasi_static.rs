@@ -41,7 +41,8 @@ use crate::physics::vehicle::equilibrium::Follower;
 /// Samples of L(t) per R_c/V_r, the time the vortex centre takes to move one
 /// core radius relative to the car: D_qs(t) varies on that scale, and a
 /// smooth peak sampled at a twentieth of its width is found to about 10⁻³
-/// of its value (the sampling error of a parabola's top, (Δ/w)²/8).
+/// of its value (the sampling error of a parabola's top, (Δ/w)²/8 ≈ 3·10⁻⁴;
+/// tested against twice as many samples).
 pub const SAMPLES_PER_CORE_TIME: f64 = 20.0;
 /// At most this many samples over a pass.
 pub const MAX_SAMPLES: usize = 20_000;
@@ -74,6 +75,24 @@ pub fn quasi_static_response(
     structure: Structure,
     coefficients: Option<&CoefficientSet>,
 ) -> Result<QuasiStatic, EncounterError> {
+    quasi_static_response_sampled(
+        stock,
+        encounter,
+        structure,
+        coefficients,
+        SAMPLES_PER_CORE_TIME,
+    )
+}
+
+/// [`quasi_static_response`] with `samples_per_core_time` samples per
+/// R_c/V_r (the sampling convergence test uses more).
+pub fn quasi_static_response_sampled(
+    stock: &RollingStock,
+    encounter: &Encounter,
+    structure: Structure,
+    coefficients: Option<&CoefficientSet>,
+    samples_per_core_time: f64,
+) -> Result<QuasiStatic, EncounterError> {
     let p = prepare(
         stock,
         encounter,
@@ -82,7 +101,7 @@ pub fn quasi_static_response(
         &EncounterSettings::default(),
     )?;
     let car = StripCar::new(p.coefficients, encounter.air_density_kg_m3, p.strips);
-    let times = sample_times(&p.kin, &car, encounter.core_radius_m);
+    let times = sample_times(&p.kin, &car, encounter.core_radius_m, samples_per_core_time);
     let vehicle = p.vehicle.with_speed(0.0)?;
     let p0 = vehicle.static_equilibrium()?.wheel_loads();
     let mut follower = Follower::new(&vehicle);
@@ -109,16 +128,21 @@ pub fn quasi_static_response(
     Ok(best)
 }
 
-/// t_start + k·Δt up to t_end, Δt = (R_c/V_r)/[`SAMPLES_PER_CORE_TIME`]
-/// (at most [`MAX_SAMPLES`] samples); t = 0 alone for a steady encounter.
-fn sample_times(kin: &Kinematics, car: &StripCar, core_radius: f64) -> Vec<f64> {
+/// t_start + k·Δt up to t_end, Δt = (R_c/V_r)/`per_core_time` (at most
+/// [`MAX_SAMPLES`] samples); t = 0 alone for a steady encounter.
+fn sample_times(
+    kin: &Kinematics,
+    car: &StripCar,
+    core_radius: f64,
+    per_core_time: f64,
+) -> Vec<f64> {
     if kin.is_steady() {
         return vec![0.0];
     }
     let window = kin.time_window(car);
     let core_time = core_radius / kin.relative_speed();
     let span = window.t_end - window.t_start;
-    let n = ((span / core_time * SAMPLES_PER_CORE_TIME).ceil() as usize).clamp(1, MAX_SAMPLES);
+    let n = ((span / core_time * per_core_time).ceil() as usize).clamp(1, MAX_SAMPLES);
     (0..=n)
         .map(|k| window.t_start + span * k as f64 / n as f64)
         .collect()
