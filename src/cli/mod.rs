@@ -77,10 +77,26 @@ pub fn run(cli: Cli) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", describe(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, joined by ": ", each cause only where the
+/// message before it does not already end with it: an error that prints its
+/// source (`numerical failure: {0}` of a `#[from]` variant) would otherwise
+/// show it twice.
+fn describe(e: &anyhow::Error) -> String {
+    let mut s = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !s.ends_with(&c) {
+            s.push_str(": ");
+            s.push_str(&c);
+        }
+    }
+    s
 }
 
 /// A multi-threaded tokio runtime for the commands that talk to a database.
@@ -88,4 +104,25 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     Ok(tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::describe;
+    use crate::physics::simulation::EncounterError;
+    use crate::physics::vehicle::VehicleError;
+
+    /// A numerical failure names its cause once; a context keeps its cause.
+    #[test]
+    fn errors_name_each_cause_once() {
+        let runaway = EncounterError::Numerical(VehicleError::NonFinite { t: 1.5 });
+        let e = anyhow::Error::new(runaway);
+        assert_eq!(
+            describe(&e),
+            "numerical failure: non-finite state at t = 1.5 s"
+        );
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::new(io).context("reading track.json");
+        assert_eq!(describe(&e), "reading track.json: no such file");
+    }
 }
