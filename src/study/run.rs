@@ -5,12 +5,12 @@
 use crate::physics::aero::{StripCar, strip_count};
 use crate::physics::coefficients::Structure;
 use crate::physics::encounter::DEFAULT_AIR_DENSITY;
-use crate::physics::quasi_static::quasi_static_response;
+use crate::physics::quasi_static::{QuasiStatic, quasi_static_response};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{Condition, RtriCase, Section, WindSide};
 use crate::physics::simulation::{
-    DEFAULT_EVENT_SUBSTEPS, EncounterResult, EncounterSettings, RunLimits, Side, capped_step,
-    simulate_encounter,
+    DEFAULT_EVENT_SUBSTEPS, EncounterError, EncounterResult, EncounterSettings, RunLimits, Side,
+    capped_step, simulate_encounter,
 };
 use crate::physics::vehicle::Vehicle;
 use crate::study::grid::{Point, model_index};
@@ -27,9 +27,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// against h/4 at 2 ms for the Table 2 encounter.
 pub const STUDY_MAX_STEP_S: f64 = 2e-3;
 
-/// The study's largest run: ten times the service's step budget (about a
-/// minute of one core) and 1 000 s simulated, so that a standing train in a
-/// large vortex (Figure 9 at R_c = 80 m: about 2.4 million steps of 0.1 ms)
+/// The study's largest run: ten times the service's step budget (about two
+/// minutes of one core) and 1 000 s simulated, so that a standing train in a
+/// large vortex (Figure 9 at R_c = 80 m: 2.6 million steps of 0.1 ms)
 /// is simulated instead of refused. Slower encounters are still refused
 /// (c_t → 0 makes the pass arbitrarily long) and their rows say so.
 pub const STUDY_LIMITS: RunLimits = RunLimits {
@@ -212,7 +212,10 @@ impl Runner {
             limits: self.settings.limits,
         };
         match simulate_encounter(&self.stock, &p.encounter(), self.structure, None, &settings) {
-            Ok(r) => self.fill(row, p, &r),
+            Ok(r) => {
+                let qs = quasi_static_response(&self.stock, &p.encounter(), self.structure, None);
+                self.fill(row, p, &r, qs)
+            }
             Err(e) => self.with_window(row.failed(e.to_string()), p),
         }
     }
@@ -236,7 +239,15 @@ impl Runner {
         row
     }
 
-    fn fill(&self, mut row: Row, p: &Point, r: &EncounterResult) -> Row {
+    /// The row of a simulated point: the encounter's result `r`, D_HBN, and
+    /// the quasi-static response `qs` with DAF's two factors.
+    fn fill(
+        &self,
+        mut row: Row,
+        p: &Point,
+        r: &EncounterResult,
+        qs: Result<QuasiStatic, EncounterError>,
+    ) -> Row {
         let train = p.train_speed_kmh / 3.6;
         let hbn = self.rtri.d(&Condition {
             wind_speed_ms: p.v_max_ms,
@@ -269,7 +280,7 @@ impl Runner {
         row.d_hbn = finite(hbn);
         row.d_hbn_worst = finite(worst.d.value());
         row.d_hbn_worst_direction_deg = Some(worst.direction_deg);
-        match quasi_static_response(&self.stock, &p.encounter(), self.structure, None) {
+        match qs {
             Ok(qs) => {
                 let d_max = r.d_max.filtered.wheel;
                 row.d_qs = Some(qs.d_max);
