@@ -67,6 +67,17 @@ impl Scene {
         self.get(&format!("/v1/sections/{section}/status{q}")).await
     }
 
+    /// `POST /v1/decisions/{id}/release` with `token` and `reason`.
+    async fn release(&self, token: &str, id: &str, reason: &str) -> reqwest::Response {
+        self.app
+            .post(&format!("/v1/decisions/{id}/release"))
+            .bearer_auth(token)
+            .json(&json!({ "reason": reason }))
+            .send()
+            .await
+            .unwrap()
+    }
+
     async fn get(&self, path: &str) -> Value {
         let r = self
             .app
@@ -145,13 +156,12 @@ async fn status_as_the_service_knew_it(db: &TestDb) {
     pause().await;
     let id = d2["decision_id"].as_str().unwrap();
     let r = s
-        .app
-        .post(&format!("/v1/decisions/{id}/release"))
-        .bearer_auth(&s.dispatcher)
-        .json(&json!({"reason": "track confirmed clear by the line patrol"}))
-        .send()
-        .await
-        .unwrap();
+        .release(
+            &s.dispatcher,
+            id,
+            "track confirmed clear by the line patrol",
+        )
+        .await;
     assert_eq!(r.status(), 201);
     let unreleased = known(after_second).await;
     assert_eq!(unreleased["governing"]["decision_id"], d2["decision_id"]);
@@ -381,32 +391,13 @@ async fn release_ends_a_decision(db: &TestDb) {
         + time::Duration::seconds(30);
     assert!(!s.status("CL-05", Some(during)).await["recommendation"].is_null());
     // Only dispatchers release, with a reason.
-    let r = s
-        .app
-        .post(&format!("/v1/decisions/{id}/release"))
-        .bearer_auth(&s.operator)
-        .json(&json!({"reason": "x"}))
-        .send()
-        .await
-        .unwrap();
+    let r = s.release(&s.operator, id, "x").await;
     assert_eq!(r.status(), 403);
-    let r = s
-        .app
-        .post(&format!("/v1/decisions/{id}/release"))
-        .bearer_auth(&s.dispatcher)
-        .json(&json!({"reason": " "}))
-        .send()
-        .await
-        .unwrap();
+    let r = s.release(&s.dispatcher, id, " ").await;
     assert_eq!(r.status(), 422);
     let r = s
-        .app
-        .post(&format!("/v1/decisions/{id}/release"))
-        .bearer_auth(&s.dispatcher)
-        .json(&json!({"reason": "patrol confirmed the vortex passed"}))
-        .send()
-        .await
-        .unwrap();
+        .release(&s.dispatcher, id, "patrol confirmed the vortex passed")
+        .await;
     assert_eq!(r.status(), 201);
     assert_declared(
         "POST",
@@ -428,14 +419,7 @@ async fn release_ends_a_decision(db: &TestDb) {
         .clone();
     assert_eq!(covering["released_by"], release["record"]["id"]);
     // Before the release was made, the decision still stood.
-    let r = s
-        .app
-        .post(&format!("/v1/decisions/{id}/release"))
-        .bearer_auth(&s.dispatcher)
-        .json(&json!({"reason": "again"}))
-        .send()
-        .await
-        .unwrap();
+    let r = s.release(&s.dispatcher, id, "again").await;
     assert_eq!(r.status(), 409);
     let v: Value = s
         .app
