@@ -56,9 +56,6 @@ pub struct QuasiStatic {
     pub t_s: f64,
     /// Wheel of D_qs, 2·(axle − 1) + (0 left, 1 right).
     pub wheel: usize,
-    /// Equilibria solved and Jacobians computed.
-    pub samples: usize,
-    pub jacobians: usize,
     /// The largest residual force or moment of an accepted equilibrium, N or N·m.
     pub max_residual: f64,
 }
@@ -109,8 +106,6 @@ pub fn quasi_static_response_sampled(
         d_max: f64::NEG_INFINITY,
         t_s: 0.0,
         wheel: 0,
-        samples: times.len(),
-        jacobians: 0,
         max_residual: 0.0,
     };
     for t in times {
@@ -124,7 +119,6 @@ pub fn quasi_static_response_sampled(
             }
         }
     }
-    best.jacobians = follower.refreshes();
     Ok(best)
 }
 
