@@ -83,7 +83,17 @@ pub fn jacobian(vehicle: &Vehicle, q: &Coords, loads: &Loads) -> SMatrix<f64, N_
 /// Solve from the design geometry; if Newton fails, by load continuation
 /// (the loads applied in 2, 4, … 64 equal increments, each solved from the last).
 pub fn solve(vehicle: &Vehicle, loads: &Loads) -> Result<Equilibrium, VehicleError> {
-    let mut result = solve_from(vehicle, loads, &Coords::zeros());
+    solve_from(vehicle, loads, &Coords::zeros()).or_else(|e| by_continuation(vehicle, loads, e))
+}
+
+/// Load continuation in 2, 4, … 64 increments until one converges; `error`
+/// (the direct solve's) when none does.
+fn by_continuation(
+    vehicle: &Vehicle,
+    loads: &Loads,
+    error: VehicleError,
+) -> Result<Equilibrium, VehicleError> {
+    let mut result = Err(error);
     let mut increments = 2;
     while result.is_err() && increments <= 64 {
         result = continuation(vehicle, loads, increments);
@@ -213,7 +223,7 @@ const CHORD_ITERATIONS: usize = 25;
 /// When the chord iteration stalls or diverges, Newton runs from the
 /// previous solution, then from the design geometry (both accepting the
 /// saturation floor [`FOLLOW_FLOOR`]), and its Jacobian becomes the new J⁺;
-/// load continuation ([`solve`]) is the last resort.
+/// load continuation (as in [`solve`]) is the last resort.
 pub struct Follower<'a> {
     vehicle: &'a Vehicle,
     q: Coords,
@@ -244,7 +254,7 @@ impl<'a> Follower<'a> {
         }
         let eq = newton(self.vehicle, loads, &self.q, FOLLOW_FLOOR)
             .or_else(|_| newton(self.vehicle, loads, &Coords::zeros(), FOLLOW_FLOOR))
-            .or_else(|_| solve(self.vehicle, loads))?;
+            .or_else(|e| by_continuation(self.vehicle, loads, e))?;
         self.q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
         self.refresh(loads);
         Ok(eq)
