@@ -3,10 +3,17 @@
 mod common;
 
 use common::TestDb;
+use sqlx::Connection;
+use sqlx::migrate::Migrator;
+use sqlx::sqlite::SqliteConnectOptions;
 use std::collections::BTreeSet;
+use std::str::FromStr;
 use tornado_guard::access::{Role, hash_token};
+use tornado_guard::audit::{GENESIS_HASH, link_hash, record_time, verify_links};
+use tornado_guard::canonical::canonical_value;
 use tornado_guard::store::{
-    self, MasterKind, MasterVersion, MasterWrite, Store, StoreError, new_token, now_utc_millis,
+    self, DecisionFilter, MasterKind, MasterVersion, MasterWrite, Store, StoreError, TrackReceipt,
+    new_token, now_utc_millis,
 };
 
 on_both_backends!(
@@ -15,7 +22,8 @@ on_both_backends!(
     duplicate_token_hash_conflicts,
     dynamic_checks_are_written_then_updated,
     current_master_versions_name_the_newest_of_each,
-    releases_of_finds_the_releases_of_any_of_the_ids
+    releases_of_finds_the_releases_of_any_of_the_ids,
+    times_compare_as_instants
 );
 
 async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
@@ -187,6 +195,197 @@ async fn releases_of_finds_the_releases_of_any_of_the_ids(db: &TestDb) {
         s.release_of(id(&stored[0])).await.unwrap(),
         Some(stored[2].clone())
     );
+}
+
+/// A UTC time on 2026-12-13 at `hh:mm:ss` plus `ms` milliseconds.
+fn at(hms: (u8, u8, u8), ms: u16) -> time::OffsetDateTime {
+    time::macros::datetime!(2026-12-13 00:00 UTC)
+        .replace_time(time::Time::from_hms_milli(hms.0, hms.1, hms.2, ms).unwrap())
+}
+
+/// A scan's receipt, as the track handler stores it.
+fn receipt(observed_at: time::OffsetDateTime, received_at: time::OffsetDateTime) -> TrackReceipt {
+    TrackReceipt {
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at,
+        body_hash: format!("{observed_at}"),
+        body: "{}".into(),
+        response: "{}".into(),
+        received_at,
+    }
+}
+
+/// Every time comparison of the store (covering windows, the newest scan,
+/// the bounds of a decision list, a receipt's identity) is the order of the
+/// instants, on times whose RFC 3339 texts differ in width: a whole second
+/// (`10:00:00Z`), `.5`, `.12` and `.123`. SQLite compares text; with
+/// sqlx's trimmed encoding each assertion below failed (session 5: a window
+/// starting on a whole second was not covering half a second later).
+async fn times_compare_as_instants(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    let window = |start: time::OffsetDateTime, end: time::OffsetDateTime| {
+        let mut r = common::decision_record("S1", "STOP");
+        r["window_start"] = record_time(start).into();
+        r["window_end"] = record_time(end).into();
+        r["created_at"] = record_time(end).into();
+        r
+    };
+    let whole = window(at((10, 0, 0), 0), at((10, 0, 1), 0));
+    let short = window(at((10, 0, 2), 0), at((10, 0, 2), 123));
+    let stored = s.append_decisions(&[whole, short], None).await.unwrap();
+    let covering = |t| {
+        let s = s.clone();
+        async move {
+            let found = s.section_decisions_covering("S1", t).await.unwrap();
+            found.iter().map(|d| d.seq).collect::<Vec<_>>()
+        }
+    };
+    assert_eq!(covering(at((10, 0, 0), 500)).await, vec![stored[0].seq]);
+    assert_eq!(covering(at((10, 0, 1), 0)).await, Vec::<i64>::new());
+    assert_eq!(covering(at((10, 0, 2), 120)).await, vec![stored[1].seq]);
+    assert_eq!(covering(at((10, 0, 2), 123)).await, Vec::<i64>::new());
+
+    let listed = |from, to| {
+        let s = s.clone();
+        async move {
+            let filter = DecisionFilter {
+                from,
+                to,
+                ..DecisionFilter::default()
+            };
+            let found = s.list_decisions(&filter, 0, 10).await.unwrap();
+            found.iter().map(|d| d.seq).collect::<Vec<_>>()
+        }
+    };
+    let (first, second) = (stored[0].seq, stored[1].seq);
+    assert_eq!(
+        listed(Some(at((10, 0, 0), 500)), None).await,
+        vec![first, second]
+    );
+    assert_eq!(listed(Some(at((10, 0, 2), 120)), None).await, vec![second]);
+    assert_eq!(listed(None, Some(at((10, 0, 1), 500))).await, vec![first]);
+    assert_eq!(listed(None, Some(at((10, 0, 2), 120))).await, vec![first]);
+
+    let scans = [
+        receipt(at((10, 0, 0), 0), at((10, 0, 1), 0)),
+        receipt(at((10, 0, 0), 500), at((10, 0, 1), 120)),
+        receipt(at((10, 0, 0), 120), at((10, 0, 1), 500)),
+    ];
+    for r in &scans {
+        s.append_decisions(&[], Some(r)).await.unwrap();
+    }
+    let newest = |observed_by, received_by| {
+        let s = s.clone();
+        async move {
+            s.newest_scan("R1", "V1", observed_by, received_by)
+                .await
+                .unwrap()
+        }
+    };
+    assert_eq!(newest(None, None).await, Some(at((10, 0, 0), 500)));
+    assert_eq!(
+        newest(Some(at((10, 0, 0), 123)), None).await,
+        Some(at((10, 0, 0), 120))
+    );
+    assert_eq!(
+        newest(None, Some(at((10, 0, 1), 123))).await,
+        Some(at((10, 0, 0), 500))
+    );
+    assert_eq!(
+        newest(None, Some(at((10, 0, 1), 100))).await,
+        Some(at((10, 0, 0), 0))
+    );
+    for r in &scans {
+        let found = s
+            .track_receipt("R1", "V1", r.observed_at)
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(&found, r);
+    }
+}
+
+/// The last migration before times were written in one fixed width.
+const BEFORE_SORTABLE_TIMES: i64 = 20261213000004;
+
+/// Migration `20261213000005` rewrites the times an earlier SQLite store
+/// wrote (sqlx's RFC 3339, trailing zeros trimmed) into the fixed width: every
+/// instant is kept, the comparisons are then those of the instants, the audit
+/// chain still verifies and the append-only triggers are back.
+#[tokio::test]
+async fn sqlite_times_written_before_are_rewritten() {
+    let db = TestDb::sqlite();
+    let mut record = common::decision_record("S1", "STOP");
+    record["window_end"] = "2026-12-13T10:00:02.5Z".into();
+    {
+        let options = SqliteConnectOptions::from_str(db.url())
+            .unwrap()
+            .create_if_missing(true);
+        let pool = sqlx::SqlitePool::connect_with(options).await.unwrap();
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/migrations/sqlite");
+        let migrator = Migrator::new(std::path::Path::new(dir)).await.unwrap();
+        migrator.run_to(BEFORE_SORTABLE_TIMES, &pool).await.unwrap();
+        let hash = link_hash(1, GENESIS_HASH, &record);
+        sqlx::query(
+            "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+             recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
+             VALUES (1, ?, 'recommendation', 'S1', 'test', 'R1', 'V1', '2026-12-13T10:00:00Z', 'STOP', NULL, \
+             '2026-12-13T10:00:00Z', '2026-12-13T10:00:02.5Z', NULL, '2026-12-13T10:00:01Z', ?, ?, ?)",
+        )
+        .bind(record["id"].as_str().unwrap())
+        .bind(canonical_value(&record))
+        .bind(GENESIS_HASH)
+        .bind(hash)
+        .execute(&pool)
+        .await
+        .unwrap();
+        sqlx::query(
+            "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) VALUES \
+             ('R1', 'V1', '2026-12-13T10:00:00Z', 'h0', '{}', '{}', '2026-12-13T10:00:01Z'), \
+             ('R1', 'V1', '2026-12-13T10:00:00.5Z', 'h1', '{}', '{}', '2026-12-13T10:00:01.12Z')",
+        )
+        .execute(&pool)
+        .await
+        .unwrap();
+        pool.close().await;
+    }
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    assert!(s.migration_state().await.unwrap().is_current());
+
+    let covering = s
+        .section_decisions_covering("S1", at((10, 0, 0), 500))
+        .await
+        .unwrap();
+    assert_eq!(covering.len(), 1, "a window that began on a whole second");
+    assert_eq!(covering[0].index.window_end, Some(at((10, 0, 2), 500)));
+    let newest = s.newest_scan("R1", "V1", None, None).await.unwrap();
+    assert_eq!(newest, Some(at((10, 0, 0), 500)));
+    let known = s.newest_scan("R1", "V1", None, Some(at((10, 0, 1), 100)));
+    assert_eq!(known.await.unwrap(), Some(at((10, 0, 0), 0)));
+    let receipt = s
+        .track_receipt("R1", "V1", at((10, 0, 0), 0))
+        .await
+        .unwrap();
+    assert_eq!(receipt.unwrap().body_hash, "h0");
+    let chain = s.decisions_after(0, 10).await.unwrap();
+    verify_links(&mut (0, GENESIS_HASH.into()), &chain).unwrap();
+
+    let texts = "SELECT observed_at FROM decisions UNION ALL SELECT window_start FROM decisions \
+                 UNION ALL SELECT window_end FROM decisions UNION ALL SELECT created_at FROM decisions \
+                 UNION ALL SELECT observed_at FROM vortex_tracks UNION ALL SELECT received_at FROM vortex_tracks";
+    let mut c = sqlx::SqliteConnection::connect(db.url()).await.unwrap();
+    let texts: Vec<String> = sqlx::query_scalar(texts).fetch_all(&mut c).await.unwrap();
+    assert_eq!(texts.len(), 4 + 2 * 2);
+    for t in &texts {
+        assert!(t.len() == 30 && t.ends_with('Z'), "not fixed-width: {t}");
+    }
+    let tamper = common::raw_execute(&db, "UPDATE decisions SET recommendation = 'CONTINUE'");
+    assert!(tamper.await.is_err(), "decisions are append-only again");
+    let tamper = common::raw_execute(&db, "UPDATE vortex_tracks SET body = '[]'");
+    assert!(tamper.await.is_err(), "vortex tracks are append-only again");
 }
 
 /// `migrations/sqlite/` and `migrations/postgres/` hold the same versions.

@@ -23,10 +23,48 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::{Row, SqlitePool};
 use std::str::FromStr;
 use std::time::Duration;
-use time::OffsetDateTime;
+use time::{OffsetDateTime, UtcOffset};
 use uuid::Uuid;
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
+
+/// A time as this store writes it and compares it: UTC, RFC 3339 with exactly
+/// nine fractional digits (`2026-12-13T10:00:00.120000000Z`).
+///
+/// SQLite compares text byte by byte, so `<`, `MAX` and `ORDER BY` on a time
+/// column are the time order only if every value has the same width and
+/// offset. sqlx's own encoding of `OffsetDateTime` (RFC 3339) trims trailing
+/// zeros: `10:00:00Z` sorted after `10:00:00.5Z` and `10:00:00.12Z` after
+/// `10:00:00.123Z`. Every time this store binds goes through this type;
+/// migration `20261213000005` rewrote the values written before it.
+#[derive(Debug, Clone, Copy)]
+struct SortableTime(OffsetDateTime);
+
+/// The fixed-width format of [`SortableTime`].
+const SORTABLE_TIME: &[time::format_description::BorrowedFormatItem<'static>] = time::macros::format_description!(
+    "[year]-[month]-[day]T[hour]:[minute]:[second].[subsecond digits:9]Z"
+);
+
+impl sqlx::Type<sqlx::Sqlite> for SortableTime {
+    fn type_info() -> sqlx::sqlite::SqliteTypeInfo {
+        <OffsetDateTime as sqlx::Type<sqlx::Sqlite>>::type_info()
+    }
+}
+
+impl sqlx::Encode<'_, sqlx::Sqlite> for SortableTime {
+    fn encode_by_ref(
+        &self,
+        buf: &mut <sqlx::Sqlite as sqlx::Database>::ArgumentBuffer,
+    ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
+        let text = self.0.to_offset(UtcOffset::UTC).format(SORTABLE_TIME)?;
+        sqlx::Encode::<sqlx::Sqlite>::encode(text, buf)
+    }
+}
+
+/// [`SortableTime`] of an optional time (SQL NULL stays NULL).
+fn sortable(t: Option<OffsetDateTime>) -> Option<SortableTime> {
+    t.map(SortableTime)
+}
 
 /// How long a connection waits for a lock before it reports busy.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
@@ -194,8 +232,8 @@ impl Store for SqliteStore {
         .bind(&token.name)
         .bind(token.role.as_str())
         .bind(&token.token_hash)
-        .bind(token.created_at)
-        .bind(token.revoked_at)
+        .bind(SortableTime(token.created_at))
+        .bind(sortable(token.revoked_at))
         .execute(&mut *tx)
         .await?;
         tx.commit().await?;
@@ -224,7 +262,7 @@ impl Store for SqliteStore {
         let mut tx = self.write_tx().await?;
         let done =
             sqlx::query("UPDATE api_tokens SET revoked_at = ? WHERE id = ? AND revoked_at IS NULL")
-                .bind(at)
+                .bind(SortableTime(at))
                 .bind(id.to_string())
                 .execute(&mut *tx)
                 .await?
@@ -280,7 +318,7 @@ impl Store for SqliteStore {
         .bind(record.version)
         .bind(&record.content_hash)
         .bind(&record.body)
-        .bind(record.created_at)
+        .bind(SortableTime(record.created_at))
         .bind(record.created_by.to_string())
         .execute(&mut *tx)
         .await?;
@@ -400,11 +438,11 @@ impl Store for SqliteStore {
             )
             .bind(&r.radar_id)
             .bind(&r.vortex_id)
-            .bind(r.observed_at)
+            .bind(SortableTime(r.observed_at))
             .bind(&r.body_hash)
             .bind(&r.body)
             .bind(&r.response)
-            .bind(r.received_at)
+            .bind(SortableTime(r.received_at))
             .execute(&mut *tx)
             .await?;
         }
@@ -427,13 +465,13 @@ impl Store for SqliteStore {
                     .push_bind(&i.line_id)
                     .push_bind(&i.radar_id)
                     .push_bind(&i.vortex_id)
-                    .push_bind(i.observed_at)
+                    .push_bind(sortable(i.observed_at))
                     .push_bind(&i.recommendation)
                     .push_bind(i.speed_kmh)
-                    .push_bind(i.window_start)
-                    .push_bind(i.window_end)
+                    .push_bind(sortable(i.window_start))
+                    .push_bind(sortable(i.window_end))
                     .push_bind(i.amends.map(|u| u.to_string()))
-                    .push_bind(i.created_at)
+                    .push_bind(SortableTime(i.created_at))
                     .push_bind(&d.record)
                     .push_bind(&d.prev_hash)
                     .push_bind(&d.hash);
@@ -455,7 +493,7 @@ impl Store for SqliteStore {
         )
         .bind(radar_id)
         .bind(vortex_id)
-        .bind(observed_at)
+        .bind(SortableTime(observed_at))
         .fetch_optional(&self.pool)
         .await?;
         row.map(|row| {
@@ -513,8 +551,8 @@ impl Store for SqliteStore {
         )
         .bind(radar_id)
         .bind(vortex_id)
-        .bind(observed_by)
-        .bind(received_by)
+        .bind(sortable(observed_by))
+        .bind(sortable(received_by))
         .fetch_one(&self.pool)
         .await?)
     }
@@ -529,8 +567,8 @@ impl Store for SqliteStore {
              AND kind IN ('recommendation', 'escalation') AND window_start <= ? AND window_end > ? ORDER BY seq"
         )))
         .bind(section_id)
-        .bind(at)
-        .bind(at)
+        .bind(SortableTime(at))
+        .bind(SortableTime(at))
         .fetch_all(&self.pool)
         .await?
         .iter()
@@ -591,10 +629,10 @@ impl Store for SqliteStore {
             }
         }
         if let Some(from) = filter.from {
-            q.push(" AND created_at >= ").push_bind(from);
+            q.push(" AND created_at >= ").push_bind(SortableTime(from));
         }
         if let Some(to) = filter.to {
-            q.push(" AND created_at < ").push_bind(to);
+            q.push(" AND created_at < ").push_bind(SortableTime(to));
         }
         q.push(" ORDER BY seq LIMIT ").push_bind(limit);
         q.build()
@@ -614,11 +652,11 @@ impl Store for SqliteStore {
         .bind(row.id.to_string())
         .bind(&row.radar_id)
         .bind(&row.vortex_id)
-        .bind(row.observed_at)
+        .bind(SortableTime(row.observed_at))
         .bind(&row.state)
-        .bind(row.created_at)
-        .bind(row.updated_at)
-        .bind(row.deadline)
+        .bind(SortableTime(row.created_at))
+        .bind(SortableTime(row.updated_at))
+        .bind(SortableTime(row.deadline))
         .bind(&row.report)
         .execute(&self.pool)
         .await?;
