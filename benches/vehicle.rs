@@ -1,10 +1,12 @@
 //! Speed of the 42-DOF model (`vehicle-model.md` §5): a 20 s encounter-length
 //! run under a ramped steady side load (U = 25 m/s equivalent, C_S = 1.0,
 //! C_L = 0.5, C_M = 0.55, raised-cosine rise over 3 s, then held) at
-//! 120 km/h, RK4 at fixed steps; plus the cost of one step and of one
-//! right-hand side. Before measuring, prints |ΔD_max| against a step four
-//! times smaller (the accuracy condition of the speed target). Then the
-//! whole encounter simulation of the shipped Table 2 encounter.
+//! 120 km/h, RK4 at fixed steps; plus the cost of one step, of one
+//! right-hand side and of the car's RK4 step limit (its Jacobian and
+//! eigenvalues), which every encounter simulation computes once. Before
+//! measuring, prints |ΔD_max| against a step four times smaller (the
+//! accuracy condition of the speed target). Then the whole encounter
+//! simulation of the shipped Table 2 encounter.
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
@@ -13,7 +15,7 @@ use tornado_guard::physics::encounter::Encounter;
 use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::simulation::{DEFAULT_STEP_S, EncounterSettings, simulate_encounter};
 use tornado_guard::physics::vehicle::integrate::{self, Method, Settings};
-use tornado_guard::physics::vehicle::{Loads, Vehicle};
+use tornado_guard::physics::vehicle::{Loads, Vehicle, stability};
 
 const DURATION_S: f64 = 20.0;
 const STEPS: [f64; 3] = [2e-3, 1e-3, 5e-4];
@@ -95,6 +97,12 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("derivative", |b| {
         b.iter(|| v.derivative(black_box(&eq.state), &loads(1.0)))
+    });
+    group.bench_function("step_limit/jacobian", |b| {
+        b.iter(|| stability::jacobian(&v, black_box(&eq.state)))
+    });
+    group.bench_function("step_limit/whole", |b| {
+        b.iter(|| stability::rk4_step_limit(&v, black_box(&eq)).expect("converges"))
     });
     group.finish();
 }

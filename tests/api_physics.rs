@@ -405,13 +405,18 @@ async fn encounters_endpoint_names_bad_fields() {
     assert_eq!(r.status(), 422);
     assert_eq!(pointers(&r.json().await.unwrap()), ["/dt_s"]);
 
-    let r = post(json!({"vehicle": commuter(), "encounter": table2(), "dt_s": 0.009}))
+    // Beyond the car's RK4 stability limit (2.448 ms at 120 km/h) and within
+    // the 10 ms bound of any car: refused before the run, at /dt_s.
+    let r = post(json!({"vehicle": commuter(), "encounter": table2(), "dt_s": 0.005}))
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
     let problem: Value = r.json().await.unwrap();
+    assert_eq!(pointers(&problem), ["/dt_s"]);
     assert!(
-        problem.to_string().contains("numerical failure"),
+        problem
+            .to_string()
+            .contains("stability limit at 120 km/h, 2.448 ms"),
         "{problem}"
     );
 

@@ -8,7 +8,6 @@ use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::simulation::{
     EncounterError, EncounterResult, EncounterSettings, Side, simulate_encounter,
 };
-use tornado_guard::physics::vehicle::VehicleError;
 
 fn stock() -> RollingStock {
     serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap()
@@ -167,18 +166,25 @@ fn mirror_symmetry_swaps_the_sides() {
 }
 
 /// A step beyond RK4's stability limit (≈ 2.3 ms for the 190 Hz
-/// wheelset-on-contact mode) is a numerical failure, an error, never a D.
+/// A step beyond the car's RK4 stability limit (2.448 ms for the commuter
+/// car at 120 km/h, `tests/physics_stability.rs`) is refused before the run,
+/// at `/dt_s`: between the limit and a blow-up RK4 returns finite but wrong
+/// wheel loads (at 5 ms this encounter showed lift-off on every wheel).
 #[test]
-fn absurd_step_is_an_error() {
-    let settings = EncounterSettings {
-        step_s: Some(9e-3),
-        ..Default::default()
-    };
-    match simulate_encounter(&stock(), &table2(), Structure::Flat, None, &settings) {
-        Err(EncounterError::Numerical(
-            VehicleError::NonFinite { .. } | VehicleError::Runaway { .. },
-        )) => {}
-        other => panic!("expected a numerical failure, got {other:?}"),
+fn unstable_step_is_refused_before_the_run() {
+    for h in [9e-3, 5e-3, 2.5e-3] {
+        let settings = EncounterSettings {
+            step_s: Some(h),
+            ..Default::default()
+        };
+        match simulate_encounter(&stock(), &table2(), Structure::Flat, None, &settings) {
+            Err(EncounterError::Invalid(e)) => {
+                assert_eq!(e.len(), 1);
+                assert_eq!(e[0].pointer, "/dt_s");
+                assert!(e[0].message.contains("stability limit"), "{}", e[0].message);
+            }
+            other => panic!("{h} s: expected a refusal, got {other:?}"),
+        }
     }
 }
 

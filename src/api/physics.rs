@@ -230,7 +230,10 @@ pub struct EncounterRequest {
     #[serde(default)]
     pub coefficients: Option<CoefficientSet>,
     /// RK4 step, s (default: 1 ms, smaller below 72 km/h down to 0.1 ms
-    /// standing: 0.1 ms × max(V, V_r)/V_r, V_r the creep regularisation speed).
+    /// standing: 0.1 ms × max(V, V_r)/V_r, V_r the creep regularisation speed,
+    /// and at most two thirds of the car's RK4 stability limit). A step
+    /// beyond that limit at the train's speed (`step_limit_s` of the result)
+    /// is refused with 422 at `/dt_s`.
     #[serde(default)]
     pub dt_s: Option<f64>,
     /// Return the decimated time series of the pass (at most 2000 points).

@@ -29,9 +29,11 @@ use crate::physics::load_series::MAX_STRIPS;
 use crate::physics::response::{DMetrics, FILTER_DESCRIPTION, Interval, ResponseTracker};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vehicle::bodies::State;
+use crate::physics::vehicle::equilibrium::Equilibrium;
 use crate::physics::vehicle::integrate::{
     self, Method, REFINE_LOAD_FRACTION, Settings, check_state, raised_cosine, rk4_step, sample,
 };
+use crate::physics::vehicle::stability::{self, StepLimit};
 use crate::physics::vehicle::{Vehicle, VehicleError};
 use serde::Serialize;
 
@@ -71,9 +73,16 @@ pub const SETTLE_HOLD_S: f64 = 10.0;
 pub const STEADY_AVERAGE_S: f64 = 5.0;
 /// The pass of a steady encounter (|u_rel| < 0.5 m/s): the start loads held this long.
 pub const STEADY_PASS_S: f64 = STEADY_AVERAGE_S;
-/// Largest step accepted, s (RK4 is unstable beyond ≈ 2.3 ms for the
-/// wheelset-on-contact mode; larger steps are refused rather than run).
+/// Largest step accepted for any car, s. The car's own RK4 stability limit
+/// at its speed ([`stability::rk4_step_limit`], ≈ 2.4 ms for the shipped
+/// commuter car running, 0.2 ms standing) refuses more before the run starts.
 pub const MAX_STEP_S: f64 = 0.01;
+/// The default step is at most this share of the car's stability limit.
+/// The speed rule is 0.64 (commuter car) and 0.66 (Shinkansen car) of the
+/// shipped cars' limits from standing to 72 km/h (both scale with
+/// max(V, V_r)), and less above, so it stands for them; a car with a lower
+/// limit gets two thirds of it.
+pub const DEFAULT_STEP_SHARE: f64 = 2.0 / 3.0;
 /// Longest simulated time (settle + pass) one request may ask for, s.
 pub const MAX_SIMULATED_S: f64 = 300.0;
 /// Most integration steps (encounter and steady run together), about 10 s of one core.
@@ -324,6 +333,8 @@ pub struct EncounterResult {
     pub filter: &'static str,
     pub method: &'static str,
     pub step_s: f64,
+    /// The car's RK4 stability limit at its speed, s (`step_s` is at most this).
+    pub step_limit_s: f64,
     pub event_substeps: usize,
     pub strips: usize,
     pub train_speed_kmh: f64,
@@ -534,6 +545,39 @@ pub(super) fn prepare<'a>(
     })
 }
 
+/// The RK4 step of a run and the car's stability limit at its speed
+/// ([`stability::rk4_step_limit`]): the `chosen` step, refused at `/dt_s`
+/// beyond the limit, or the speed rule [`default_step`] held within
+/// [`DEFAULT_STEP_SHARE`] of the limit.
+fn run_step(
+    chosen: Option<f64>,
+    vehicle: &Vehicle,
+    eq: &Equilibrium,
+    train_speed_kmh: f64,
+) -> Result<(f64, StepLimit), EncounterError> {
+    let limit = stability::rk4_step_limit(vehicle, eq).ok_or(VehicleError::Eigenvalues)?;
+    let Some(h) = chosen else {
+        let rule = default_step(
+            vehicle.speed(),
+            vehicle.parameters().contact.regularisation_speed_m_per_s,
+        );
+        return Ok((rule.min(DEFAULT_STEP_SHARE * limit.max_step_s), limit));
+    };
+    if h > limit.max_step_s {
+        return Err(EncounterError::Invalid(vec![FieldError::new(
+            "/dt_s",
+            format!(
+                "{:.3} ms is beyond this car's RK4 stability limit at {train_speed_kmh} km/h, \
+                 {:.3} ms (set by {}): RK4 would return finite but wrong wheel loads",
+                h * 1e3,
+                limit.max_step_s * 1e3,
+                limit.mode()
+            ),
+        )]));
+    }
+    Ok((h, limit))
+}
+
 /// Simulate `encounter` with the rolling stock `vehicle`: the coefficient
 /// set is `coefficients` when given, else the vehicle's set for `structure`.
 pub fn simulate_encounter(
@@ -565,12 +609,9 @@ pub fn simulate_encounter_with_progress(
 ) -> Result<EncounterResult, EncounterError> {
     let p = prepare(stock, encounter, structure, coefficients, settings)?;
     let set = p.coefficients;
-    let h = settings.step_s.unwrap_or_else(|| {
-        default_step(
-            p.kin.train_speed,
-            p.vehicle.parameters().contact.regularisation_speed_m_per_s,
-        )
-    });
+    let vehicle = &p.vehicle;
+    let eq = vehicle.static_equilibrium()?;
+    let (h, limit) = run_step(settings.step_s, vehicle, &eq, encounter.train_speed_kmh)?;
     let car = StripCar::new(set, encounter.air_density_kg_m3, p.strips);
     let steady = p.kin.is_steady();
     let window = p.kin.time_window(&car);
@@ -620,8 +661,6 @@ pub fn simulate_encounter_with_progress(
         settle,
     };
 
-    let vehicle = &p.vehicle;
-    let eq = vehicle.static_equilibrium()?;
     let p0 = eq.wheel_loads();
     let mut tracker = ResponseTracker::new(p0, h, None);
     let every = n_pass.div_ceil(SERIES_POINTS).max(1);
@@ -748,6 +787,7 @@ pub fn simulate_encounter_with_progress(
         filter: FILTER_DESCRIPTION,
         method: "classical RK4, fixed step",
         step_s: h,
+        step_limit_s: limit.max_step_s,
         event_substeps: settings.event_substeps,
         strips: p.strips,
         train_speed_kmh: encounter.train_speed_kmh,
@@ -816,6 +856,52 @@ mod tests {
         assert_eq!(default_step(1.0, 2.0), 1e-4);
         assert!((default_step(10.0, 2.0) - 5e-4).abs() < 1e-15);
         assert_eq!(default_step(120.0 / 3.6, 2.0), DEFAULT_STEP_S);
+    }
+
+    /// The step of a run stays within the car's RK4 stability limit: a
+    /// chosen step is kept up to the limit and refused at `/dt_s` beyond it,
+    /// naming the limit; the default is the speed rule, and for a car whose
+    /// limit is below the rule (here ten times the creep coefficients, so ten
+    /// times the creep mode's decay rate) two thirds of that limit.
+    #[test]
+    fn run_step_keeps_within_the_cars_limit() {
+        let stock: RollingStock = serde_json::from_str(include_str!(
+            "../../data/rolling-stock/commuter-lead-car.json"
+        ))
+        .unwrap();
+        let at = |params: crate::physics::vehicle::parameters::ModelParameters| {
+            let car = Vehicle::new(params)
+                .unwrap()
+                .with_speed(120.0 / 3.6)
+                .unwrap();
+            let eq = car.static_equilibrium().unwrap();
+            move |chosen| run_step(chosen, &car, &eq, 120.0)
+        };
+        let params =
+            crate::physics::vehicle::parameters::ModelParameters::from_rolling_stock(&stock)
+                .unwrap();
+        let shipped = at(params.clone());
+        let (h, limit) = shipped(None).unwrap();
+        assert_eq!(h, DEFAULT_STEP_S);
+        assert!((limit.max_step_s - 2.448e-3).abs() < 1e-6, "{limit:?}");
+        assert_eq!(shipped(Some(2.4e-3)).unwrap().0, 2.4e-3);
+        match shipped(Some(2.5e-3)) {
+            Err(EncounterError::Invalid(e)) => {
+                assert_eq!(e[0].pointer, "/dt_s");
+                assert!(
+                    e[0].message.contains("limit at 120 km/h, 2.448 ms"),
+                    "{}",
+                    e[0].message
+                );
+            }
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+        let mut stiff = params;
+        stiff.contact.longitudinal_creep_n *= 10.0;
+        stiff.contact.lateral_creep_n *= 10.0;
+        let (h, limit) = at(stiff)(None).unwrap();
+        assert!(limit.max_step_s < 1.5 * DEFAULT_STEP_S / 2.0, "{limit:?}");
+        assert_eq!(h, DEFAULT_STEP_SHARE * limit.max_step_s);
     }
 
     /// The Catmull–Rom Hermite interpolant reproduces a cubic's grid values

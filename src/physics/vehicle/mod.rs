@@ -17,6 +17,7 @@ pub mod equilibrium;
 pub mod integrate;
 pub mod modes;
 pub mod parameters;
+pub mod stability;
 pub mod suspension;
 
 use bodies::{
@@ -69,6 +70,8 @@ pub enum VehicleError {
     Newton { t: f64, update: f64 },
     #[error("invalid simulation settings: {0}")]
     Settings(String),
+    #[error("the eigenvalues of the linearised car did not converge (RK4 step limit)")]
+    Eigenvalues,
 }
 
 /// Model switches for the verification cases; everything on by default.
