@@ -62,11 +62,8 @@ fn the_slow_limit_follows_the_creep() {
         -faster.eigenvalue.re * 40.0 / 3.6,
     );
     assert!((a / b - 1.0).abs() < 0.01, "{a} against {b}");
-    assert!(l_ratio(&faster, &slow) > 3.9 && l_ratio(&faster, &slow) < 4.1);
-}
-
-fn l_ratio(a: &StepLimit, b: &StepLimit) -> f64 {
-    a.max_step_s / b.max_step_s
+    let ratio = faster.max_step_s / slow.max_step_s;
+    assert!((ratio / 4.0 - 1.0).abs() < 0.01, "{ratio}");
 }
 
 /// The largest velocity deviation from the equilibrium after `steps` RK4

@@ -74,8 +74,9 @@ pub const STEADY_AVERAGE_S: f64 = 5.0;
 /// The pass of a steady encounter (|u_rel| < 0.5 m/s): the start loads held this long.
 pub const STEADY_PASS_S: f64 = STEADY_AVERAGE_S;
 /// Largest step accepted for any car, s. The car's own RK4 stability limit
-/// at its speed ([`stability::rk4_step_limit`], ≈ 2.4 ms for the shipped
-/// commuter car running, 0.2 ms standing) refuses more before the run starts.
+/// at its speed ([`stability::rk4_step_limit`], 2.448 ms for the shipped
+/// commuter car at 120 km/h, 0.155 ms standing) refuses more before the run
+/// starts.
 pub const MAX_STEP_S: f64 = 0.01;
 /// The default step is at most this share of the car's stability limit.
 /// The speed rule is 0.64 (commuter car) and 0.66 (Shinkansen car) of the

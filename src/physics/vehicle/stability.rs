@@ -126,9 +126,8 @@ pub fn balanced(mut a: DMatrix<f64>) -> DMatrix<f64> {
     while changed {
         changed = false;
         for i in 0..n {
-            let off = |v: &mut dyn Iterator<Item = f64>| v.map(f64::abs).sum::<f64>();
-            let c = off(&mut (0..n).filter(|&k| k != i).map(|k| a[(k, i)]));
-            let r = off(&mut (0..n).filter(|&k| k != i).map(|k| a[(i, k)]));
+            let c: f64 = (0..n).filter(|&k| k != i).map(|k| a[(k, i)].abs()).sum();
+            let r: f64 = (0..n).filter(|&k| k != i).map(|k| a[(i, k)].abs()).sum();
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -150,7 +149,8 @@ pub fn balanced(mut a: DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// The RK4 step limit of `vehicle` at its running speed, linearised at the
-/// static equilibrium `eq`; None when the eigenvalues do not converge.
+/// static equilibrium `eq`; None when the eigenvalues do not converge (or,
+/// which no car on springs gives, when no mode limits the step).
 pub fn rk4_step_limit(vehicle: &Vehicle, eq: &Equilibrium) -> Option<StepLimit> {
     let j = jacobian(vehicle, &eq.state);
     let schur = Schur::try_new(balanced(j.clone()), SCHUR_TOLERANCE, SCHUR_ITERATIONS)
@@ -185,14 +185,15 @@ mod tests {
         assert!((rk4_stable_extent(Complex::new(0.0, -1.0)) - t).abs() < 1e-12);
     }
 
-    /// The real extent is the root of R(−t) = −1, t = 2.785293563405…
-    /// (the well-known real stability interval of RK4, [−2.785, 0]).
+    /// The real extent is the positive root of R(−t) = 1, t = 2.785293563405…
+    /// (the well-known real stability interval of RK4, [−2.785, 0]; R(−t)
+    /// stays positive, so it never reaches −1).
     #[test]
-    fn real_extent_is_the_root_of_r_equals_minus_one() {
+    fn real_extent_is_the_root_of_r_equals_one() {
         let t = rk4_stable_extent(Complex::new(-1.0, 0.0));
         assert!((t - 2.785_293_563_405_282).abs() < 1e-9, "{t}");
         let r = 1.0 - t + t * t / 2.0 - t.powi(3) / 6.0 + t.powi(4) / 24.0;
-        assert!((r + 1.0).abs() < 1e-9);
+        assert!((r - 1.0).abs() < 1e-9, "{r}");
     }
 
     /// Balancing is a similarity: the eigenvalues stay (here of a 2×2 with
