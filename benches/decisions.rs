@@ -27,10 +27,10 @@ use std::time::{Duration, Instant};
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use tornado_guard::access::Role;
-use tornado_guard::api::tracks::load_network;
 use tornado_guard::ops::assess::{IndexedNetwork, assess_memoised};
 use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::ops::track::VortexTrack;
+use tornado_guard::service::network::load_network;
 
 /// Lines in the synthetic network; every fourth is a high-speed line.
 const LINES: usize = 40;

@@ -5,7 +5,10 @@
 //! storage and API.
 //!
 //! - [`physics`]: pure, synchronous, no I/O.
+//! - [`ops`]: the decision rules, pure.
+//! - [`audit`]: the decision record and the hash chain.
 //! - [`store`]: the `Store` trait with SQLite and PostgreSQL implementations.
+//! - [`service`]: the use cases (submit a track, status, release, replay, …).
 //! - [`study`]: the paper's parameter study, user grids and the worst-case search.
 //! - [`api`]: the HTTP API (axum), problem+json errors, auth, OpenAPI.
 //! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
@@ -20,6 +23,7 @@ pub mod demo;
 pub mod ops;
 pub mod physics;
 pub mod server;
+pub mod service;
 pub mod store;
 pub mod study;
 pub mod telemetry;

@@ -1,10 +1,10 @@
 //! Start-up and shutdown: build the application on a listener (port 0 in
 //! tests), serve until a shutdown signal, let in-flight requests finish.
 
-use crate::api::dynamic::DynamicRunner;
 use crate::api::{self, metrics::HttpMetrics, state::AppState};
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
+use crate::service::Service;
 use crate::store::{self, Store, redact_url};
 use std::future::Future;
 use std::sync::Arc;
@@ -37,15 +37,10 @@ pub fn state_for(
     decisions: DecisionConfig,
 ) -> AppState {
     AppState {
+        service: Service::new(store.clone(), decisions),
         store,
         metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
-        dynamic: Arc::new(DynamicRunner::new(
-            decisions.dynamic_concurrency,
-            decisions.dynamic_queue,
-        )),
-        decisions: Arc::new(decisions),
-        networks: Arc::default(),
     }
 }
 

@@ -7,7 +7,7 @@ mod common;
 use common::{TestApp, TestDb, assert_declared, decision_record, raw_execute};
 use serde_json::Value;
 use tornado_guard::access::Role;
-use tornado_guard::audit::GENESIS_HASH;
+use tornado_guard::audit::{DecisionRecord, GENESIS_HASH, VerdictName};
 use tornado_guard::store;
 
 on_both_backends!(
@@ -79,7 +79,8 @@ async fn appends_link_and_verify(db: &TestDb) {
     let d: Value = r.json().await.unwrap();
     assert_eq!(d["seq"], 1);
     assert_eq!(d["record"]["recommendation"], "STOP");
-    assert_eq!(d["record"]["results"]["d_hbn"], 0.93);
+    assert_eq!(d["record"]["section_id"], "S1");
+    assert_eq!(d["record"]["kind"], "recommendation");
     let r = app
         .get(&format!("/v1/decisions/{}", uuid::Uuid::new_v4()))
         .bearer_auth(&auditor)
@@ -126,13 +127,13 @@ async fn database_refuses_changes(db: &TestDb) {
     }
     let d = app.store.decisions_after(0, 10).await.unwrap();
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].index.recommendation, "STOP");
+    assert_eq!(d[0].index.recommendation, VerdictName::Stop);
 }
 
 async fn tampering_is_found(db: &TestDb) {
     let app = TestApp::spawn(db).await;
     let auditor = app.token(Role::Auditor).await;
-    let records: Vec<Value> = (0..4)
+    let records: Vec<DecisionRecord> = (0..4)
         .map(|i| decision_record(&format!("S{i}"), "STOP"))
         .collect();
     app.store.append_decisions(&records, None).await.unwrap();

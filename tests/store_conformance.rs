@@ -9,11 +9,10 @@ use sqlx::sqlite::SqliteConnectOptions;
 use std::collections::BTreeSet;
 use std::str::FromStr;
 use tornado_guard::access::{Role, hash_token};
-use tornado_guard::audit::{GENESIS_HASH, link_hash, record_time, verify_links};
-use tornado_guard::canonical::canonical_value;
+use tornado_guard::audit::{GENESIS_HASH, link_hash_canonical, verify_links};
 use tornado_guard::store::{
-    self, DecisionFilter, MasterKind, MasterVersion, MasterWrite, Store, StoreError, TrackReceipt,
-    new_token, now_utc_millis,
+    self, DecisionFilter, DynamicCheckState, MasterKind, MasterVersion, MasterWrite, Store,
+    StoreError, TrackReceipt, new_token, now_utc_millis,
 };
 
 on_both_backends!(
@@ -35,7 +34,7 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
         radar_id: "R".into(),
         vortex_id: "V".into(),
         observed_at: now - time::Duration::seconds(3),
-        state: "queued".into(),
+        state: DynamicCheckState::Queued,
         created_at: now,
         updated_at: now,
         deadline: now + time::Duration::seconds(600),
@@ -46,20 +45,20 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
     assert_eq!(s.dynamic_check(row.id).await.unwrap().as_ref(), Some(&row));
     // An update replaces state, time and report; identity and deadline stay.
     let first = row.clone();
-    row.state = "done".into();
+    row.state = DynamicCheckState::Done;
     row.updated_at = now + time::Duration::seconds(5);
     row.report = r#"{"sections_total":1}"#.into();
     row.deadline = now;
     s.put_dynamic_check(&row).await.unwrap();
     let stored = s.dynamic_check(row.id).await.unwrap().unwrap();
-    assert_eq!(stored.state, "done");
+    assert_eq!(stored.state, DynamicCheckState::Done);
     assert_eq!(stored.updated_at, row.updated_at);
     assert_eq!(stored.report, row.report);
     assert_eq!(stored.deadline, first.deadline);
     assert_eq!(stored.created_at, first.created_at);
-    // Unknown states are refused by the schema.
-    row.state = "maybe".into();
-    assert!(s.put_dynamic_check(&row).await.is_err());
+    // Unknown states are refused by the schema (the type has none to write).
+    let unknown = common::raw_execute(db, "UPDATE dynamic_checks SET state = 'maybe'");
+    assert!(unknown.await.is_err());
 }
 
 async fn migrations_apply_once_and_are_current(db: &TestDb) {
@@ -171,16 +170,8 @@ async fn releases_of_finds_the_releases_of_any_of_the_ids(db: &TestDb) {
         common::decision_record("S1", "STOP"),
         common::decision_record("S2", "STOP"),
     );
-    let release = |target: &serde_json::Value| {
-        let mut r = common::decision_record("S1", "RELEASE");
-        r["kind"] = "release".into();
-        r["amends"] = target["id"].clone();
-        r["window_start"] = serde_json::Value::Null;
-        r["window_end"] = serde_json::Value::Null;
-        r
-    };
     let stored = s
-        .append_decisions(&[a.clone(), b.clone(), release(&a)], None)
+        .append_decisions(&[a.clone(), b.clone(), common::release_record(&a)], None)
         .await
         .unwrap();
     let id = |d: &tornado_guard::audit::StoredDecision| d.index.id;
@@ -227,9 +218,9 @@ async fn times_compare_as_instants(db: &TestDb) {
     s.migrate().await.unwrap();
     let window = |start: time::OffsetDateTime, end: time::OffsetDateTime| {
         let mut r = common::decision_record("S1", "STOP");
-        r["window_start"] = record_time(start).into();
-        r["window_end"] = record_time(end).into();
-        r["created_at"] = record_time(end).into();
+        r.window_start = Some(start);
+        r.window_end = Some(end);
+        r.created_at = end;
         r
     };
     let whole = window(at((10, 0, 0), 0), at((10, 0, 1), 0));
@@ -318,7 +309,7 @@ const BEFORE_SORTABLE_TIMES: i64 = 20261213000004;
 async fn sqlite_times_written_before_are_rewritten() {
     let db = TestDb::sqlite();
     let mut record = common::decision_record("S1", "STOP");
-    record["window_end"] = "2026-12-13T10:00:02.5Z".into();
+    record.window_end = Some(at((10, 0, 2), 500));
     {
         let options = SqliteConnectOptions::from_str(db.url())
             .unwrap()
@@ -327,15 +318,15 @@ async fn sqlite_times_written_before_are_rewritten() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/migrations/sqlite");
         let migrator = Migrator::new(std::path::Path::new(dir)).await.unwrap();
         migrator.run_to(BEFORE_SORTABLE_TIMES, &pool).await.unwrap();
-        let hash = link_hash(1, GENESIS_HASH, &record);
+        let hash = link_hash_canonical(1, GENESIS_HASH, &record.canonical());
         sqlx::query(
             "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
              recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) \
              VALUES (1, ?, 'recommendation', 'S1', 'test', 'R1', 'V1', '2026-12-13T10:00:00Z', 'STOP', NULL, \
              '2026-12-13T10:00:00Z', '2026-12-13T10:00:02.5Z', NULL, '2026-12-13T10:00:01Z', ?, ?, ?)",
         )
-        .bind(record["id"].as_str().unwrap())
-        .bind(canonical_value(&record))
+        .bind(record.id.to_string())
+        .bind(record.canonical())
         .bind(GENESIS_HASH)
         .bind(hash)
         .execute(&pool)

@@ -7,6 +7,7 @@
 use crate::access::{Role, hash_token};
 use crate::api::problem::ApiError;
 use crate::api::state::AppState;
+use crate::service::Actor;
 use axum::extract::FromRequestParts;
 use axum::http::header;
 use axum::http::request::Parts;
@@ -23,9 +24,21 @@ pub struct Caller {
     pub name: String,
     /// The token's role.
     pub role: Role,
+    /// The request's id (`x-request-id`).
+    #[serde(skip)]
+    pub request_id: Option<String>,
 }
 
 impl Caller {
+    /// The caller as the use cases know it.
+    pub fn actor(&self) -> Actor {
+        Actor {
+            token_id: self.token_id,
+            role: self.role,
+            request_id: self.request_id.clone(),
+        }
+    }
+
     /// Admit the caller only if its role is one of `roles`.
     pub fn require(&self, roles: &[Role]) -> Result<(), ApiError> {
         if roles.contains(&self.role) {
@@ -59,6 +72,11 @@ impl FromRequestParts<AppState> for Caller {
             token_id: record.id,
             name: record.name,
             role: record.role,
+            request_id: parts
+                .headers
+                .get(&crate::api::middleware::REQUEST_ID)
+                .and_then(|v| v.to_str().ok())
+                .map(str::to_string),
         };
         tracing::Span::current().record("role", caller.role.as_str());
         Ok(caller)

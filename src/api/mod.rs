@@ -15,7 +15,6 @@ pub mod lines;
 pub mod master;
 pub mod metrics;
 pub mod middleware;
-pub mod network_cache;
 pub mod physics;
 pub mod problem;
 pub mod replay;
@@ -154,7 +153,7 @@ pub fn router(state: AppState) -> Router {
     let replay_timeout = config
         .request_timeout()
         .max(std::time::Duration::from_secs_f64(
-            state.decisions.dynamic_budget_s,
+            state.service.config.dynamic_budget_s,
         ));
     let long_routes = Router::new()
         .route("/v1/decisions/{id}/replay", post(replay::replay))
@@ -167,7 +166,7 @@ pub fn router(state: AppState) -> Router {
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))
         .layer(axum::middleware::from_fn_with_state(
-            state.clone(),
+            state.metrics.clone(),
             metrics::track,
         ))
         .layer(axum::middleware::from_fn(middleware::problem_details))

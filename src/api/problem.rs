@@ -244,3 +244,34 @@ pub fn field_problems(errors: Vec<crate::physics::coefficients::FieldError>) -> 
         })
         .collect()
 }
+
+impl ApiError {
+    /// The problem for a use case's error whose input came from the part
+    /// of the request at `prefix` (`""` for the body, `/query` for the
+    /// query string): field pointers are made relative to the request.
+    pub fn from_service(e: crate::service::ServiceError, prefix: &str) -> Self {
+        use crate::service::ServiceError as E;
+        match e {
+            E::Invalid(errors) => ApiError::validation(
+                errors
+                    .into_iter()
+                    .map(|e| FieldProblem {
+                        pointer: format!("{prefix}{}", e.pointer),
+                        detail: e.message,
+                    })
+                    .collect(),
+            ),
+            forbidden @ E::Forbidden { .. } => ApiError::forbidden(forbidden.to_string()),
+            E::NotFound(detail) => ApiError::not_found(detail),
+            E::Conflict(detail) => ApiError::conflict(detail),
+            E::Store(e) => e.into(),
+            E::Internal(cause) => ApiError::internal(&cause),
+        }
+    }
+}
+
+impl From<crate::service::ServiceError> for ApiError {
+    fn from(e: crate::service::ServiceError) -> Self {
+        ApiError::from_service(e, "")
+    }
+}

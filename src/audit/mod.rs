@@ -1,53 +1,31 @@
 //! The audit chain of decisions (`operations.md` §6).
 //!
-//! A decision is one JSON record (inputs, data versions, configuration, model
-//! and software version, results, actor, request id). It is stored as RFC 8785
-//! canonical JSON with a sequence number and two hashes:
+//! A decision is one [`DecisionRecord`] (inputs, data versions,
+//! configuration, model and software version, results, actor, request id).
+//! It is stored as RFC 8785 canonical JSON with a sequence number and two
+//! hashes:
 //!
 //! hash_n = SHA-256( JCS( {"prev_hash": hash_(n−1), "record": record_n, "seq": n} ) ),
 //! hash_0 = 64 × "0".
 //!
 //! The queryable columns of a stored decision are derived from the record
-//! ([`DecisionIndex::from_record`]); verification re-derives them, so a column
-//! changed behind the service's back is found like a changed record.
+//! (`DecisionIndex::from(&record)`); verification reads every stored record
+//! as its type and re-derives them, so a column changed behind the
+//! service's back is found like a changed record.
 
-use crate::canonical::{canonical_json, canonical_value, sha256_hex};
-use serde::{Deserialize, Serialize};
-use serde_json::Value;
+pub mod record;
+
+pub use record::{DecisionKind, DecisionRecord, RecordError, VerdictName};
+
+use crate::canonical::{canonical_json, sha256_hex};
+use crate::ops::evaluate::Recommendation;
+use serde::Serialize;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use uuid::Uuid;
 
 /// The `prev_hash` of the first decision.
 pub const GENESIS_HASH: &str = "0000000000000000000000000000000000000000000000000000000000000000";
-
-/// What a decision is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DecisionKind {
-    /// The quasi-static recommendation for a section from a vortex track.
-    Recommendation,
-    /// A more restrictive amendment from the dynamic check.
-    Escalation,
-    /// A dispatcher's manual release of a decision.
-    Release,
-}
-
-impl DecisionKind {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            DecisionKind::Recommendation => "recommendation",
-            DecisionKind::Escalation => "escalation",
-            DecisionKind::Release => "release",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Self> {
-        [Self::Recommendation, Self::Escalation, Self::Release]
-            .into_iter()
-            .find(|k| k.as_str() == s)
-    }
-}
 
 /// The queryable fields of a decision, all taken from its record.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,8 +37,7 @@ pub struct DecisionIndex {
     pub radar_id: Option<String>,
     pub vortex_id: Option<String>,
     pub observed_at: Option<OffsetDateTime>,
-    /// STOP, RESTRICT, CONTINUE, or RELEASE.
-    pub recommendation: String,
+    pub recommendation: VerdictName,
     pub speed_kmh: Option<f64>,
     pub window_start: Option<OffsetDateTime>,
     pub window_end: Option<OffsetDateTime>,
@@ -69,85 +46,54 @@ pub struct DecisionIndex {
     pub created_at: OffsetDateTime,
 }
 
-/// Why a record cannot be indexed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("decision record field `{field}`: {problem}")]
-pub struct RecordError {
-    pub field: &'static str,
-    pub problem: String,
-}
-
-fn field_err(field: &'static str, problem: impl Into<String>) -> RecordError {
-    RecordError {
-        field,
-        problem: problem.into(),
+impl From<&DecisionRecord> for DecisionIndex {
+    fn from(r: &DecisionRecord) -> Self {
+        DecisionIndex {
+            id: r.id,
+            kind: r.kind(),
+            section_id: r.subject.section_id.clone(),
+            line_id: r.subject.line_id.clone(),
+            radar_id: r.subject.radar_id.clone(),
+            vortex_id: r.subject.vortex_id.clone(),
+            observed_at: r.subject.observed_at,
+            recommendation: r.verdict.name(),
+            speed_kmh: r.verdict.speed_kmh(),
+            window_start: r.window_start,
+            window_end: r.window_end,
+            amends: r.amends,
+            created_at: r.created_at,
+        }
     }
-}
-
-fn opt_str(record: &Value, field: &'static str) -> Result<Option<String>, RecordError> {
-    match record.get(field) {
-        None | Some(Value::Null) => Ok(None),
-        Some(Value::String(s)) => Ok(Some(s.clone())),
-        Some(_) => Err(field_err(field, "must be a string")),
-    }
-}
-
-fn opt_time(record: &Value, field: &'static str) -> Result<Option<OffsetDateTime>, RecordError> {
-    opt_str(record, field)?
-        .map(|s| OffsetDateTime::parse(&s, &Rfc3339).map_err(|e| field_err(field, e.to_string())))
-        .transpose()
-}
-
-fn opt_uuid(record: &Value, field: &'static str) -> Result<Option<Uuid>, RecordError> {
-    opt_str(record, field)?
-        .map(|s| Uuid::parse_str(&s).map_err(|e| field_err(field, e.to_string())))
-        .transpose()
 }
 
 impl DecisionIndex {
-    /// Derive the index from a record's top-level fields.
-    pub fn from_record(record: &Value) -> Result<Self, RecordError> {
-        let id = opt_uuid(record, "id")?.ok_or_else(|| field_err("id", "missing"))?;
-        let kind = opt_str(record, "kind")?
-            .and_then(|k| DecisionKind::parse(&k))
-            .ok_or_else(|| field_err("kind", "missing or unknown"))?;
-        let recommendation = opt_str(record, "recommendation")?
-            .ok_or_else(|| field_err("recommendation", "missing"))?;
-        let speed_kmh = match record.get("speed_kmh") {
-            None | Some(Value::Null) => None,
-            Some(v) => Some(
-                v.as_f64()
-                    .ok_or_else(|| field_err("speed_kmh", "must be a number"))?,
-            ),
-        };
-        Ok(DecisionIndex {
-            id,
-            kind,
-            section_id: opt_str(record, "section_id")?,
-            line_id: opt_str(record, "line_id")?,
-            radar_id: opt_str(record, "radar_id")?,
-            vortex_id: opt_str(record, "vortex_id")?,
-            observed_at: opt_time(record, "observed_at")?,
-            recommendation,
-            speed_kmh,
-            window_start: opt_time(record, "window_start")?,
-            window_end: opt_time(record, "window_end")?,
-            amends: opt_uuid(record, "amends")?,
-            created_at: opt_time(record, "created_at")?
-                .ok_or_else(|| field_err("created_at", "missing"))?,
-        })
+    /// The recommendation a stored recommendation or escalation states
+    /// (None for a release).
+    pub fn recommendation(&self) -> Option<Recommendation> {
+        match (self.recommendation, self.speed_kmh) {
+            (VerdictName::Stop, _) => Some(Recommendation::Stop),
+            (VerdictName::Continue, _) => Some(Recommendation::Continue),
+            (VerdictName::Restrict, Some(speed_kmh)) => {
+                Some(Recommendation::Restrict { speed_kmh })
+            }
+            // The record type refuses a RESTRICT without a speed; should a
+            // row hold one all the same, it is read as the safe side.
+            (VerdictName::Restrict, None) => Some(Recommendation::Stop),
+            (VerdictName::Release, _) => None,
+        }
     }
 }
 
-/// The hash of link `seq` of the chain: SHA-256 of the canonical JSON of
-/// `{"prev_hash", "record", "seq"}`.
-pub fn link_hash(seq: i64, prev_hash: &str, record: &Value) -> String {
-    link_hash_canonical(seq, prev_hash, &canonical_value(record))
+/// The hash of link `seq` of the chain over `record`.
+pub fn link_hash(seq: i64, prev_hash: &str, record: &DecisionRecord) -> String {
+    link_hash_canonical(seq, prev_hash, &record.canonical())
 }
 
-/// [`link_hash`] of a record already in canonical form. Canonical JSON
-/// nests: the envelope's form is its three members in key order, each in
-/// its own canonical form, so the record is not serialised again.
+/// The hash of link `seq` of the chain over a record in canonical form:
+/// SHA-256 of the canonical JSON of `{"prev_hash", "record", "seq"}`.
+/// Canonical JSON nests: the envelope's form is its three members in key
+/// order, each in its own canonical form, so the record is not serialised
+/// again.
 pub fn link_hash_canonical(seq: i64, prev_hash: &str, canonical_record: &str) -> String {
     let prev = canonical_json(&prev_hash).expect("strings serialise");
     let seq = canonical_json(&seq).expect("integers serialise");
@@ -165,6 +111,13 @@ pub struct StoredDecision {
     pub record: String,
     pub prev_hash: String,
     pub hash: String,
+}
+
+impl StoredDecision {
+    /// The typed record (exactly the stored text, or an error).
+    pub fn read(&self) -> Result<DecisionRecord, RecordError> {
+        DecisionRecord::from_stored(&self.record)
+    }
 }
 
 /// The first broken link found by [`verify_links`].
@@ -193,18 +146,12 @@ pub fn verify_links(last: &mut (i64, String), links: &[StoredDecision]) -> Resul
                 "prev_hash does not match the previous link's hash".into(),
             ));
         }
-        let record: Value = serde_json::from_str(&d.record)
-            .map_err(|e| broken(format!("record is not JSON: {e}")))?;
-        if canonical_value(&record) != d.record {
-            return Err(broken("record is not in canonical form".into()));
-        }
         if link_hash_canonical(d.seq, &d.prev_hash, &d.record) != d.hash {
             return Err(broken("hash does not match the record".into()));
         }
-        match DecisionIndex::from_record(&record) {
-            Ok(index) if index == d.index => {}
-            Ok(_) => return Err(broken("indexed columns differ from the record".into())),
-            Err(e) => return Err(broken(e.to_string())),
+        let record = d.read().map_err(|e| broken(e.to_string()))?;
+        if DecisionIndex::from(&record) != d.index {
+            return Err(broken("indexed columns differ from the record".into()));
         }
         *last = (d.seq, d.hash.clone());
     }
@@ -219,25 +166,32 @@ pub fn record_time(t: OffsetDateTime) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
+    use crate::canonical::canonical_json;
+    use crate::ops::evaluate::Recommendation;
+    use record::Verdict;
+    use serde_json::{Value, json};
 
-    fn record(id: Uuid, rec: &str) -> Value {
-        json!({"id": id.to_string(), "kind": "recommendation", "section_id": "S1",
-               "recommendation": rec, "speed_kmh": null, "created_at": "2026-12-13T10:00:00Z",
-               "window_start": "2026-12-13T10:00:00Z", "window_end": "2026-12-13T10:45:00Z",
-               "results": {"d_hbn": 0.91}})
+    /// A real recommendation (`tests/golden/records/`) with a new id,
+    /// section and verdict.
+    fn record(section: &str, r: Recommendation) -> DecisionRecord {
+        let text = include_str!("../../tests/golden/records/recommendation.json");
+        let mut record = DecisionRecord::from_stored(text.trim_end()).unwrap();
+        record.id = Uuid::new_v4();
+        record.subject.section_id = Some(section.into());
+        record.verdict = Verdict::Recommends(r);
+        record
     }
 
     fn chain(n: usize) -> Vec<StoredDecision> {
         let mut prev = GENESIS_HASH.to_string();
         (1..=n as i64)
             .map(|seq| {
-                let r = record(Uuid::new_v4(), "STOP");
+                let r = record(&format!("S{seq}"), Recommendation::Stop);
                 let hash = link_hash(seq, &prev, &r);
                 let d = StoredDecision {
                     seq,
-                    index: DecisionIndex::from_record(&r).unwrap(),
-                    record: canonical_json(&r).unwrap(),
+                    index: DecisionIndex::from(&r),
+                    record: r.canonical(),
                     prev_hash: prev.clone(),
                     hash: hash.clone(),
                 };
@@ -263,7 +217,10 @@ mod tests {
     #[test]
     fn each_kind_of_tampering_is_found_at_its_link() {
         let mut c = chain(4);
-        c[2].record = c[2].record.replace("STOP", "CONTINUE");
+        c[2].record = c[2].record.replace(
+            "\"recommendation\":\"STOP\"",
+            "\"recommendation\":\"CONTINUE\"",
+        );
         let mut last = (0, GENESIS_HASH.to_string());
         assert_eq!(verify_links(&mut last, &c).unwrap_err().seq, 3);
         assert_eq!(
@@ -273,7 +230,7 @@ mod tests {
         );
 
         let mut c = chain(4);
-        c[1].index.recommendation = "CONTINUE".into();
+        c[1].index.recommendation = VerdictName::Continue;
         let e = verify_links(&mut (0, GENESIS_HASH.into()), &c).unwrap_err();
         assert_eq!((e.seq, e.reason.contains("columns")), (2, true));
 
@@ -296,15 +253,32 @@ mod tests {
         );
     }
 
+    /// A record whose text hashes right but is not exactly what the record
+    /// type writes (a field it does not know) is a broken link: what the
+    /// service would serve from it would differ from what the chain covers.
+    #[test]
+    fn a_record_the_type_does_not_write_is_broken() {
+        let mut c = chain(2);
+        let mut value: Value = serde_json::from_str(&c[1].record).unwrap();
+        value["injected"] = json!("not part of a decision record");
+        c[1].record = crate::canonical::canonical_value(&value);
+        c[1].hash = link_hash_canonical(2, &c[1].prev_hash, &c[1].record);
+        let e = verify_links(&mut (0, GENESIS_HASH.into()), &c).unwrap_err();
+        assert_eq!(e.seq, 2);
+        assert!(
+            e.reason.contains("canonical form of a decision record"),
+            "{}",
+            e.reason
+        );
+    }
+
     /// The envelope built around the canonical record is the canonical
     /// form of the envelope as a JSON value.
     #[test]
     fn link_hash_canonical_equals_the_canonical_envelope() {
         let records = [
-            crate::canonical::canonical_json(
-                &json!({"b": [1.5, 2e-7, "é\u{1}/"], "a": {"z": null, "y": 1e21}}),
-            )
-            .unwrap(),
+            canonical_json(&json!({"b": [1.5, 2e-7, "é\u{1}/"], "a": {"z": null, "y": 1e21}}))
+                .unwrap(),
             "{}".to_string(),
         ];
         for (record, (seq, prev)) in records.iter().zip([
@@ -322,7 +296,7 @@ mod tests {
 
     #[test]
     fn link_hash_covers_sequence_and_predecessor() {
-        let r = record(Uuid::nil(), "STOP");
+        let r = record("S1", Recommendation::Stop);
         assert_ne!(
             link_hash(1, GENESIS_HASH, &r),
             link_hash(2, GENESIS_HASH, &r)

@@ -1,5 +1,6 @@
-//! What the physics subcommands share: reading JSON inputs, reporting field
-//! errors, and drawing stacked time-series panels as SVG (plotters).
+//! What the subcommands share: a runtime for those that talk to a
+//! database, reading JSON inputs, reporting field errors, and drawing
+//! stacked time-series panels as SVG (plotters).
 
 use anyhow::{Context, anyhow};
 use plotters::prelude::*;
@@ -7,6 +8,13 @@ use std::ops::Range;
 use std::path::Path;
 
 use crate::physics::coefficients::FieldError;
+
+/// A multi-threaded tokio runtime for the commands that talk to a database.
+pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?)
+}
 
 /// Read and parse a JSON file, naming it in errors.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {

@@ -4,7 +4,7 @@ use crate::config::DatabaseArgs;
 use crate::store::{self, redact_url};
 
 pub fn run(args: DatabaseArgs) -> anyhow::Result<()> {
-    super::runtime()?.block_on(async move {
+    crate::cli::common::runtime()?.block_on(async move {
         let store = store::connect(&args.database_url).await?;
         store.migrate().await?;
         let state = store.migration_state().await?;

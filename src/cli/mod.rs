@@ -99,13 +99,6 @@ fn describe(e: &anyhow::Error) -> String {
     s
 }
 
-/// A multi-threaded tokio runtime for the commands that talk to a database.
-fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    Ok(tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()?)
-}
-
 #[cfg(test)]
 mod tests {
     use super::describe;

@@ -19,7 +19,7 @@ pub struct ServeArgs {
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     crate::telemetry::init(args.service.log_format);
-    super::runtime()?.block_on(async move {
+    crate::cli::common::runtime()?.block_on(async move {
         let grace = args.service.shutdown_grace();
         let listen = args.service.listen;
         let state =

@@ -31,7 +31,7 @@ pub enum TokenAction {
 }
 
 pub fn run(args: TokenArgs) -> anyhow::Result<()> {
-    super::runtime()?.block_on(async move {
+    crate::cli::common::runtime()?.block_on(async move {
         let store = store::connect(&args.database.database_url).await?;
         store.migrate().await?;
         let outcome = match args.action {

@@ -176,10 +176,7 @@ impl Section {
     fn validate(&self) -> Vec<FieldError> {
         let mut errors = Vec::new();
         if !valid_id(&self.id) {
-            errors.push(FieldError::new(
-                "/id",
-                "must be 1–64 characters of letters, digits, '-', '_' or '.'",
-            ));
+            errors.push(FieldError::new("/id", ID_RULE));
         }
         errors.extend(
             self.geometry
@@ -196,6 +193,9 @@ impl Section {
         errors
     }
 }
+
+/// What [`valid_id`] admits, as an error message says it.
+pub const ID_RULE: &str = "must be 1–64 characters of letters, digits, '-', '_' or '.'";
 
 /// Ids are path segments: keep them plain.
 pub fn valid_id(id: &str) -> bool {

@@ -12,12 +12,44 @@ use time::OffsetDateTime;
 use utoipa::ToSchema;
 use uuid::Uuid;
 
+/// What a decision is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DecisionKind {
+    /// The quasi-static recommendation for a section from a vortex track.
+    Recommendation,
+    /// A more restrictive amendment from the dynamic check.
+    Escalation,
+    /// A dispatcher's manual release of a decision.
+    Release,
+}
+
+impl DecisionKind {
+    pub const ALL: [DecisionKind; 3] = [
+        DecisionKind::Recommendation,
+        DecisionKind::Escalation,
+        DecisionKind::Release,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DecisionKind::Recommendation => "recommendation",
+            DecisionKind::Escalation => "escalation",
+            DecisionKind::Release => "release",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        DecisionKind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+}
+
 /// One decision covering the queried time, with what the store knows of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CoveringDecision {
     pub decision_id: Uuid,
     /// `recommendation` (quasi-static) or `escalation` (from the dynamic check).
-    pub kind: String,
+    pub kind: DecisionKind,
     /// For an escalation, the decision it amends.
     pub amends: Option<Uuid>,
     #[serde(flatten)]
@@ -105,7 +137,7 @@ mod tests {
         let t = OffsetDateTime::UNIX_EPOCH;
         CoveringDecision {
             decision_id: Uuid::new_v4(),
-            kind: "recommendation".into(),
+            kind: DecisionKind::Recommendation,
             amends: None,
             recommendation: rec,
             radar_id: "R".into(),

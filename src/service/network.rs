@@ -16,14 +16,16 @@
 //! reuses them and gets the same answer, bit for bit. They go with the
 //! network when the master data changes.
 
-use crate::api::physics::blocking;
-use crate::api::problem::ApiError;
-use crate::api::tracks::load_network;
-use crate::ops::assess::{DataVersion, IndexedNetwork, Network, TrackAssessment, assess_memoised};
+use crate::ops::assess::{
+    DataVersion, IndexedNetwork, LineSnapshot, Network, TrackAssessment, assess_memoised,
+};
 use crate::ops::config::DecisionConfig;
 use crate::ops::evaluate::EvaluationMemo;
+use crate::ops::line::Line;
 use crate::ops::track::VortexTrack;
-use crate::store::{MasterKind, MasterVersion, Store};
+use crate::physics::rolling_stock::RollingStock;
+use crate::service::{ServiceError, blocking};
+use crate::store::{MasterKind, MasterRecord, MasterVersion, Store};
 use std::collections::HashMap;
 use std::ops::Deref;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -106,7 +108,7 @@ impl NetworkCache {
     /// The network of the current master data: the cached one when the
     /// database's current versions are those it was parsed from, else a
     /// freshly loaded one (which then replaces it).
-    pub async fn current(&self, store: &dyn Store) -> Result<Arc<CachedNetwork>, ApiError> {
+    pub async fn current(&self, store: &dyn Store) -> Result<Arc<CachedNetwork>, ServiceError> {
         let current = store.current_master_versions().await?;
         if let Some(network) = self.get(&current) {
             return Ok(network);
@@ -134,6 +136,43 @@ impl NetworkCache {
             .filter(|c| c.versions == current)
             .map(|c| c.network.clone())
     }
+}
+
+/// Load the current master data (every line, every rolling stock type).
+pub async fn load_network(store: &dyn Store) -> Result<Network, ServiceError> {
+    let mut network = Network::default();
+    for r in store.list_current_master(MasterKind::Line).await? {
+        network.lines.push(LineSnapshot {
+            version: data_version(&r),
+            line: parse_master::<Line>(&r)?,
+        });
+    }
+    for r in store.list_current_master(MasterKind::RollingStock).await? {
+        let vehicle = parse_master::<RollingStock>(&r)?;
+        network
+            .rolling_stock
+            .insert(r.id.clone(), (data_version(&r), vehicle));
+    }
+    Ok(network)
+}
+
+/// The version a decision cites of a stored document.
+pub fn data_version(r: &MasterRecord) -> DataVersion {
+    DataVersion {
+        id: r.id.clone(),
+        version: r.version,
+        content_hash: r.content_hash.clone(),
+    }
+}
+
+/// Parse a stored master-data body (it was validated when stored).
+pub fn parse_master<T: serde::de::DeserializeOwned>(r: &MasterRecord) -> Result<T, ServiceError> {
+    serde_json::from_str(&r.body).map_err(|e| {
+        ServiceError::Internal(format!(
+            "stored master data `{}` version {} does not parse: {e}",
+            r.id, r.version
+        ))
+    })
 }
 
 /// The versions a network holds, sorted as the store returns them.

@@ -1,12 +1,17 @@
 //! The PostgreSQL store: the production database, shared by several service
 //! instances behind a load balancer.
 
-use super::{
-    APPEND_BATCH, Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
-    MasterVersion, MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt,
-    check_precondition, link_decisions, parse_role, prepare_decisions, sorted,
-};
 use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
+use crate::store::contract::Store;
+use crate::store::model::{
+    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
+    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
+    TrackReceipt,
+};
+use crate::store::shared::{
+    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
+    sorted,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -70,7 +75,7 @@ fn decision_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredDecision, Stor
             radar_id: row.try_get("radar_id")?,
             vortex_id: row.try_get("vortex_id")?,
             observed_at: row.try_get("observed_at")?,
-            recommendation: row.try_get("recommendation")?,
+            recommendation: parse_verdict(&row.try_get::<String, _>("recommendation")?)?,
             speed_kmh: row.try_get("speed_kmh")?,
             window_start: row.try_get("window_start")?,
             window_end: row.try_get("window_end")?,
@@ -325,10 +330,10 @@ impl Store for PostgresStore {
 
     async fn append_decisions(
         &self,
-        records: &[serde_json::Value],
+        records: &[crate::audit::DecisionRecord],
         receipt: Option<&TrackReceipt>,
     ) -> Result<Vec<StoredDecision>, StoreError> {
-        let prepared = prepare_decisions(records)?;
+        let prepared = prepare_decisions(records);
         let mut tx = self.pool.begin().await?;
         sqlx::query("SELECT pg_advisory_xact_lock($1)")
             .bind(CHAIN_LOCK)
@@ -369,7 +374,7 @@ impl Store for PostgresStore {
                     .push_bind(&i.radar_id)
                     .push_bind(&i.vortex_id)
                     .push_bind(i.observed_at)
-                    .push_bind(&i.recommendation)
+                    .push_bind(i.recommendation.as_str())
                     .push_bind(i.speed_kmh)
                     .push_bind(i.window_start)
                     .push_bind(i.window_end)
@@ -516,7 +521,10 @@ impl Store for PostgresStore {
             ("line_id", &filter.line_id),
             ("radar_id", &filter.radar_id),
             ("vortex_id", &filter.vortex_id),
-            ("recommendation", &filter.recommendation),
+            (
+                "recommendation",
+                &filter.recommendation.map(|v| v.as_str().to_string()),
+            ),
         ] {
             if let Some(v) = value {
                 q.push(format!(" AND {column} = ")).push_bind(v.clone());
@@ -547,7 +555,7 @@ impl Store for PostgresStore {
         .bind(&row.radar_id)
         .bind(&row.vortex_id)
         .bind(row.observed_at)
-        .bind(&row.state)
+        .bind(row.state.as_str())
         .bind(row.created_at)
         .bind(row.updated_at)
         .bind(row.deadline)
@@ -568,7 +576,7 @@ impl Store for PostgresStore {
                 radar_id: row.try_get("radar_id")?,
                 vortex_id: row.try_get("vortex_id")?,
                 observed_at: row.try_get("observed_at")?,
-                state: row.try_get("state")?,
+                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
                 created_at: row.try_get("created_at")?,
                 updated_at: row.try_get("updated_at")?,
                 deadline: row.try_get("deadline")?,

@@ -11,12 +11,17 @@
 //! are about a megabyte of WAL, so the automatic checkpoint stalled every
 //! few tracks' answers by hundreds of milliseconds.
 
-use super::{
-    APPEND_BATCH, Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
-    MasterVersion, MasterWrite, MigrationState, Store, StoreError, TokenRecord, TrackReceipt,
-    check_precondition, link_decisions, parse_role, prepare_decisions, sorted,
-};
 use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
+use crate::store::contract::Store;
+use crate::store::model::{
+    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
+    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
+    TrackReceipt,
+};
+use crate::store::shared::{
+    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
+    sorted,
+};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -165,7 +170,7 @@ fn decision_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<StoredDecision, St
             radar_id: row.try_get("radar_id")?,
             vortex_id: row.try_get("vortex_id")?,
             observed_at: row.try_get("observed_at")?,
-            recommendation: row.try_get("recommendation")?,
+            recommendation: parse_verdict(&row.try_get::<String, _>("recommendation")?)?,
             speed_kmh: row.try_get("speed_kmh")?,
             window_start: row.try_get("window_start")?,
             window_end: row.try_get("window_end")?,
@@ -425,10 +430,10 @@ impl Store for SqliteStore {
 
     async fn append_decisions(
         &self,
-        records: &[serde_json::Value],
+        records: &[crate::audit::DecisionRecord],
         receipt: Option<&TrackReceipt>,
     ) -> Result<Vec<StoredDecision>, StoreError> {
-        let prepared = prepare_decisions(records)?;
+        let prepared = prepare_decisions(records);
         // BEGIN IMMEDIATE: the write lock serialises appends.
         let mut tx = self.write_tx().await?;
         if let Some(r) = receipt {
@@ -466,7 +471,7 @@ impl Store for SqliteStore {
                     .push_bind(&i.radar_id)
                     .push_bind(&i.vortex_id)
                     .push_bind(sortable(i.observed_at))
-                    .push_bind(&i.recommendation)
+                    .push_bind(i.recommendation.as_str())
                     .push_bind(i.speed_kmh)
                     .push_bind(sortable(i.window_start))
                     .push_bind(sortable(i.window_end))
@@ -622,7 +627,10 @@ impl Store for SqliteStore {
             ("line_id", &filter.line_id),
             ("radar_id", &filter.radar_id),
             ("vortex_id", &filter.vortex_id),
-            ("recommendation", &filter.recommendation),
+            (
+                "recommendation",
+                &filter.recommendation.map(|v| v.as_str().to_string()),
+            ),
         ] {
             if let Some(v) = value {
                 q.push(format!(" AND {column} = ")).push_bind(v.clone());
@@ -653,7 +661,7 @@ impl Store for SqliteStore {
         .bind(&row.radar_id)
         .bind(&row.vortex_id)
         .bind(SortableTime(row.observed_at))
-        .bind(&row.state)
+        .bind(row.state.as_str())
         .bind(SortableTime(row.created_at))
         .bind(SortableTime(row.updated_at))
         .bind(SortableTime(row.deadline))
@@ -675,7 +683,7 @@ impl Store for SqliteStore {
                 radar_id: row.try_get("radar_id")?,
                 vortex_id: row.try_get("vortex_id")?,
                 observed_at: row.try_get("observed_at")?,
-                state: row.try_get("state")?,
+                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
                 created_at: row.try_get("created_at")?,
                 updated_at: row.try_get("updated_at")?,
                 deadline: row.try_get("deadline")?,

@@ -10,6 +10,7 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use tokio::sync::oneshot;
 use tornado_guard::access::Role;
+use tornado_guard::audit::DecisionRecord;
 use tornado_guard::config::ServiceConfig;
 use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::store::{self, Store};
@@ -31,6 +32,21 @@ impl TestDb {
     pub fn sqlite() -> TestDb {
         let dir = tempfile::tempdir().expect("temp dir");
         let url = format!("sqlite:{}", dir.path().join("test.db").display());
+        TestDb::Sqlite { _dir: dir, url }
+    }
+
+    /// A SQLite database holding a copy of `file` (a database file,
+    /// gzip-compressed), in a temporary directory.
+    pub fn sqlite_from_gzip(file: &std::path::Path) -> TestDb {
+        use std::io::Read;
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("test.db");
+        let mut bytes = Vec::new();
+        flate2::read::GzDecoder::new(std::fs::File::open(file).expect("open the database file"))
+            .read_to_end(&mut bytes)
+            .expect("a gzip file");
+        std::fs::write(&path, bytes).expect("write the database copy");
+        let url = format!("sqlite:{}", path.display());
         TestDb::Sqlite { _dir: dir, url }
     }
 
@@ -282,24 +298,52 @@ pub async fn raw_execute(db: &TestDb, sql: &str) -> Result<u64, sqlx::Error> {
     }
 }
 
-/// A minimal, well-formed decision record.
-pub fn decision_record(section: &str, recommendation: &str) -> serde_json::Value {
-    serde_json::json!({
-        "id": uuid::Uuid::new_v4().to_string(),
-        "kind": "recommendation",
-        "section_id": section,
-        "line_id": "test",
-        "radar_id": "R1",
-        "vortex_id": "V1",
-        "observed_at": "2026-12-13T10:00:00Z",
-        "recommendation": recommendation,
-        "speed_kmh": null,
-        "window_start": "2026-12-13T10:00:00Z",
-        "window_end": "2026-12-13T10:47:00Z",
-        "created_at": "2026-12-13T10:00:01Z",
-        "results": {"d_hbn": 0.93}
-    })
+/// A recommendation for `section` stating `recommendation` (`STOP`,
+/// `CONTINUE`, or `RESTRICT` at 45 km/h), about radar `R1`, vortex `V1`
+/// observed at 2026-12-13T10:00:00Z, window 10:00:00Z–10:47:00Z, created
+/// at 10:00:01Z on line `test`, with a new id: the golden recommendation of
+/// `tests/golden/records/` (a real one) with that envelope.
+pub fn decision_record(section: &str, recommendation: &str) -> DecisionRecord {
+    use tornado_guard::audit::record::Verdict;
+    use tornado_guard::ops::evaluate::Recommendation;
+    let mut r = DecisionRecord::from_stored(GOLDEN_RECOMMENDATION.trim_end()).unwrap();
+    r.id = uuid::Uuid::new_v4();
+    r.subject.section_id = Some(section.into());
+    r.subject.line_id = Some("test".into());
+    r.subject.radar_id = Some("R1".into());
+    r.subject.vortex_id = Some("V1".into());
+    r.subject.observed_at = Some(time::macros::datetime!(2026-12-13 10:00 UTC));
+    r.window_start = Some(time::macros::datetime!(2026-12-13 10:00 UTC));
+    r.window_end = Some(time::macros::datetime!(2026-12-13 10:47 UTC));
+    r.created_at = time::macros::datetime!(2026-12-13 10:00:01 UTC);
+    r.verdict = Verdict::Recommends(match recommendation {
+        "STOP" => Recommendation::Stop,
+        "CONTINUE" => Recommendation::Continue,
+        "RESTRICT" => Recommendation::Restrict { speed_kmh: 45.0 },
+        other => panic!("not a recommendation: {other}"),
+    });
+    r
 }
+
+/// The release of `target` (as if its chain hash were 64 × `a`).
+pub fn release_record(target: &DecisionRecord) -> DecisionRecord {
+    DecisionRecord::release(
+        uuid::Uuid::new_v4(),
+        target,
+        &"a".repeat(64),
+        "test release",
+        tornado_guard::audit::record::Author::Token {
+            token_id: uuid::Uuid::nil(),
+            role: Role::Dispatcher,
+        },
+        None,
+        target.created_at,
+    )
+}
+
+/// The canonical JSON of a recommendation the service wrote before the
+/// record had a type (`tests/golden/records/README.md`).
+pub const GOLDEN_RECOMMENDATION: &str = include_str!("../golden/records/recommendation.json");
 
 /// Load the shipped rolling stock and sample line as an administrator.
 pub async fn load_sample_data(app: &TestApp) {

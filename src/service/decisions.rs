@@ -1,0 +1,224 @@
+//! Stored decisions: one in full, a filtered page, and the walk of the
+//! whole hash chain (`operations.md` §6).
+
+use crate::access::Role;
+use crate::audit::{GENESIS_HASH, StoredDecision, VerdictName, verify_links};
+use crate::ops::line::{ID_RULE, valid_id};
+use crate::physics::coefficients::FieldError;
+use crate::service::{Actor, Service, ServiceError};
+use crate::store::DecisionFilter;
+use serde::Serialize;
+use time::OffsetDateTime;
+use utoipa::ToSchema;
+use uuid::Uuid;
+
+/// Roles that read stored decisions.
+pub const DECISION_READERS: [Role; 3] = [Role::Auditor, Role::Operator, Role::Dispatcher];
+
+/// Links read per database round trip while verifying.
+const VERIFY_PAGE: i64 = 1000;
+
+/// Largest page of the decision list.
+pub const MAX_PAGE: i64 = 500;
+
+/// A stored decision with its place in the chain.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DecisionView {
+    pub seq: i64,
+    pub hash: String,
+    pub prev_hash: String,
+    /// The full record: inputs, data versions, configuration, model and
+    /// software version, intermediate values, results, actor, request id.
+    #[schema(value_type = Object)]
+    pub record: serde_json::Value,
+}
+
+impl DecisionView {
+    /// The view of a stored decision, its record read as its type (so that
+    /// what is served is what the chain covers).
+    pub fn from_stored(d: &StoredDecision) -> Result<Self, ServiceError> {
+        Ok(DecisionView {
+            seq: d.seq,
+            hash: d.hash.clone(),
+            prev_hash: d.prev_hash.clone(),
+            record: d.read()?.to_json(),
+        })
+    }
+}
+
+/// Which decisions to list, as asked: every given filter must match.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DecisionQuery {
+    pub section: Option<String>,
+    pub line: Option<String>,
+    pub radar: Option<String>,
+    pub vortex: Option<String>,
+    /// STOP, RESTRICT, CONTINUE or RELEASE.
+    pub recommendation: Option<String>,
+    /// Created at or after.
+    pub from: Option<OffsetDateTime>,
+    /// Created before.
+    pub to: Option<OffsetDateTime>,
+    /// Decisions after this chain position (a page's `next_cursor`).
+    pub cursor: Option<i64>,
+    /// Page size, 1 to [`MAX_PAGE`]; default [`DEFAULT_PAGE`].
+    pub limit: Option<i64>,
+}
+
+/// Page size when the query names none.
+pub const DEFAULT_PAGE: i64 = 100;
+
+impl DecisionQuery {
+    /// The store filter, or every invalid field (pointers relative to the
+    /// query).
+    fn filter(&self) -> Result<DecisionFilter, ServiceError> {
+        let mut problems = Vec::new();
+        if !(1..=MAX_PAGE).contains(&self.limit()) {
+            problems.push(FieldError::new(
+                "/limit",
+                format!("must be 1 to {MAX_PAGE}"),
+            ));
+        }
+        let recommendation = match self.recommendation.as_deref().map(VerdictName::parse) {
+            Some(None) => {
+                problems.push(FieldError::new(
+                    "/recommendation",
+                    "must be STOP, RESTRICT, CONTINUE or RELEASE",
+                ));
+                None
+            }
+            Some(name) => name,
+            None => None,
+        };
+        for (pointer, id) in [("/section", &self.section), ("/line", &self.line)] {
+            if id.as_deref().is_some_and(|id| !valid_id(id)) {
+                problems.push(FieldError::new(pointer, ID_RULE));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(ServiceError::Invalid(problems));
+        }
+        Ok(DecisionFilter {
+            section_id: self.section.clone(),
+            line_id: self.line.clone(),
+            radar_id: self.radar.clone(),
+            vortex_id: self.vortex.clone(),
+            recommendation,
+            from: self.from,
+            to: self.to,
+        })
+    }
+
+    fn limit(&self) -> i64 {
+        self.limit.unwrap_or(DEFAULT_PAGE)
+    }
+}
+
+/// A page of decisions.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DecisionPage {
+    pub decisions: Vec<DecisionView>,
+    /// Pass as `cursor` for the next page; null on the last page.
+    pub next_cursor: Option<i64>,
+}
+
+/// Result of walking the whole chain.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ChainVerification {
+    /// `intact` or `broken`.
+    pub status: ChainStatus,
+    /// Links checked and found intact.
+    pub verified: i64,
+    /// Hash of the last intact link (the genesis hash for an empty chain).
+    pub last_hash: String,
+    /// The first broken link, if any.
+    pub first_broken: Option<BrokenLinkView>,
+}
+
+/// Whether every link of the chain holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ChainStatus {
+    Intact,
+    Broken,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct BrokenLinkView {
+    pub seq: i64,
+    pub reason: String,
+}
+
+impl Service {
+    /// One decision, in full (auditors, operators and dispatchers).
+    pub async fn decision(&self, actor: &Actor, id: Uuid) -> Result<DecisionView, ServiceError> {
+        actor.require(&DECISION_READERS)?;
+        let d = self
+            .store
+            .decision(id)
+            .await?
+            .ok_or_else(|| ServiceError::NotFound(format!("no decision {id}")))?;
+        DecisionView::from_stored(&d)
+    }
+
+    /// Stored decisions in chain order, filtered (auditors, operators,
+    /// dispatchers).
+    pub async fn list_decisions(
+        &self,
+        actor: &Actor,
+        query: &DecisionQuery,
+    ) -> Result<DecisionPage, ServiceError> {
+        actor.require(&DECISION_READERS)?;
+        let filter = query.filter()?;
+        let limit = query.limit();
+        let rows = self
+            .store
+            .list_decisions(&filter, query.cursor.unwrap_or(0), limit + 1)
+            .await?;
+        let more = rows.len() as i64 > limit;
+        let page: Vec<&StoredDecision> = rows.iter().take(limit as usize).collect();
+        let next_cursor = if more {
+            page.last().map(|d| d.seq)
+        } else {
+            None
+        };
+        Ok(DecisionPage {
+            decisions: page
+                .into_iter()
+                .map(DecisionView::from_stored)
+                .collect::<Result<_, _>>()?,
+            next_cursor,
+        })
+    }
+
+    /// Walk the hash chain from the first decision and report the first
+    /// broken link (auditors).
+    pub async fn verify_chain(&self, actor: &Actor) -> Result<ChainVerification, ServiceError> {
+        actor.require(&[Role::Auditor])?;
+        let mut last = (0i64, GENESIS_HASH.to_string());
+        loop {
+            let page = self.store.decisions_after(last.0, VERIFY_PAGE).await?;
+            if page.is_empty() {
+                break;
+            }
+            if let Err(broken) = verify_links(&mut last, &page) {
+                tracing::error!(seq = broken.seq, reason = %broken.reason, "audit chain broken");
+                return Ok(ChainVerification {
+                    status: ChainStatus::Broken,
+                    verified: last.0,
+                    last_hash: last.1,
+                    first_broken: Some(BrokenLinkView {
+                        seq: broken.seq,
+                        reason: broken.reason,
+                    }),
+                });
+            }
+        }
+        Ok(ChainVerification {
+            status: ChainStatus::Intact,
+            verified: last.0,
+            last_hash: last.1,
+            first_broken: None,
+        })
+    }
+}

@@ -1,0 +1,141 @@
+//! The [`Store`] trait: everything the service keeps, whatever the backend.
+
+use crate::audit::DecisionRecord;
+use crate::store::model::*;
+use async_trait::async_trait;
+use time::OffsetDateTime;
+use uuid::Uuid;
+
+/// Everything the service keeps.
+#[async_trait]
+pub trait Store: Send + Sync + 'static {
+    /// Which backend this is.
+    fn backend(&self) -> Backend;
+
+    /// A round trip to the database.
+    async fn ping(&self) -> Result<(), StoreError>;
+
+    /// Apply the shipped migrations that are not yet applied.
+    async fn migrate(&self) -> Result<(), StoreError>;
+
+    /// Which migrations are shipped and which applied.
+    async fn migration_state(&self) -> Result<MigrationState, StoreError>;
+
+    /// Store a new token record.
+    async fn insert_token(&self, token: &TokenRecord) -> Result<(), StoreError>;
+
+    /// The token with this hash, revoked or not.
+    async fn token_by_hash(&self, token_hash: &str) -> Result<Option<TokenRecord>, StoreError>;
+
+    /// All tokens, oldest first.
+    async fn list_tokens(&self) -> Result<Vec<TokenRecord>, StoreError>;
+
+    /// Revoke a token; false when there is no such unrevoked token.
+    async fn revoke_token(&self, id: Uuid, at: OffsetDateTime) -> Result<bool, StoreError>;
+
+    /// Store a new version of a master-data document, atomically with its
+    /// precondition check and (for a line) its section ownership.
+    async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError>;
+
+    /// The current version of a document.
+    async fn current_master(
+        &self,
+        kind: MasterKind,
+        id: &str,
+    ) -> Result<Option<MasterRecord>, StoreError>;
+
+    /// A version of a document by its content hash.
+    async fn master_by_hash(
+        &self,
+        kind: MasterKind,
+        id: &str,
+        content_hash: &str,
+    ) -> Result<Option<MasterRecord>, StoreError>;
+
+    /// The current version of every document of a kind, by id.
+    async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError>;
+
+    /// The current version of every document of every kind, without the
+    /// bodies, sorted by kind, then id: one small query, to tell whether a
+    /// network parsed earlier is still the current master data.
+    async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError>;
+
+    /// The line that owns a section now.
+    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError>;
+
+    /// Append decision records to the audit chain, in order, and (for a
+    /// track) its receipt, in one transaction serialised against every
+    /// other append. All or nothing.
+    async fn append_decisions(
+        &self,
+        records: &[DecisionRecord],
+        receipt: Option<&TrackReceipt>,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// The stored receipt of a track identity.
+    async fn track_receipt(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<TrackReceipt>, StoreError>;
+
+    /// A decision by id.
+    async fn decision(&self, id: Uuid) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
+
+    /// Up to `limit` decisions with seq > `after`, in chain order.
+    async fn decisions_after(
+        &self,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// The newest observation time stored for a vortex, observed at or
+    /// before `observed_by` and received at or before `received_by` (None:
+    /// no bound).
+    async fn newest_scan(
+        &self,
+        radar_id: &str,
+        vortex_id: &str,
+        observed_by: Option<OffsetDateTime>,
+        received_by: Option<OffsetDateTime>,
+    ) -> Result<Option<OffsetDateTime>, StoreError>;
+
+    /// Recommendations and escalations for a section whose window covers `at`
+    /// (window_start ≤ at < window_end), in chain order.
+    async fn section_decisions_covering(
+        &self,
+        section_id: &str,
+        at: OffsetDateTime,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// The release of a decision, if any.
+    async fn release_of(
+        &self,
+        decision_id: Uuid,
+    ) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
+
+    /// The releases of any of `decision_ids`, in chain order (so the first
+    /// for a decision is what [`Store::release_of`] returns).
+    async fn releases_of(
+        &self,
+        decision_ids: &[Uuid],
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// Up to `limit` decisions matching `filter` with seq > `after`, in chain order.
+    async fn list_decisions(
+        &self,
+        filter: &DecisionFilter,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// Insert a dynamic check, or replace the stored state of one with the same id.
+    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError>;
+
+    /// A dynamic check by id.
+    async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
+
+    /// Close the pool; later calls fail as unavailable.
+    async fn close(&self);
+}

@@ -1,0 +1,312 @@
+//! What the store keeps and returns: tokens, master-data versions, track
+//! receipts, dynamic checks, decision filters, and why an operation failed.
+
+use crate::access::Role;
+use serde::Serialize;
+use time::OffsetDateTime;
+use uuid::Uuid;
+
+/// Why a storage operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The database cannot be reached or refused the operation for a
+    /// transient reason; the caller may retry.
+    #[error("database unavailable: {0}")]
+    Unavailable(String),
+    /// The write conflicts with stored data (unique key, stale version).
+    #[error("conflict: {0}")]
+    Conflict(String),
+    /// The client's `If-Match` does not name the current version.
+    #[error("precondition failed: {0}")]
+    PreconditionFailed(String),
+    /// The resource exists and the client sent no `If-Match`.
+    #[error("precondition required: {0}")]
+    PreconditionRequired(String),
+    /// Anything else: a bug or corrupt data.
+    #[error("storage error: {0}")]
+    Internal(String),
+}
+
+impl From<sqlx::Error> for StoreError {
+    fn from(e: sqlx::Error) -> Self {
+        match &e {
+            sqlx::Error::Database(db) if db.is_unique_violation() => {
+                StoreError::Conflict(db.message().to_string())
+            }
+            sqlx::Error::Io(_)
+            | sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::WorkerCrashed
+            | sqlx::Error::Tls(_)
+            | sqlx::Error::Protocol(_) => StoreError::Unavailable(e.to_string()),
+            sqlx::Error::Database(db) => StoreError::Unavailable(db.message().to_string()),
+            _ => StoreError::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<sqlx::migrate::MigrateError> for StoreError {
+    fn from(e: sqlx::migrate::MigrateError) -> Self {
+        StoreError::Internal(format!("migration failed: {e}"))
+    }
+}
+
+/// The database backend behind a store.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+/// A stored API token (its hash, never the token itself).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TokenRecord {
+    pub id: Uuid,
+    pub name: String,
+    pub role: Role,
+    #[serde(skip)]
+    pub token_hash: String,
+    #[serde(with = "time::serde::rfc3339")]
+    pub created_at: OffsetDateTime,
+    #[serde(with = "time::serde::rfc3339::option")]
+    pub revoked_at: Option<OffsetDateTime>,
+}
+
+/// The kinds of master data (`operations.md` §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MasterKind {
+    Line,
+    RollingStock,
+}
+
+impl MasterKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MasterKind::Line => "line",
+            MasterKind::RollingStock => "rolling_stock",
+        }
+    }
+
+    /// The kind a stored `kind` column names.
+    pub fn parse(stored: &str) -> Result<MasterKind, StoreError> {
+        match stored {
+            "line" => Ok(MasterKind::Line),
+            "rolling_stock" => Ok(MasterKind::RollingStock),
+            other => Err(StoreError::Internal(format!(
+                "unknown stored master-data kind `{other}`"
+            ))),
+        }
+    }
+}
+
+/// Which version of a master-data document is current, without its body.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct MasterVersion {
+    pub kind: MasterKind,
+    pub id: String,
+    pub version: i64,
+    /// SHA-256 of the version's canonical JSON.
+    pub content_hash: String,
+}
+
+/// One stored version of a master-data document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MasterRecord {
+    pub id: String,
+    /// 1 for the first version, then +1 per change.
+    pub version: i64,
+    /// SHA-256 of `body`.
+    pub content_hash: String,
+    /// The document as RFC 8785 canonical JSON.
+    pub body: String,
+    pub created_at: OffsetDateTime,
+    /// Token id of the administrator who wrote it.
+    pub created_by: Uuid,
+}
+
+/// A new version to store.
+#[derive(Debug, Clone)]
+pub struct MasterWrite<'a> {
+    pub kind: MasterKind,
+    pub id: &'a str,
+    /// RFC 8785 canonical JSON of the validated document.
+    pub body: &'a str,
+    pub content_hash: &'a str,
+    /// The current version's hash the client read (`If-Match`), or None
+    /// when it believes the document does not exist yet.
+    pub expected_hash: Option<&'a str>,
+    /// For a line: the ids of its sections (each may belong to one line only).
+    pub section_ids: &'a [String],
+    pub created_at: OffsetDateTime,
+    pub created_by: Uuid,
+}
+
+/// What a master-data write did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MasterPut {
+    Created(MasterRecord),
+    Updated(MasterRecord),
+    /// The document equals the current version: nothing was written.
+    Unchanged(MasterRecord),
+}
+
+impl MasterPut {
+    pub fn record(&self) -> &MasterRecord {
+        match self {
+            MasterPut::Created(r) | MasterPut::Updated(r) | MasterPut::Unchanged(r) => r,
+        }
+    }
+}
+
+/// Filters of the decision list; every given field must match.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DecisionFilter {
+    pub section_id: Option<String>,
+    pub line_id: Option<String>,
+    pub radar_id: Option<String>,
+    pub vortex_id: Option<String>,
+    pub recommendation: Option<crate::audit::VerdictName>,
+    /// Decisions created at or after this time.
+    pub from: Option<OffsetDateTime>,
+    /// Decisions created before this time.
+    pub to: Option<OffsetDateTime>,
+}
+
+/// A received vortex track and the response returned for it (idempotent
+/// retries return `response`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackReceipt {
+    pub radar_id: String,
+    pub vortex_id: String,
+    pub observed_at: OffsetDateTime,
+    /// SHA-256 of `body`.
+    pub body_hash: String,
+    /// Canonical JSON of the track as received.
+    pub body: String,
+    /// JSON of the response returned.
+    pub response: String,
+    pub received_at: OffsetDateTime,
+}
+
+/// Where a dynamic check is (`dynamic_checks.state`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DynamicCheckState {
+    /// Registered, waiting for a slot.
+    Queued,
+    Running,
+    /// Every section was checked (or the budget ran out: see the report).
+    Done,
+    /// Not run: the instance's runner was full.
+    Refused,
+    /// Ended without a result for every section: see the report's error.
+    Failed,
+}
+
+impl DynamicCheckState {
+    pub const ALL: [DynamicCheckState; 5] = [
+        DynamicCheckState::Queued,
+        DynamicCheckState::Running,
+        DynamicCheckState::Done,
+        DynamicCheckState::Refused,
+        DynamicCheckState::Failed,
+    ];
+
+    /// The stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DynamicCheckState::Queued => "queued",
+            DynamicCheckState::Running => "running",
+            DynamicCheckState::Done => "done",
+            DynamicCheckState::Refused => "refused",
+            DynamicCheckState::Failed => "failed",
+        }
+    }
+
+    /// The state a stored name denotes.
+    pub fn parse(stored: &str) -> Result<Self, StoreError> {
+        DynamicCheckState::ALL
+            .into_iter()
+            .find(|s| s.as_str() == stored)
+            .ok_or_else(|| StoreError::Internal(format!("unknown dynamic check state `{stored}`")))
+    }
+
+    /// Neither queued nor running: the check will not change any more.
+    pub fn is_final(self) -> bool {
+        !matches!(self, DynamicCheckState::Queued | DynamicCheckState::Running)
+    }
+}
+
+/// The state of one track's dynamic check (`dynamic_checks` table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicCheckRow {
+    pub id: Uuid,
+    pub radar_id: String,
+    pub vortex_id: String,
+    pub observed_at: OffsetDateTime,
+    pub state: DynamicCheckState,
+    pub created_at: OffsetDateTime,
+    pub updated_at: OffsetDateTime,
+    /// A check not done by then was abandoned.
+    pub deadline: OffsetDateTime,
+    /// JSON of the report so far.
+    pub report: String,
+}
+
+/// The state of the schema, for readiness and `migrate`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MigrationState {
+    /// Versions shipped in this binary.
+    pub known: Vec<i64>,
+    /// Versions applied successfully in the database.
+    pub applied: Vec<i64>,
+}
+
+impl MigrationState {
+    /// Shipped versions not yet applied.
+    pub fn pending(&self) -> Vec<i64> {
+        self.known
+            .iter()
+            .copied()
+            .filter(|v| !self.applied.contains(v))
+            .collect()
+    }
+
+    /// Applied versions this binary does not know (a newer binary migrated).
+    pub fn unknown(&self) -> Vec<i64> {
+        self.applied
+            .iter()
+            .copied()
+            .filter(|v| !self.known.contains(v))
+            .collect()
+    }
+
+    /// True when the schema is exactly the one this binary expects.
+    pub fn is_current(&self) -> bool {
+        self.pending().is_empty() && self.unknown().is_empty()
+    }
+}
+
+/// A new token record for `name` with `role`, and the token to show once.
+pub fn new_token(name: &str, role: Role) -> (TokenRecord, String) {
+    let token = crate::access::generate_token();
+    let record = TokenRecord {
+        id: Uuid::new_v4(),
+        name: name.to_string(),
+        role,
+        token_hash: crate::access::hash_token(&token),
+        created_at: now_utc_millis(),
+        revoked_at: None,
+    };
+    (record, token)
+}
+
+/// The current UTC time truncated to milliseconds (both backends keep that
+/// precision losslessly).
+pub fn now_utc_millis() -> OffsetDateTime {
+    let now = OffsetDateTime::now_utc();
+    now.replace_nanosecond(now.nanosecond() / 1_000_000 * 1_000_000)
+        .unwrap_or(now)
+}
