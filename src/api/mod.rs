@@ -31,50 +31,24 @@ use axum::Router;
 use axum::extract::{DefaultBodyLimit, Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
+use std::sync::LazyLock;
 use tower::ServiceBuilder;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The OpenAPI 3.1 document: the service's contract.
+/// The OpenAPI 3.1 document's frame: info, shared components, security and
+/// tags. Its paths come from the routes themselves (see [`api_routes`]).
 #[derive(OpenApi)]
 #[openapi(
     info(
         title = "tornado-guard",
         description = "Tornado overturning guard: vortex tracks in, STOP / RESTRICT / CONTINUE per line section out. Errors are RFC 9457 problem+json.",
         license(name = "Apache-2.0")
-    ),
-    paths(
-        health::healthz,
-        health::readyz,
-        tokens::whoami,
-        tokens::list_tokens,
-        tokens::create_token,
-        lines::put_line,
-        lines::get_line,
-        lines::list_lines,
-        lines::get_section,
-        rolling_stock::put_rolling_stock,
-        rolling_stock::get_rolling_stock,
-        rolling_stock::list_rolling_stock,
-        audit::get_decision,
-        audit::verify,
-        physics::loads,
-        physics::rtri,
-        physics::rtri_curve,
-        physics::encounters,
-        tracks::submit_track,
-        dynamic::get_dynamic_check,
-        status::get_section_status,
-        status::get_line_status,
-        status::release,
-        status::list_decisions,
-        replay::replay,
-        metrics_text,
-        openapi_json,
     ),
     components(schemas(Problem, problem::FieldProblem)),
     modifiers(&BearerAuth),
@@ -102,53 +76,68 @@ impl utoipa::Modify for BearerAuth {
     }
 }
 
+/// Every route, registered once with its OpenAPI path: first those under the
+/// request timeout, then the replay route, which gets a longer one. Neither
+/// carries layers yet: [`router`] adds them, [`openapi`] reads the paths.
+fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
+    let routes = OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(health::healthz))
+        .routes(routes!(health::readyz))
+        .routes(routes!(tokens::whoami))
+        .routes(routes!(tokens::list_tokens, tokens::create_token))
+        .routes(routes!(lines::put_line, lines::get_line))
+        .routes(routes!(lines::list_lines))
+        .routes(routes!(lines::get_section))
+        .routes(routes!(
+            rolling_stock::put_rolling_stock,
+            rolling_stock::get_rolling_stock
+        ))
+        .routes(routes!(rolling_stock::list_rolling_stock))
+        .routes(routes!(audit::get_decision))
+        .routes(routes!(audit::verify))
+        .routes(routes!(physics::loads))
+        .routes(routes!(physics::rtri))
+        .routes(routes!(physics::rtri_curve))
+        .routes(routes!(physics::encounters))
+        .routes(routes!(tracks::submit_track))
+        .routes(routes!(dynamic::get_dynamic_check))
+        .routes(routes!(status::get_section_status))
+        .routes(routes!(status::get_line_status))
+        .routes(routes!(status::release))
+        .routes(routes!(status::list_decisions))
+        .routes(routes!(metrics_text))
+        .routes(routes!(openapi_json));
+    let long_routes = OpenApiRouter::default().routes(routes!(replay::replay));
+    (routes, long_routes)
+}
+
+/// The OpenAPI 3.1 document, the service's contract: one path per route.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    let (routes, long_routes) = api_routes();
+    routes.merge(long_routes).into_openapi()
+}
+
 /// The OpenAPI document as pretty JSON with a trailing newline, exactly as
 /// committed in `openapi/openapi.json`.
 pub fn openapi_document() -> String {
-    let mut doc = ApiDoc::openapi()
-        .to_pretty_json()
-        .expect("the OpenAPI document serialises");
-    doc.push('\n');
-    doc
+    static DOCUMENT: LazyLock<String> = LazyLock::new(|| {
+        let mut doc = openapi()
+            .to_pretty_json()
+            .expect("the OpenAPI document serialises");
+        doc.push('\n');
+        doc
+    });
+    DOCUMENT.clone()
 }
 
 /// Build the application router on `state`.
 pub fn router(state: AppState) -> Router {
     let config = state.config.clone();
-    let routes = Router::new()
-        .route("/healthz", get(health::healthz))
-        .route("/readyz", get(health::readyz))
-        .route("/metrics", get(metrics_text))
-        .route("/v1/openapi.json", get(openapi_json))
-        .route("/v1/whoami", get(tokens::whoami))
-        .route(
-            "/v1/tokens",
-            get(tokens::list_tokens).post(tokens::create_token),
-        )
-        .route("/v1/lines", get(lines::list_lines))
-        .route("/v1/lines/{id}", get(lines::get_line).put(lines::put_line))
-        .route("/v1/sections/{id}", get(lines::get_section))
-        .route("/v1/rolling-stock", get(rolling_stock::list_rolling_stock))
-        .route(
-            "/v1/rolling-stock/{id}",
-            get(rolling_stock::get_rolling_stock).put(rolling_stock::put_rolling_stock),
-        )
-        .route("/v1/decisions", get(status::list_decisions))
-        .route("/v1/decisions/{id}", get(audit::get_decision))
-        .route("/v1/decisions/{id}/release", post(status::release))
-        .route("/v1/sections/{id}/status", get(status::get_section_status))
-        .route("/v1/status", get(status::get_line_status))
-        .route("/v1/dynamic-checks/{id}", get(dynamic::get_dynamic_check))
-        .route("/v1/audit/verify", get(audit::verify))
-        .route("/v1/physics/loads", post(physics::loads))
-        .route("/v1/physics/rtri", post(physics::rtri))
-        .route("/v1/physics/rtri/curve", post(physics::rtri_curve))
-        .route("/v1/physics/encounters", post(physics::encounters))
-        .route("/v1/vortex-tracks", post(tracks::submit_track))
-        .layer(TimeoutLayer::with_status_code(
-            StatusCode::SERVICE_UNAVAILABLE,
-            config.request_timeout(),
-        ));
+    let (routes, long_routes) = api_routes();
+    let routes = routes.layer(TimeoutLayer::with_status_code(
+        StatusCode::SERVICE_UNAVAILABLE,
+        config.request_timeout(),
+    ));
     // Replaying an escalation re-runs its simulations: it may take as long as
     // the dynamic check was allowed to.
     let replay_timeout = config
@@ -156,14 +145,12 @@ pub fn router(state: AppState) -> Router {
         .max(std::time::Duration::from_secs_f64(
             state.decisions.dynamic_budget_s,
         ));
-    let long_routes = Router::new()
-        .route("/v1/decisions/{id}/replay", post(replay::replay))
-        .layer(TimeoutLayer::with_status_code(
-            StatusCode::SERVICE_UNAVAILABLE,
-            replay_timeout,
-        ));
+    let long_routes = long_routes.layer(TimeoutLayer::with_status_code(
+        StatusCode::SERVICE_UNAVAILABLE,
+        replay_timeout,
+    ));
+    let (routes, _openapi) = routes.merge(long_routes).split_for_parts();
     routes
-        .merge(long_routes)
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(config.body_limit_bytes))
         .layer(axum::middleware::from_fn_with_state(
