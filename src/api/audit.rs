@@ -3,7 +3,7 @@
 use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::ApiPath;
-use crate::api::problem::{ApiError, Problem};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::audit::{GENESIS_HASH, StoredDecision, verify_links};
 use axum::Json;
@@ -39,9 +39,9 @@ pub struct BrokenLinkView {
     security(("bearer" = [])),
     responses(
         (status = 200, description = "The chain was walked (see `status`)", body = ChainVerification),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an auditor", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::NotAuditor,
+        problem::DbUnavailable,
     ))]
 pub async fn verify(
     caller: Caller,
@@ -104,11 +104,11 @@ impl DecisionView {
     params(("id" = Uuid, Path, description = "Decision id")),
     responses(
         (status = 200, description = "The decision", body = DecisionView),
-        (status = 400, description = "Not a decision id", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Role may not read decisions", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such decision", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::NotADecisionId,
+        problem::Unauthorized,
+        problem::MayNotReadDecisions,
+        problem::NoSuchDecision,
+        problem::DbUnavailable,
     ))]
 pub async fn get_decision(
     caller: Caller,

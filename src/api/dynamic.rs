@@ -15,7 +15,7 @@ use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::ApiPath;
 use crate::api::network_cache::CachedNetwork;
-use crate::api::problem::{ApiError, Problem};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::record_time;
@@ -398,11 +398,11 @@ fn view(row: DynamicCheckRow, now: OffsetDateTime) -> Result<DynamicCheckView, A
     params(("id" = Uuid, Path, description = "The check, as the track's answer names it")),
     responses(
         (status = 200, description = "The check", body = DynamicCheckView),
-        (status = 400, description = "Not a check id", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Role may not read checks", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such check", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::NotACheckId,
+        problem::Unauthorized,
+        problem::MayNotReadChecks,
+        problem::NoSuchCheck,
+        problem::DbUnavailable,
     ))]
 pub async fn get_dynamic_check(
     caller: Caller,

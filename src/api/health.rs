@@ -1,6 +1,6 @@
 //! Liveness and readiness; no token needed.
 
-use crate::api::problem::{ApiError, Problem};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::store::Backend;
 use axum::Json;
@@ -43,7 +43,7 @@ pub async fn healthz() -> Json<Health> {
 #[utoipa::path(get, path = "/readyz", tag = "health",
     responses(
         (status = 200, description = "Ready to serve", body = Readiness),
-        (status = 503, description = "Database unreachable or schema not current", body = Problem, content_type = "application/problem+json"),
+        problem::NotReady,
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, ApiError> {
     state.store.ping().await?;

@@ -4,7 +4,7 @@ use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath};
 use crate::api::master::{VersionInfo, current_or_404, etag_headers, parse_stored, put_document};
-use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::problem::{self, ApiError, FieldProblem};
 use crate::api::state::AppState;
 use crate::ops::line::{Line, Section, valid_id};
 use crate::store::MasterKind;
@@ -45,16 +45,16 @@ pub struct SectionDocument {
     responses(
         (status = 200, description = "Replaced (or unchanged)", body = LineDocument, headers(("ETag" = String))),
         (status = 201, description = "Created", body = LineDocument, headers(("ETag" = String))),
-        (status = 400, description = "Malformed JSON or If-Match", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A section belongs to another line", body = Problem, content_type = "application/problem+json"),
-        (status = 412, description = "If-Match does not name the current version", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 428, description = "The line exists: If-Match required", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable; nothing stored", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJsonOrIfMatch,
+        problem::Unauthorized,
+        problem::NotAdmin,
+        problem::SectionOfAnotherLine,
+        problem::StaleIfMatch,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::LineIfMatchRequired,
+        problem::DbUnavailableNothingStored,
     ))]
 pub async fn put_line(
     caller: Caller,
@@ -132,9 +132,9 @@ async fn check_rolling_stock_exists(state: &AppState, line: &Line) -> Result<(),
     params(("id" = String, Path, description = "Line id")),
     responses(
         (status = 200, description = "The current version", body = LineDocument, headers(("ETag" = String))),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such line", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::NoSuchLine,
+        problem::DbUnavailable,
     ))]
 pub async fn get_line(
     _caller: Caller,
@@ -157,8 +157,8 @@ pub async fn get_line(
     security(("bearer" = [])),
     responses(
         (status = 200, description = "Current versions, by id", body = [VersionInfo]),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::DbUnavailable,
     ))]
 pub async fn list_lines(
     _caller: Caller,
@@ -174,9 +174,9 @@ pub async fn list_lines(
     params(("id" = String, Path, description = "Section id")),
     responses(
         (status = 200, description = "The section and its line version", body = SectionDocument),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such section", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::NoSuchSection,
+        problem::DbUnavailable,
     ))]
 pub async fn get_section(
     _caller: Caller,

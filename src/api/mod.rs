@@ -199,7 +199,7 @@ async fn not_found(request: Request) -> ApiError {
     security(("bearer" = [])),
     responses(
         (status = 200, description = "Prometheus text format", body = String, content_type = "text/plain; version=0.0.4"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
     ))]
 async fn metrics_text(_caller: auth::Caller, State(state): State<AppState>) -> Response {
     let mut response = state.metrics.render().into_response();

@@ -5,7 +5,7 @@
 use crate::api::auth::Caller;
 use crate::api::extract::ApiJson;
 use crate::api::extract::parse_json;
-use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::problem::{self, ApiError, FieldProblem};
 use crate::api::state::AppState;
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::encounter::Encounter;
@@ -83,11 +83,11 @@ pub async fn blocking<T: Send + 'static>(
     request_body = LoadsRequest,
     responses(
         (status = 200, description = "The load series", body = LoadSeries),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
     ))]
 pub async fn loads(
     _caller: Caller,
@@ -175,12 +175,12 @@ async fn run_report<T: Send + 'static>(
     request_body(content = RtriRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
     responses(
         (status = 200, description = "D with its terms, U_cr and the worst direction", body = RtriReport),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable (for `vehicle_id`)", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::DbUnavailableForVehicle,
     ))]
 pub async fn rtri(
     _caller: Caller,
@@ -199,12 +199,12 @@ pub async fn rtri(
     request_body(content = CurveRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
     responses(
         (status = 200, description = "U_cr against running speed", body = CurveReport),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable (for `vehicle_id`)", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::DbUnavailableForVehicle,
     ))]
 pub async fn rtri_curve(
     _caller: Caller,
@@ -255,12 +255,12 @@ pub const ENCOUNTER_TIME_BUDGET: std::time::Duration = std::time::Duration::from
     request_body(content = EncounterRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
     responses(
         (status = 200, description = "D_max, D_S, DAF, lift-off and the simulated duration", body = EncounterResult),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields, or a numerical failure of the model", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable (for `vehicle_id`), or the time budget exceeded", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidEncounter,
+        problem::EncountersUnavailable,
     ))]
 pub async fn encounters(
     _caller: Caller,

@@ -244,3 +244,112 @@ pub fn field_problems(errors: Vec<crate::physics::coefficients::FieldError>) -> 
         })
         .collect()
 }
+
+/// Declares problem+json error responses for `#[utoipa::path]`: each type is
+/// one documented status with its description, so that a path lists the
+/// errors it can return by name (`responses((status = 200, …), problem::Unauthorized,
+/// problem::NoSuchLine)`) instead of repeating their bodies. Each renders
+/// inline as `{"description": …, "content": {"application/problem+json":
+/// {"schema": {"$ref": "#/components/schemas/Problem"}}}}`.
+macro_rules! problem_responses {
+    ($($(#[$attr:meta])* $name:ident = $status:literal, $description:literal;)*) => {$(
+        $(#[$attr])*
+        #[derive(utoipa::IntoResponses)]
+        #[response(status = $status, description = $description, content_type = "application/problem+json")]
+        pub struct $name(pub Problem);
+    )*};
+}
+
+problem_responses! {
+    // 400: the request cannot be parsed.
+    /// The JSON body is malformed.
+    MalformedJson = 400, "Malformed JSON";
+    /// The JSON body or the `If-Match` header is malformed.
+    MalformedJsonOrIfMatch = 400, "Malformed JSON or If-Match";
+    /// The JSON body or the path id is malformed.
+    MalformedJsonOrId = 400, "Malformed JSON or id";
+    /// A query parameter cannot be parsed.
+    BadQuery = 400, "Bad query";
+    /// The path id is not a decision id.
+    NotADecisionId = 400, "Not a decision id";
+    /// The path id is not a check id.
+    NotACheckId = 400, "Not a check id";
+
+    // 401: every authenticated endpoint.
+    /// No or unknown bearer token.
+    Unauthorized = 401, "No or unknown token";
+
+    // 403: the token's role may not do this.
+    /// Only an administrator may do this.
+    NotAdmin = 403, "Not an administrator";
+    /// Only a dispatcher may do this.
+    NotDispatcher = 403, "Not a dispatcher";
+    /// Only an auditor may do this.
+    NotAuditor = 403, "Not an auditor";
+    /// The role may not read decisions.
+    MayNotReadDecisions = 403, "Role may not read decisions";
+    /// The role may not read status.
+    MayNotReadStatus = 403, "Role may not read status";
+    /// The role may not read dynamic checks.
+    MayNotReadChecks = 403, "Role may not read checks";
+
+    // 404: no such resource.
+    /// No such decision.
+    NoSuchDecision = 404, "No such decision";
+    /// No such line.
+    NoSuchLine = 404, "No such line";
+    /// No such section.
+    NoSuchSection = 404, "No such section";
+    /// No such rolling stock.
+    NoSuchRollingStock = 404, "No such rolling stock";
+    /// No such dynamic check.
+    NoSuchCheck = 404, "No such check";
+
+    // 409: the request conflicts with the stored state.
+    /// A vortex track with the same identity but another body is stored.
+    TrackConflict = 409, "Same identity, different body";
+    /// A section of the line is stored under another line.
+    SectionOfAnotherLine = 409, "A section belongs to another line";
+    /// The decision is released already, or is not a recommendation.
+    AlreadyReleased = 409, "Already released, or not a recommendation";
+    /// A release cannot be replayed.
+    ReplayOfRelease = 409, "A release (it has nothing to re-evaluate)";
+
+    // 412 and 428: optimistic concurrency of master data.
+    /// `If-Match` does not name the current version.
+    StaleIfMatch = 412, "If-Match does not name the current version";
+    /// The line exists: replacing it needs `If-Match`.
+    LineIfMatchRequired = 428, "The line exists: If-Match required";
+    /// The rolling stock type exists: replacing it needs `If-Match`.
+    RollingStockIfMatchRequired = 428, "The type exists: If-Match required";
+
+    // 413 and 415: every endpoint with a JSON body.
+    /// The body exceeds the body limit.
+    BodyTooLarge = 413, "Body too large";
+    /// The body is not `application/json`.
+    NotJson = 415, "Not application/json";
+
+    // 422: well-formed, but invalid values.
+    /// Invalid fields.
+    InvalidFields = 422, "Invalid fields";
+    /// Invalid fields of a vortex track, or a time too far from the server clock.
+    InvalidTrack = 422, "Invalid fields, or a time too far from the server clock";
+    /// Invalid fields of an encounter, or a numerical failure of the model.
+    InvalidEncounter = 422, "Invalid fields, or a numerical failure of the model";
+    /// An invalid filter of the decision list.
+    InvalidFilter = 422, "Invalid filter";
+
+    // 503: a dependency is unavailable.
+    /// The database is unavailable.
+    DbUnavailable = 503, "Database unavailable";
+    /// The database is unavailable; nothing was stored.
+    DbUnavailableNothingStored = 503, "Database unavailable; nothing stored";
+    /// The database is unavailable (it holds the rolling stock named by `vehicle_id`).
+    DbUnavailableForVehicle = 503, "Database unavailable (for `vehicle_id`)";
+    /// The database is unavailable (for `vehicle_id`), or the time budget is exceeded.
+    EncountersUnavailable = 503, "Database unavailable (for `vehicle_id`), or the time budget exceeded";
+    /// The track could not be stored, so there is no recommendation.
+    TrackNotStored = 503, "Could not be stored: no recommendation; retry";
+    /// Not ready: the database is unreachable or its schema not current.
+    NotReady = 503, "Database unreachable or schema not current";
+}

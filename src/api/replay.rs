@@ -5,7 +5,7 @@
 use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::ApiPath;
-use crate::api::problem::{ApiError, Problem};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::DecisionKind;
@@ -152,12 +152,12 @@ fn replay_dynamic(
     params(("id" = Uuid, Path, description = "The decision to replay")),
     responses(
         (status = 200, description = "The replay", body = ReplayReport),
-        (status = 400, description = "Not a decision id", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an auditor", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such decision", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A release (it has nothing to re-evaluate)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::NotADecisionId,
+        problem::Unauthorized,
+        problem::NotAuditor,
+        problem::NoSuchDecision,
+        problem::ReplayOfRelease,
+        problem::DbUnavailable,
     ))]
 pub async fn replay(
     caller: Caller,

@@ -5,7 +5,7 @@ use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath};
 use crate::api::lines::check_path_id;
 use crate::api::master::{VersionInfo, current_or_404, etag_headers, parse_stored, put_document};
-use crate::api::problem::{ApiError, FieldProblem, Problem, field_problems};
+use crate::api::problem::{self, ApiError, FieldProblem, field_problems};
 use crate::api::state::AppState;
 use crate::physics::rolling_stock::RollingStock;
 use crate::store::MasterKind;
@@ -35,15 +35,15 @@ pub struct RollingStockDocument {
     responses(
         (status = 200, description = "Replaced (or unchanged)", body = RollingStockDocument, headers(("ETag" = String))),
         (status = 201, description = "Created", body = RollingStockDocument, headers(("ETag" = String))),
-        (status = 400, description = "Malformed JSON or If-Match", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
-        (status = 412, description = "If-Match does not name the current version", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 428, description = "The type exists: If-Match required", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable; nothing stored", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJsonOrIfMatch,
+        problem::Unauthorized,
+        problem::NotAdmin,
+        problem::StaleIfMatch,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::RollingStockIfMatchRequired,
+        problem::DbUnavailableNothingStored,
     ))]
 pub async fn put_rolling_stock(
     caller: Caller,
@@ -90,9 +90,9 @@ pub async fn put_rolling_stock(
     params(("id" = String, Path, description = "Rolling stock id")),
     responses(
         (status = 200, description = "The current version", body = RollingStockDocument, headers(("ETag" = String))),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such rolling stock", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::NoSuchRollingStock,
+        problem::DbUnavailable,
     ))]
 pub async fn get_rolling_stock(
     _caller: Caller,
@@ -115,8 +115,8 @@ pub async fn get_rolling_stock(
     security(("bearer" = [])),
     responses(
         (status = 200, description = "Current versions, by id", body = [VersionInfo]),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::DbUnavailable,
     ))]
 pub async fn list_rolling_stock(
     _caller: Caller,

@@ -6,7 +6,7 @@ use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::api::lines::check_path_id;
 use crate::api::master::{current_or_404, parse_stored};
-use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::problem::{self, ApiError, FieldProblem};
 use crate::api::state::AppState;
 use crate::api::tracks::model_versions;
 use crate::audit::{DecisionKind, StoredDecision, record_time};
@@ -29,6 +29,7 @@ const STATUS_READERS: [Role; 3] = [Role::Operator, Role::Dispatcher, Role::Audit
 
 /// `?at=…&as_of=…` (RFC 3339).
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct AtQuery {
     /// The time the status is for, RFC 3339; default now.
@@ -45,6 +46,7 @@ pub struct AtQuery {
 
 /// `?line=…&at=…&as_of=…`.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct LineStatusQuery {
     /// Line id.
@@ -273,11 +275,11 @@ async fn section_status(
     params(("id" = String, Path, description = "Section id"), AtQuery),
     responses(
         (status = 200, description = "The status", body = SectionStatus),
-        (status = 400, description = "Bad query", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Role may not read status", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such section", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::BadQuery,
+        problem::Unauthorized,
+        problem::MayNotReadStatus,
+        problem::NoSuchSection,
+        problem::DbUnavailable,
     ))]
 pub async fn get_section_status(
     caller: Caller,
@@ -304,11 +306,11 @@ pub async fn get_section_status(
     params(LineStatusQuery),
     responses(
         (status = 200, description = "The status of each section, in km order", body = LineStatus),
-        (status = 400, description = "Bad query", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Role may not read status", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such line", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::BadQuery,
+        problem::Unauthorized,
+        problem::MayNotReadStatus,
+        problem::NoSuchLine,
+        problem::DbUnavailable,
     ))]
 pub async fn get_line_status(
     caller: Caller,
@@ -350,14 +352,14 @@ pub struct ReleaseRequest {
     request_body = ReleaseRequest,
     responses(
         (status = 201, description = "The release, as stored", body = DecisionView),
-        (status = 400, description = "Malformed JSON or id", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not a dispatcher", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such decision", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Already released, or not a recommendation", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable; nothing stored", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJsonOrId,
+        problem::Unauthorized,
+        problem::NotDispatcher,
+        problem::NoSuchDecision,
+        problem::AlreadyReleased,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::DbUnavailableNothingStored,
     ))]
 pub async fn release(
     caller: Caller,
@@ -420,6 +422,7 @@ pub async fn release(
 
 /// Filters and cursor of the decision list.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct DecisionQuery {
     pub section: Option<String>,
@@ -456,11 +459,11 @@ pub struct DecisionPage {
     params(DecisionQuery),
     responses(
         (status = 200, description = "A page of decisions", body = DecisionPage),
-        (status = 400, description = "Bad query", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Role may not read decisions", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid filter", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::BadQuery,
+        problem::Unauthorized,
+        problem::MayNotReadDecisions,
+        problem::InvalidFilter,
+        problem::DbUnavailable,
     ))]
 pub async fn list_decisions(
     caller: Caller,

@@ -3,7 +3,7 @@
 use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::ApiJson;
-use crate::api::problem::{ApiError, FieldProblem, Problem};
+use crate::api::problem::{self, ApiError, FieldProblem};
 use crate::api::state::AppState;
 use crate::store::{TokenRecord, new_token};
 use axum::Json;
@@ -30,7 +30,7 @@ pub struct TokenInfo {
     security(("bearer" = [])),
     responses(
         (status = 200, description = "The authenticated caller", body = Caller),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
     ))]
 pub async fn whoami(caller: Caller) -> Json<Caller> {
     Json(caller)
@@ -41,9 +41,9 @@ pub async fn whoami(caller: Caller) -> Json<Caller> {
     security(("bearer" = [])),
     responses(
         (status = 200, description = "Every token, oldest first", body = [TokenInfo]),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable", body = Problem, content_type = "application/problem+json"),
+        problem::Unauthorized,
+        problem::NotAdmin,
+        problem::DbUnavailable,
     ))]
 pub async fn list_tokens(
     caller: Caller,
@@ -100,13 +100,13 @@ pub struct CreatedToken {
     request_body = NewTokenRequest,
     responses(
         (status = 201, description = "Created; the token is shown once", body = CreatedToken),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not an administrator", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Database unavailable; nothing stored", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::NotAdmin,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidFields,
+        problem::DbUnavailableNothingStored,
     ))]
 pub async fn create_token(
     caller: Caller,

@@ -13,7 +13,7 @@ use crate::api::dynamic::{CheckJob, DynamicCheckRef, StoredSection};
 use crate::api::extract::ApiJson;
 use crate::api::middleware::REQUEST_ID;
 use crate::api::physics::blocking;
-use crate::api::problem::{ApiError, FieldProblem, Problem, field_problems};
+use crate::api::problem::{self, ApiError, FieldProblem, field_problems};
 use crate::api::state::AppState;
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
@@ -221,14 +221,14 @@ fn request_id(headers: &HeaderMap) -> Option<String> {
     responses(
         (status = 201, description = "Assessed and stored", body = TrackResponse),
         (status = 200, description = "A retry: the stored answer", body = TrackResponse),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No or unknown token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "Not a dispatcher", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Same identity, different body", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid fields, or a time too far from the server clock", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Could not be stored: no recommendation; retry", body = Problem, content_type = "application/problem+json"),
+        problem::MalformedJson,
+        problem::Unauthorized,
+        problem::NotDispatcher,
+        problem::TrackConflict,
+        problem::BodyTooLarge,
+        problem::NotJson,
+        problem::InvalidTrack,
+        problem::TrackNotStored,
     ))]
 pub async fn submit_track(
     caller: Caller,
