@@ -2,7 +2,7 @@
 
 use crate::access::Role;
 use crate::audit::record::Author;
-use crate::service::ServiceError;
+use crate::service::error::ServiceError;
 use uuid::Uuid;
 
 /// The caller of a use case.

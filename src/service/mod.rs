@@ -13,57 +13,27 @@
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
 //! - [`network`]: the master data as tracks are assessed against it, cached.
+//! - [`app`], [`actor`], [`error`], [`pool`]: the service's state, who asks,
+//!   what can go wrong, and the blocking pool.
+//!
+//! A use case module adds its methods to [`Service`] (`impl Service` in its
+//! own file) and names the modules it uses by their own paths, never
+//! through this module's re-exports, so that no module here imports one
+//! that imports it back.
 
 pub mod actor;
+pub mod app;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;
 pub mod network;
+pub mod pool;
 pub mod release;
 pub mod replay;
 pub mod status;
 pub mod submit;
 
 pub use actor::Actor;
+pub use app::Service;
 pub use error::ServiceError;
-
-use crate::ops::config::DecisionConfig;
-use crate::store::Store;
-use dynamic::DynamicRunner;
-use network::NetworkCache;
-use std::sync::Arc;
-
-/// The decision service over one store; cheap to clone.
-#[derive(Clone)]
-pub struct Service {
-    pub store: Arc<dyn Store>,
-    /// The decision layer's configuration, recorded with every decision.
-    pub config: Arc<DecisionConfig>,
-    /// The parsed, indexed master data, reused while it is current.
-    networks: Arc<NetworkCache>,
-    /// Bounds the background dynamic checks of this instance.
-    dynamic: Arc<DynamicRunner>,
-}
-
-impl Service {
-    pub fn new(store: Arc<dyn Store>, config: DecisionConfig) -> Self {
-        Service {
-            store,
-            dynamic: Arc::new(DynamicRunner::new(
-                config.dynamic_concurrency,
-                config.dynamic_queue,
-            )),
-            config: Arc::new(config),
-            networks: Arc::default(),
-        }
-    }
-}
-
-/// Run CPU-bound work on the blocking pool.
-pub async fn blocking<T: Send + 'static>(
-    work: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, ServiceError> {
-    tokio::task::spawn_blocking(work)
-        .await
-        .map_err(|e| ServiceError::Internal(format!("a computation stopped: {e}")))
-}
+pub use pool::blocking;

@@ -4,8 +4,10 @@
 use crate::access::Role;
 use crate::audit::DecisionKind;
 use crate::audit::record::DecisionRecord;
+use crate::service::actor::Actor;
+use crate::service::app::Service;
 use crate::service::decisions::DecisionView;
-use crate::service::{Actor, Service, ServiceError};
+use crate::service::error::ServiceError;
 use crate::store::now_utc_millis;
 use uuid::Uuid;
 

@@ -8,8 +8,11 @@ use crate::ops::assess::{DataVersion, IndexedNetwork, LineSnapshot, Network, ass
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
 use crate::ops::track::VortexTrack;
+use crate::service::actor::Actor;
+use crate::service::app::Service;
+use crate::service::error::ServiceError;
 use crate::service::network::parse_master;
-use crate::service::{Actor, Service, ServiceError, blocking};
+use crate::service::pool::blocking;
 use crate::store::{MasterKind, MasterRecord, Store};
 use serde::Serialize;
 use serde_json::Value;

@@ -3,7 +3,7 @@
 
 use crate::audit::record::DecisionRecord;
 use crate::ops::dynamic::SectionCheck;
-use crate::service::Service;
+use crate::service::app::Service;
 use crate::service::dynamic::{EscalationRef, StoredSection};
 use crate::store::{StoreError, now_utc_millis};
 use uuid::Uuid;

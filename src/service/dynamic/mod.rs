@@ -11,13 +11,13 @@
 //! one; the status of the section shows it from then on. [`Service::dynamic_check`]
 //! reports the progress and every simulated case, escalating or not.
 //!
-//! - [`runner`]: admission, the background task, the per-section loop.
+//! - [`admission`]: how many checks run and wait on one instance.
+//! - [`runner`]: the background task and its per-section loop.
 //! - [`escalation`]: appending an escalation to the chain.
 
+pub mod admission;
 pub mod escalation;
 pub mod runner;
-
-pub use runner::DynamicRunner;
 
 use crate::access::Role;
 use crate::audit::record::{DecisionRecord, Verdict, VerdictName};
@@ -26,8 +26,10 @@ use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::SectionCheck;
 use crate::ops::evaluate::Recommendation;
 use crate::ops::track::VortexTrack;
+use crate::service::actor::Actor;
+use crate::service::app::Service;
+use crate::service::error::ServiceError;
 use crate::service::network::CachedNetwork;
-use crate::service::{Actor, Service, ServiceError};
 use crate::store::{DynamicCheckRow, DynamicCheckState, Store, StoreError, now_utc_millis};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;

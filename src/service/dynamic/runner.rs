@@ -5,50 +5,10 @@
 use crate::ops::dynamic::{
     SectionCheck, Simulator, check_section, section_inputs, sections_to_check, vortex_of,
 };
-use crate::service::Service;
-use crate::service::dynamic::{CheckJob, DynamicReport, save};
+use crate::service::app::Service;
+use crate::service::dynamic::{CheckJob, DynamicReport, StoredSection, save};
 use crate::store::{DynamicCheckRow, DynamicCheckState, StoreError, now_utc_millis};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
-use tokio::sync::Semaphore;
-
-/// The bounds shared by every check of one service instance.
-pub struct DynamicRunner {
-    slots: Semaphore,
-    /// Checks admitted and not finished (running or waiting).
-    admitted: AtomicUsize,
-    capacity: usize,
-}
-
-impl DynamicRunner {
-    pub fn new(concurrency: usize, queue: usize) -> Self {
-        Self {
-            slots: Semaphore::new(concurrency),
-            admitted: AtomicUsize::new(0),
-            capacity: concurrency + queue,
-        }
-    }
-
-    /// Admit one more check unless the runner is full.
-    fn admit(self: &Arc<Self>) -> Option<Admission> {
-        let before = self.admitted.fetch_add(1, Ordering::SeqCst);
-        if before >= self.capacity {
-            self.admitted.fetch_sub(1, Ordering::SeqCst);
-            return None;
-        }
-        Some(Admission(self.clone()))
-    }
-}
-
-/// A place in the runner, given back when the check ends.
-struct Admission(Arc<DynamicRunner>);
-
-impl Drop for Admission {
-    fn drop(&mut self) {
-        self.0.admitted.fetch_sub(1, Ordering::SeqCst);
-    }
-}
 
 /// A check's row and report as it goes.
 struct Progress {
@@ -182,7 +142,7 @@ impl Service {
     async fn escalate(
         &self,
         progress: &mut Progress,
-        stored: &[super::StoredSection],
+        stored: &[StoredSection],
         check: &SectionCheck,
     ) -> Result<bool, StoreError> {
         let section_id = &check.section_id;
@@ -213,19 +173,5 @@ impl Service {
                 Ok(false)
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_runner_admits_concurrency_plus_queue_and_frees_places() {
-        let runner = Arc::new(DynamicRunner::new(1, 2));
-        let held: Vec<Admission> = (0..3).map(|_| runner.admit().expect("room")).collect();
-        assert!(runner.admit().is_none(), "a fourth check is refused");
-        drop(held);
-        assert!(runner.admit().is_some(), "places come back when checks end");
     }
 }

@@ -1,0 +1,33 @@
+//! The decision service: the state every use case works on.
+
+use crate::ops::config::DecisionConfig;
+use crate::service::dynamic::admission::DynamicRunner;
+use crate::service::network::NetworkCache;
+use crate::store::Store;
+use std::sync::Arc;
+
+/// The decision service over one store; cheap to clone.
+#[derive(Clone)]
+pub struct Service {
+    pub store: Arc<dyn Store>,
+    /// The decision layer's configuration, recorded with every decision.
+    pub config: Arc<DecisionConfig>,
+    /// The parsed, indexed master data, reused while it is current.
+    pub(super) networks: Arc<NetworkCache>,
+    /// Bounds the background dynamic checks of this instance.
+    pub(super) dynamic: Arc<DynamicRunner>,
+}
+
+impl Service {
+    pub fn new(store: Arc<dyn Store>, config: DecisionConfig) -> Self {
+        Service {
+            store,
+            dynamic: Arc::new(DynamicRunner::new(
+                config.dynamic_concurrency,
+                config.dynamic_queue,
+            )),
+            config: Arc::new(config),
+            networks: Arc::default(),
+        }
+    }
+}
