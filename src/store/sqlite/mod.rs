@@ -11,7 +11,7 @@
 //! are about a megabyte of WAL, so the automatic checkpoint stalled every
 //! few tracks' answers by hundreds of milliseconds.
 
-use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
+use crate::audit::StoredDecision;
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
@@ -19,8 +19,7 @@ use crate::store::model::{
     TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
-    sorted,
+    APPEND_BATCH, check_precondition, link_decisions, prepare_decisions, sorted,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -28,48 +27,17 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::{Row, SqlitePool};
 use std::str::FromStr;
 use std::time::Duration;
-use time::{OffsetDateTime, UtcOffset};
+use time::OffsetDateTime;
 use uuid::Uuid;
 
+mod rows;
+
+use rows::{
+    CURRENT_MASTER, DECISION_COLUMNS, SortableTime, decision_from_row, master_from_row, sortable,
+    token_from_row,
+};
+
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
-
-/// A time as this store writes it and compares it: UTC, RFC 3339 with exactly
-/// nine fractional digits (`2026-12-13T10:00:00.120000000Z`).
-///
-/// SQLite compares text byte by byte, so `<`, `MAX` and `ORDER BY` on a time
-/// column are the time order only if every value has the same width and
-/// offset. sqlx's own encoding of `OffsetDateTime` (RFC 3339) trims trailing
-/// zeros: `10:00:00Z` sorted after `10:00:00.5Z` and `10:00:00.12Z` after
-/// `10:00:00.123Z`. Every time this store binds goes through this type;
-/// migration `20261213000005` rewrote the values written before it.
-#[derive(Debug, Clone, Copy)]
-struct SortableTime(OffsetDateTime);
-
-/// The fixed-width format of [`SortableTime`].
-const SORTABLE_TIME: &[time::format_description::BorrowedFormatItem<'static>] = time::macros::format_description!(
-    "[year]-[month]-[day]T[hour]:[minute]:[second].[subsecond digits:9]Z"
-);
-
-impl sqlx::Type<sqlx::Sqlite> for SortableTime {
-    fn type_info() -> sqlx::sqlite::SqliteTypeInfo {
-        <OffsetDateTime as sqlx::Type<sqlx::Sqlite>>::type_info()
-    }
-}
-
-impl sqlx::Encode<'_, sqlx::Sqlite> for SortableTime {
-    fn encode_by_ref(
-        &self,
-        buf: &mut <sqlx::Sqlite as sqlx::Database>::ArgumentBuffer,
-    ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
-        let text = self.0.to_offset(UtcOffset::UTC).format(SORTABLE_TIME)?;
-        sqlx::Encode::<sqlx::Sqlite>::encode(text, buf)
-    }
-}
-
-/// [`SortableTime`] of an optional time (SQL NULL stays NULL).
-fn sortable(t: Option<OffsetDateTime>) -> Option<SortableTime> {
-    t.map(SortableTime)
-}
 
 /// How long a connection waits for a lock before it reports busy.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
@@ -129,68 +97,6 @@ impl SqliteStore {
         Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
     }
 }
-
-fn token_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TokenRecord, StoreError> {
-    let id: String = row.try_get("id")?;
-    Ok(TokenRecord {
-        id: Uuid::parse_str(&id).map_err(|e| StoreError::Internal(e.to_string()))?,
-        name: row.try_get("name")?,
-        role: parse_role(&row.try_get::<String, _>("role")?)?,
-        token_hash: row.try_get("token_hash")?,
-        created_at: row.try_get("created_at")?,
-        revoked_at: row.try_get("revoked_at")?,
-    })
-}
-
-fn master_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<MasterRecord, StoreError> {
-    let created_by: String = row.try_get("created_by")?;
-    Ok(MasterRecord {
-        id: row.try_get("id")?,
-        version: row.try_get("version")?,
-        content_hash: row.try_get("content_hash")?,
-        body: row.try_get("body")?,
-        created_at: row.try_get("created_at")?,
-        created_by: Uuid::parse_str(&created_by)
-            .map_err(|e| StoreError::Internal(e.to_string()))?,
-    })
-}
-
-fn decision_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<StoredDecision, StoreError> {
-    let parse_uuid =
-        |s: String| Uuid::parse_str(&s).map_err(|e| StoreError::Internal(e.to_string()));
-    let kind: String = row.try_get("kind")?;
-    Ok(StoredDecision {
-        seq: row.try_get("seq")?,
-        index: DecisionIndex {
-            id: parse_uuid(row.try_get("id")?)?,
-            kind: DecisionKind::parse(&kind)
-                .ok_or_else(|| StoreError::Internal(format!("unknown decision kind `{kind}`")))?,
-            section_id: row.try_get("section_id")?,
-            line_id: row.try_get("line_id")?,
-            radar_id: row.try_get("radar_id")?,
-            vortex_id: row.try_get("vortex_id")?,
-            observed_at: row.try_get("observed_at")?,
-            recommendation: parse_verdict(&row.try_get::<String, _>("recommendation")?)?,
-            speed_kmh: row.try_get("speed_kmh")?,
-            window_start: row.try_get("window_start")?,
-            window_end: row.try_get("window_end")?,
-            amends: row
-                .try_get::<Option<String>, _>("amends")?
-                .map(parse_uuid)
-                .transpose()?,
-            created_at: row.try_get("created_at")?,
-        },
-        record: row.try_get("record")?,
-        prev_hash: row.try_get("prev_hash")?,
-        hash: row.try_get("hash")?,
-    })
-}
-
-const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
-
-const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
-     WHERE kind = ? AND id = ? ORDER BY version DESC LIMIT 1";
 
 #[async_trait]
 impl Store for SqliteStore {
