@@ -20,6 +20,7 @@ pub mod canonical;
 pub mod cli;
 pub mod config;
 pub mod demo;
+pub mod ids;
 pub mod ops;
 pub mod physics;
 pub mod server;

@@ -285,7 +285,13 @@ async fn validation_as_a_whole(db: &TestDb) {
             .unwrap()
             .is_empty()
     );
-    assert!(app.store.section_line("T-01").await.unwrap().is_none());
+    assert!(
+        app.store
+            .section_line(&"T-01".into())
+            .await
+            .unwrap()
+            .is_none()
+    );
 }
 
 async fn sections_belong_to_one_line(db: &TestDb) {
@@ -324,9 +330,19 @@ async fn sections_belong_to_one_line(db: &TestDb) {
             .unwrap()
             .is_none()
     );
-    assert!(app.store.section_line("Y-01").await.unwrap().is_none());
+    assert!(
+        app.store
+            .section_line(&"Y-01".into())
+            .await
+            .unwrap()
+            .is_none()
+    );
     assert_eq!(
-        app.store.section_line("X-01").await.unwrap().as_deref(),
+        app.store
+            .section_line(&"X-01".into())
+            .await
+            .unwrap()
+            .as_deref(),
         Some("a")
     );
 }

@@ -48,7 +48,7 @@ async fn demo_data_loads_once(db: &TestDb) {
         2
     );
     assert_eq!(
-        s.section_line("CL-05").await.unwrap().as_deref(),
+        s.section_line(&"CL-05".into()).await.unwrap().as_deref(),
         Some("coastal")
     );
     let text = demo::instructions(&second, "http://127.0.0.1:8080");

@@ -229,7 +229,7 @@ async fn times_compare_as_instants(db: &TestDb) {
     let covering = |t| {
         let s = s.clone();
         async move {
-            let found = s.section_decisions_covering("S1", t).await.unwrap();
+            let found = s.section_decisions_covering(&"S1".into(), t).await.unwrap();
             found.iter().map(|d| d.seq).collect::<Vec<_>>()
         }
     };
@@ -270,7 +270,7 @@ async fn times_compare_as_instants(db: &TestDb) {
     let newest = |observed_by, received_by| {
         let s = s.clone();
         async move {
-            s.newest_scan("R1", "V1", observed_by, received_by)
+            s.newest_scan(&"R1".into(), &"V1".into(), observed_by, received_by)
                 .await
                 .unwrap()
         }
@@ -290,7 +290,7 @@ async fn times_compare_as_instants(db: &TestDb) {
     );
     for r in &scans {
         let found = s
-            .track_receipt("R1", "V1", r.observed_at)
+            .track_receipt(&"R1".into(), &"V1".into(), r.observed_at)
             .await
             .unwrap()
             .unwrap();
@@ -347,17 +347,22 @@ async fn sqlite_times_written_before_are_rewritten() {
     assert!(s.migration_state().await.unwrap().is_current());
 
     let covering = s
-        .section_decisions_covering("S1", at((10, 0, 0), 500))
+        .section_decisions_covering(&"S1".into(), at((10, 0, 0), 500))
         .await
         .unwrap();
     assert_eq!(covering.len(), 1, "a window that began on a whole second");
     assert_eq!(covering[0].index.window_end, Some(at((10, 0, 2), 500)));
-    let newest = s.newest_scan("R1", "V1", None, None).await.unwrap();
+    let newest = s
+        .newest_scan(&"R1".into(), &"V1".into(), None, None)
+        .await
+        .unwrap();
     assert_eq!(newest, Some(at((10, 0, 0), 500)));
-    let known = s.newest_scan("R1", "V1", None, Some(at((10, 0, 1), 100)));
-    assert_eq!(known.await.unwrap(), Some(at((10, 0, 0), 0)));
+    let known = s
+        .newest_scan(&"R1".into(), &"V1".into(), None, Some(at((10, 0, 1), 100)))
+        .await;
+    assert_eq!(known.unwrap(), Some(at((10, 0, 0), 0)));
     let receipt = s
-        .track_receipt("R1", "V1", at((10, 0, 0), 0))
+        .track_receipt(&"R1".into(), &"V1".into(), at((10, 0, 0), 0))
         .await
         .unwrap();
     assert_eq!(receipt.unwrap().body_hash, "h0");

@@ -6,6 +6,7 @@ use crate::api::extract::{ApiJson, ApiPath};
 use crate::api::master::{VersionInfo, current_or_404, etag_headers, parse_stored, put_document};
 use crate::api::problem::{self, ApiError, FieldProblem};
 use crate::api::state::AppState;
+use crate::ids::SectionId;
 use crate::ops::line::{Line, Section, valid_id};
 use crate::store::MasterKind;
 use axum::Json;
@@ -184,8 +185,12 @@ pub async fn get_section(
     ApiPath(id): ApiPath<String>,
 ) -> Result<Json<SectionDocument>, ApiError> {
     let missing = || ApiError::not_found(format!("no section `{id}`"));
-    let line_id = state.store.section_line(&id).await?.ok_or_else(missing)?;
-    let record = current_or_404(state.store.as_ref(), MasterKind::Line, &line_id).await?;
+    let line_id = state
+        .store
+        .section_line(&SectionId::from(id.as_str()))
+        .await?
+        .ok_or_else(missing)?;
+    let record = current_or_404(state.store.as_ref(), MasterKind::Line, line_id.as_str()).await?;
     let line: Line = parse_stored(&record)?;
     let section = line
         .features
@@ -193,7 +198,7 @@ pub async fn get_section(
         .find(|s| s.id == id)
         .ok_or_else(missing)?;
     Ok(Json(SectionDocument {
-        line_id,
+        line_id: line_id.0,
         line_version: record.version,
         line_content_hash: record.content_hash,
         section,

@@ -6,6 +6,7 @@ use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ops::status::SectionStatus;
 use crate::service::decisions::{DecisionPage, DecisionQuery as ListQuery, DecisionView};
 use crate::service::status::{LineStatus, When};
@@ -40,7 +41,8 @@ pub struct AtQuery {
 #[serde(deny_unknown_fields)]
 pub struct LineStatusQuery {
     /// Line id.
-    pub line: String,
+    #[param(value_type = String)]
+    pub line: LineId,
     /// The time the status is for, RFC 3339; default now.
     #[serde(default, with = "time::serde::rfc3339::option")]
     #[param(value_type = Option<String>, format = DateTime)]
@@ -66,7 +68,7 @@ pub struct LineStatusQuery {
 pub async fn get_section_status(
     caller: Caller,
     State(state): State<AppState>,
-    ApiPath(id): ApiPath<String>,
+    ApiPath(id): ApiPath<SectionId>,
     ApiQuery(query): ApiQuery<AtQuery>,
 ) -> Result<Json<SectionStatus>, ApiError> {
     let when = When::new(query.at, query.as_of);
@@ -185,10 +187,10 @@ pub async fn list_decisions(
     ApiQuery(q): ApiQuery<DecisionQuery>,
 ) -> Result<Json<DecisionPage>, ApiError> {
     let query = ListQuery {
-        section: q.section,
-        line: q.line,
-        radar: q.radar,
-        vortex: q.vortex,
+        section: q.section.map(SectionId::from),
+        line: q.line.map(LineId::from),
+        radar: q.radar.map(RadarId::from),
+        vortex: q.vortex.map(VortexId::from),
         recommendation: q.recommendation,
         from: q.from,
         to: q.to,

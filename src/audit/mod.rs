@@ -18,6 +18,7 @@ pub mod record;
 pub use record::{DecisionKind, DecisionRecord, RecordError, VerdictName};
 
 use crate::canonical::{canonical_json, sha256_hex};
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ops::evaluate::Recommendation;
 use serde::Serialize;
 use time::OffsetDateTime;
@@ -32,10 +33,10 @@ pub const GENESIS_HASH: &str = "000000000000000000000000000000000000000000000000
 pub struct DecisionIndex {
     pub id: Uuid,
     pub kind: DecisionKind,
-    pub section_id: Option<String>,
-    pub line_id: Option<String>,
-    pub radar_id: Option<String>,
-    pub vortex_id: Option<String>,
+    pub section_id: Option<SectionId>,
+    pub line_id: Option<LineId>,
+    pub radar_id: Option<RadarId>,
+    pub vortex_id: Option<VortexId>,
     pub observed_at: Option<OffsetDateTime>,
     pub recommendation: VerdictName,
     pub speed_kmh: Option<f64>,

@@ -15,6 +15,7 @@
 //! as the service wrote them before this type existed.
 
 use crate::access::Role;
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ops::assess::{CorridorReport, DataVersion, SectionAssessment};
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::SectionCheck;
@@ -57,10 +58,10 @@ pub struct DecisionRecord {
 /// The section and vortex scan a decision is about.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Subject {
-    pub section_id: Option<String>,
-    pub line_id: Option<String>,
-    pub radar_id: Option<String>,
-    pub vortex_id: Option<String>,
+    pub section_id: Option<SectionId>,
+    pub line_id: Option<LineId>,
+    pub radar_id: Option<RadarId>,
+    pub vortex_id: Option<VortexId>,
     #[serde(with = "time::serde::rfc3339::option")]
     pub observed_at: Option<OffsetDateTime>,
 }
@@ -280,8 +281,8 @@ impl DecisionRecord {
             id,
             created_at: ctx.at,
             subject: Subject {
-                section_id: Some(section.section_id.clone()),
-                line_id: Some(section.line.id.clone()),
+                section_id: Some(SectionId::from(section.section_id.as_str())),
+                line_id: Some(LineId::from(section.line.id.as_str())),
                 radar_id: Some(track.radar_id.clone()),
                 vortex_id: Some(track.vortex_id.clone()),
                 observed_at: Some(track.observed_at),

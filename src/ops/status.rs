@@ -5,6 +5,7 @@
 //! vortex was observed by t (supersession), and no release of it was made by
 //! t. The caller gathers those facts from the store; this module decides.
 
+use crate::ids::{LineId, RadarId, RollingStockId, SectionId, VortexId};
 use crate::ops::evaluate::Recommendation;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
@@ -54,8 +55,10 @@ pub struct CoveringDecision {
     pub amends: Option<Uuid>,
     #[serde(flatten)]
     pub recommendation: Recommendation,
-    pub radar_id: String,
-    pub vortex_id: String,
+    #[schema(value_type = String)]
+    pub radar_id: RadarId,
+    #[schema(value_type = String)]
+    pub vortex_id: VortexId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub observed_at: OffsetDateTime,
@@ -65,7 +68,8 @@ pub struct CoveringDecision {
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub window_end: OffsetDateTime,
-    pub governing_rolling_stock: Option<String>,
+    #[schema(value_type = Option<String>)]
+    pub governing_rolling_stock: Option<RollingStockId>,
     pub reasons: Vec<String>,
     /// A newer scan of the vortex was observed by the queried time.
     pub superseded: bool,
@@ -82,8 +86,10 @@ impl CoveringDecision {
 /// A vortex with active decisions whose newest scan is old.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct StaleTrack {
-    pub radar_id: String,
-    pub vortex_id: String,
+    #[schema(value_type = String)]
+    pub radar_id: RadarId,
+    #[schema(value_type = String)]
+    pub vortex_id: VortexId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub newest_scan_at: OffsetDateTime,
@@ -93,8 +99,10 @@ pub struct StaleTrack {
 /// The status of one section at one time.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct SectionStatus {
-    pub section_id: String,
-    pub line_id: String,
+    #[schema(value_type = String)]
+    pub section_id: SectionId,
+    #[schema(value_type = String)]
+    pub line_id: LineId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub at: OffsetDateTime,

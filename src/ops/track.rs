@@ -14,6 +14,7 @@
 //! the track may reach, saying so (`operations.md` §5), instead of refusing
 //! the track.
 
+use crate::ids::{RadarId, VortexId};
 use crate::ops::geo::LatLon;
 use crate::physics::coefficients::FieldError;
 use crate::physics::vortex::VortexModel;
@@ -74,9 +75,11 @@ pub enum TrackStatus {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VortexTrack {
-    pub radar_id: String,
+    #[schema(value_type = String)]
+    pub radar_id: RadarId,
     /// Stable across the scans of one vortex.
-    pub vortex_id: String,
+    #[schema(value_type = String)]
+    pub vortex_id: VortexId,
     /// Scan time, RFC 3339 (stored to the millisecond).
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
@@ -140,8 +143,8 @@ impl VortexTrack {
     /// (Clock skew against the server is checked by the decision layer.)
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut errors = Vec::new();
-        check_label(&mut errors, "/radar_id", &self.radar_id);
-        check_label(&mut errors, "/vortex_id", &self.vortex_id);
+        check_label(&mut errors, "/radar_id", self.radar_id.as_str());
+        check_label(&mut errors, "/vortex_id", self.vortex_id.as_str());
         if !self.observed_at.nanosecond().is_multiple_of(1_000_000) {
             errors.push(FieldError::new(
                 "/observed_at",

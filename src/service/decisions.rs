@@ -3,6 +3,7 @@
 
 use crate::access::Role;
 use crate::audit::{GENESIS_HASH, StoredDecision, VerdictName, verify_links};
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ops::line::{ID_RULE, valid_id};
 use crate::physics::coefficients::FieldError;
 use crate::service::actor::Actor;
@@ -51,10 +52,10 @@ impl DecisionView {
 /// Which decisions to list, as asked: every given filter must match.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DecisionQuery {
-    pub section: Option<String>,
-    pub line: Option<String>,
-    pub radar: Option<String>,
-    pub vortex: Option<String>,
+    pub section: Option<SectionId>,
+    pub line: Option<LineId>,
+    pub radar: Option<RadarId>,
+    pub vortex: Option<VortexId>,
     /// STOP, RESTRICT, CONTINUE or RELEASE.
     pub recommendation: Option<String>,
     /// Created at or after.
@@ -92,8 +93,12 @@ impl DecisionQuery {
             Some(name) => name,
             None => None,
         };
-        for (pointer, id) in [("/section", &self.section), ("/line", &self.line)] {
-            if id.as_deref().is_some_and(|id| !valid_id(id)) {
+        let ids = [
+            ("/section", self.section.as_ref().map(|id| id.as_str())),
+            ("/line", self.line.as_ref().map(|id| id.as_str())),
+        ];
+        for (pointer, id) in ids {
+            if id.is_some_and(|id| !valid_id(id)) {
                 problems.push(FieldError::new(pointer, ID_RULE));
             }
         }

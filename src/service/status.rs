@@ -8,6 +8,7 @@
 
 use crate::access::Role;
 use crate::audit::{DecisionKind, StoredDecision};
+use crate::ids::{LineId, RadarId, RollingStockId, SectionId, VortexId};
 use crate::ops::line::Line;
 use crate::ops::status::{CoveringDecision, SectionStatus, StaleTrack, governing};
 use crate::service::actor::Actor;
@@ -51,7 +52,8 @@ impl When {
 /// The status of every section of a line.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct LineStatus {
-    pub line_id: String,
+    #[schema(value_type = String)]
+    pub line_id: LineId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub at: OffsetDateTime,
@@ -67,7 +69,7 @@ impl Service {
     pub async fn section_status(
         &self,
         actor: &Actor,
-        section_id: &str,
+        section_id: &SectionId,
         when: When,
     ) -> Result<SectionStatus, ServiceError> {
         actor.require(&STATUS_READERS)?;
@@ -83,22 +85,23 @@ impl Service {
     pub async fn line_status(
         &self,
         actor: &Actor,
-        line_id: &str,
+        line_id: &LineId,
         when: When,
     ) -> Result<LineStatus, ServiceError> {
         actor.require(&STATUS_READERS)?;
         let record = self
             .store
-            .current_master(MasterKind::Line, line_id)
+            .current_master(MasterKind::Line, line_id.as_str())
             .await?
             .ok_or_else(|| ServiceError::NotFound(format!("no line `{line_id}`")))?;
         let line: Line = parse_master(&record)?;
         let mut sections = Vec::with_capacity(line.features.len());
         for s in &line.features {
-            sections.push(self.status_of(&s.id, line_id, when).await?);
+            let section_id = SectionId::from(s.id.as_str());
+            sections.push(self.status_of(&section_id, line_id, when).await?);
         }
         Ok(LineStatus {
-            line_id: line_id.to_string(),
+            line_id: line_id.clone(),
             at: when.at,
             as_of: when.as_of,
             sections,
@@ -107,8 +110,8 @@ impl Service {
 
     async fn status_of(
         &self,
-        section_id: &str,
-        line_id: &str,
+        section_id: &SectionId,
+        line_id: &LineId,
         when: When,
     ) -> Result<SectionStatus, ServiceError> {
         let store = self.store.as_ref();
@@ -117,8 +120,8 @@ impl Service {
         let stale = stale_tracks(store, &active, when.as_of, self.config.stale_after_s).await?;
         let gov = governing(&covering).cloned();
         Ok(SectionStatus {
-            section_id: section_id.to_string(),
-            line_id: line_id.to_string(),
+            section_id: section_id.clone(),
+            line_id: line_id.clone(),
             at: when.at,
             as_of: when.as_of,
             recommendation: gov.as_ref().map(|g| g.recommendation.as_str().to_string()),
@@ -177,16 +180,16 @@ async fn first_releases(
 struct NewestScans<'a> {
     store: &'a dyn Store,
     when: When,
-    known: BTreeMap<(String, String), Option<OffsetDateTime>>,
+    known: BTreeMap<(RadarId, VortexId), Option<OffsetDateTime>>,
 }
 
 impl NewestScans<'_> {
     async fn of(
         &mut self,
-        radar: &str,
-        vortex: &str,
+        radar: &RadarId,
+        vortex: &VortexId,
     ) -> Result<Option<OffsetDateTime>, ServiceError> {
-        let key = (radar.to_string(), vortex.to_string());
+        let key = (radar.clone(), vortex.clone());
         if let Some(newest) = self.known.get(&key) {
             return Ok(*newest);
         }
@@ -203,7 +206,7 @@ impl NewestScans<'_> {
 /// with supersession and release.
 async fn covering(
     store: &dyn Store,
-    section_id: &str,
+    section_id: &SectionId,
     when: When,
 ) -> Result<Vec<CoveringDecision>, ServiceError> {
     let mut decisions = store
@@ -252,7 +255,8 @@ fn covering_decision(d: &StoredDecision) -> Result<CoveringDecision, ServiceErro
         window_end: record.window_end.ok_or_else(missing)?,
         governing_rolling_stock: record
             .section_assessment()
-            .and_then(|s| s.evaluation.governing_rolling_stock.clone()),
+            .and_then(|s| s.evaluation.governing_rolling_stock.as_deref())
+            .map(RollingStockId::from),
         reasons: record.reasons().to_vec(),
         superseded: false,
         released_by: None,
@@ -268,18 +272,16 @@ async fn stale_tracks(
     stale_after_s: f64,
 ) -> Result<Vec<StaleTrack>, ServiceError> {
     let now = as_of.unwrap_or_else(now_utc_millis);
-    let vortices: std::collections::BTreeSet<(&str, &str)> = active
-        .iter()
-        .map(|d| (d.radar_id.as_str(), d.vortex_id.as_str()))
-        .collect();
+    let vortices: std::collections::BTreeSet<(&RadarId, &VortexId)> =
+        active.iter().map(|d| (&d.radar_id, &d.vortex_id)).collect();
     let mut out = Vec::new();
     for (radar_id, vortex_id) in vortices {
         if let Some(newest) = store.newest_scan(radar_id, vortex_id, None, as_of).await? {
             let age_s = (now - newest).as_seconds_f64();
             if age_s > stale_after_s {
                 out.push(StaleTrack {
-                    radar_id: radar_id.to_string(),
-                    vortex_id: vortex_id.to_string(),
+                    radar_id: radar_id.clone(),
+                    vortex_id: vortex_id.clone(),
                     newest_scan_at: newest,
                     age_s,
                 });

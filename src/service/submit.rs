@@ -10,6 +10,7 @@ use crate::access::Role;
 use crate::audit::record::{DecisionRecord, TrackContext};
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
+use crate::ids::{RadarId, VortexId};
 use crate::ops::assess::{CorridorReport, HoldingPlace, SectionAssessment, TrackAssessment};
 use crate::ops::config::DecisionConfig;
 use crate::ops::track::VortexTrack;
@@ -41,8 +42,10 @@ pub struct SectionRecommendation {
 /// The answer to a track.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct TrackResponse {
-    pub radar_id: String,
-    pub vortex_id: String,
+    #[schema(value_type = String)]
+    pub radar_id: RadarId,
+    #[schema(value_type = String)]
+    pub vortex_id: VortexId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub observed_at: OffsetDateTime,

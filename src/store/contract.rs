@@ -1,6 +1,7 @@
 //! The [`Store`] trait: everything the service keeps, whatever the backend.
 
 use crate::audit::DecisionRecord;
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::model::*;
 use async_trait::async_trait;
 use time::OffsetDateTime;
@@ -61,7 +62,7 @@ pub trait Store: Send + Sync + 'static {
     async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError>;
 
     /// The line that owns a section now.
-    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError>;
+    async fn section_line(&self, section_id: &SectionId) -> Result<Option<LineId>, StoreError>;
 
     /// Append decision records to the audit chain, in order, and (for a
     /// track) its receipt, in one transaction serialised against every
@@ -75,8 +76,8 @@ pub trait Store: Send + Sync + 'static {
     /// The stored receipt of a track identity.
     async fn track_receipt(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError>;
 
@@ -95,8 +96,8 @@ pub trait Store: Send + Sync + 'static {
     /// no bound).
     async fn newest_scan(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_by: Option<OffsetDateTime>,
         received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError>;
@@ -105,7 +106,7 @@ pub trait Store: Send + Sync + 'static {
     /// (window_start ≤ at < window_end), in chain order.
     async fn section_decisions_covering(
         &self,
-        section_id: &str,
+        section_id: &SectionId,
         at: OffsetDateTime,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 

@@ -2,6 +2,7 @@
 //! receipts, dynamic checks, decision filters, and why an operation failed.
 
 use crate::access::Role;
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use serde::Serialize;
 use time::OffsetDateTime;
 use uuid::Uuid;
@@ -163,10 +164,10 @@ impl MasterPut {
 /// Filters of the decision list; every given field must match.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DecisionFilter {
-    pub section_id: Option<String>,
-    pub line_id: Option<String>,
-    pub radar_id: Option<String>,
-    pub vortex_id: Option<String>,
+    pub section_id: Option<SectionId>,
+    pub line_id: Option<LineId>,
+    pub radar_id: Option<RadarId>,
+    pub vortex_id: Option<VortexId>,
     pub recommendation: Option<crate::audit::VerdictName>,
     /// Decisions created at or after this time.
     pub from: Option<OffsetDateTime>,
@@ -178,8 +179,8 @@ pub struct DecisionFilter {
 /// retries return `response`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackReceipt {
-    pub radar_id: String,
-    pub vortex_id: String,
+    pub radar_id: RadarId,
+    pub vortex_id: VortexId,
     pub observed_at: OffsetDateTime,
     /// SHA-256 of `body`.
     pub body_hash: String,
@@ -243,8 +244,8 @@ impl DynamicCheckState {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DynamicCheckRow {
     pub id: Uuid,
-    pub radar_id: String,
-    pub vortex_id: String,
+    pub radar_id: RadarId,
+    pub vortex_id: VortexId,
     pub observed_at: OffsetDateTime,
     pub state: DynamicCheckState,
     pub created_at: OffsetDateTime,

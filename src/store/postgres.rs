@@ -2,6 +2,7 @@
 //! instances behind a load balancer.
 
 use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
@@ -319,7 +320,7 @@ impl Store for PostgresStore {
         Ok(sorted(versions))
     }
 
-    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
+    async fn section_line(&self, section_id: &SectionId) -> Result<Option<LineId>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = $1")
                 .bind(section_id)
@@ -392,8 +393,8 @@ impl Store for PostgresStore {
 
     async fn track_receipt(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError> {
         let row = sqlx::query(
@@ -448,8 +449,8 @@ impl Store for PostgresStore {
 
     async fn newest_scan(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_by: Option<OffsetDateTime>,
         received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError> {
@@ -467,7 +468,7 @@ impl Store for PostgresStore {
 
     async fn section_decisions_covering(
         &self,
-        section_id: &str,
+        section_id: &SectionId,
         at: OffsetDateTime,
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
@@ -517,17 +518,14 @@ impl Store for PostgresStore {
         ));
         q.push_bind(after);
         for (column, value) in [
-            ("section_id", &filter.section_id),
-            ("line_id", &filter.line_id),
-            ("radar_id", &filter.radar_id),
-            ("vortex_id", &filter.vortex_id),
-            (
-                "recommendation",
-                &filter.recommendation.map(|v| v.as_str().to_string()),
-            ),
+            ("section_id", filter.section_id.as_ref().map(|v| v.as_str())),
+            ("line_id", filter.line_id.as_ref().map(|v| v.as_str())),
+            ("radar_id", filter.radar_id.as_ref().map(|v| v.as_str())),
+            ("vortex_id", filter.vortex_id.as_ref().map(|v| v.as_str())),
+            ("recommendation", filter.recommendation.map(|v| v.as_str())),
         ] {
             if let Some(v) = value {
-                q.push(format!(" AND {column} = ")).push_bind(v.clone());
+                q.push(format!(" AND {column} = ")).push_bind(v.to_string());
             }
         }
         if let Some(from) = filter.from {

@@ -21,6 +21,7 @@ pub mod runner;
 
 use crate::access::Role;
 use crate::audit::record::{DecisionRecord, Verdict, VerdictName};
+use crate::ids::{RadarId, VortexId};
 use crate::ops::assess::TrackAssessment;
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::SectionCheck;
@@ -89,8 +90,10 @@ pub struct DynamicReport {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct DynamicCheckView {
     pub id: Uuid,
-    pub radar_id: String,
-    pub vortex_id: String,
+    #[schema(value_type = String)]
+    pub radar_id: RadarId,
+    #[schema(value_type = String)]
+    pub vortex_id: VortexId,
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub observed_at: OffsetDateTime,

@@ -146,9 +146,13 @@ impl Service {
         check: &SectionCheck,
     ) -> Result<bool, StoreError> {
         let section_id = &check.section_id;
-        let original = stored
-            .iter()
-            .find(|s| s.record.subject.section_id.as_deref() == Some(section_id.as_str()));
+        let original = stored.iter().find(|s| {
+            s.record
+                .subject
+                .section_id
+                .as_ref()
+                .is_some_and(|id| id == section_id.as_str())
+        });
         let Some(original) = original else {
             progress
                 .fail(self, format!("no stored decision for section {section_id}"))

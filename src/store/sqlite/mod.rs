@@ -12,6 +12,7 @@
 //! few tracks' answers by hundreds of milliseconds.
 
 use crate::audit::StoredDecision;
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
@@ -325,7 +326,7 @@ impl Store for SqliteStore {
         Ok(sorted(versions))
     }
 
-    async fn section_line(&self, section_id: &str) -> Result<Option<String>, StoreError> {
+    async fn section_line(&self, section_id: &SectionId) -> Result<Option<LineId>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT line_id FROM section_owner WHERE section_id = ?")
                 .bind(section_id)
@@ -395,8 +396,8 @@ impl Store for SqliteStore {
 
     async fn track_receipt(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError> {
         let row = sqlx::query(
@@ -451,8 +452,8 @@ impl Store for SqliteStore {
 
     async fn newest_scan(
         &self,
-        radar_id: &str,
-        vortex_id: &str,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
         observed_by: Option<OffsetDateTime>,
         received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError> {
@@ -470,7 +471,7 @@ impl Store for SqliteStore {
 
     async fn section_decisions_covering(
         &self,
-        section_id: &str,
+        section_id: &SectionId,
         at: OffsetDateTime,
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
@@ -529,17 +530,14 @@ impl Store for SqliteStore {
         ));
         q.push_bind(after);
         for (column, value) in [
-            ("section_id", &filter.section_id),
-            ("line_id", &filter.line_id),
-            ("radar_id", &filter.radar_id),
-            ("vortex_id", &filter.vortex_id),
-            (
-                "recommendation",
-                &filter.recommendation.map(|v| v.as_str().to_string()),
-            ),
+            ("section_id", filter.section_id.as_ref().map(|v| v.as_str())),
+            ("line_id", filter.line_id.as_ref().map(|v| v.as_str())),
+            ("radar_id", filter.radar_id.as_ref().map(|v| v.as_str())),
+            ("vortex_id", filter.vortex_id.as_ref().map(|v| v.as_str())),
+            ("recommendation", filter.recommendation.map(|v| v.as_str())),
         ] {
             if let Some(v) = value {
-                q.push(format!(" AND {column} = ")).push_bind(v.clone());
+                q.push(format!(" AND {column} = ")).push_bind(v.to_string());
             }
         }
         if let Some(from) = filter.from {
