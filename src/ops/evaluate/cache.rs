@@ -351,6 +351,49 @@ mod tests {
         assert_eq!(got, standing);
     }
 
+    /// Every section of the shipped sample line at its own line speed and
+    /// at 45, 95 and 130 km/h.
+    fn sample_sections() -> Vec<SectionProperties> {
+        let line: Line =
+            serde_json::from_str(include_str!("../../../data/lines/coastal-line.json")).unwrap();
+        let mut sections: Vec<SectionProperties> = Vec::new();
+        for s in &line.features {
+            for speed in [s.properties.line_speed_kmh, 45.0, 95.0, 130.0] {
+                sections.push(SectionProperties {
+                    line_speed_kmh: speed,
+                    ..s.properties.clone()
+                });
+            }
+        }
+        sections
+    }
+
+    /// The design wind speed of every shipped sample track (None for one
+    /// without V_max), then none and a sweep from weak to overturning.
+    fn sample_winds(config: &DecisionConfig) -> Vec<Option<f64>> {
+        let mut winds: Vec<Option<f64>> = [
+            include_str!("../../../data/tracks/crossing-bridge.json"),
+            include_str!("../../../data/tracks/dissipating.json"),
+            include_str!("../../../data/tracks/missing.json"),
+            include_str!("../../../data/tracks/parallel.json"),
+        ]
+        .into_iter()
+        .map(|text| {
+            let track: VortexTrack = serde_json::from_str(text).unwrap();
+            track.design_wind_speed(config.vmax_uncertainty)
+        })
+        .collect();
+        winds.extend([
+            None,
+            Some(15.0),
+            Some(28.0),
+            Some(31.9),
+            Some(36.0),
+            Some(45.0),
+        ]);
+        winds
+    }
+
     /// The memo and the prefetch give what the plain policy gives, bit for
     /// bit (compared by their `Debug` text, which writes every float
     /// exactly), on every section of the shipped sample line at several line
@@ -362,8 +405,6 @@ mod tests {
     #[test]
     fn the_cache_gives_the_plain_policy_results_on_the_sample_line() {
         let config = DecisionConfig::default();
-        let line: Line =
-            serde_json::from_str(include_str!("../../../data/lines/coastal-line.json")).unwrap();
         let vehicles: Vec<RollingStock> = [
             include_str!("../../../data/rolling-stock/commuter-lead-car.json"),
             include_str!("../../../data/rolling-stock/shinkansen-car.json"),
@@ -371,15 +412,7 @@ mod tests {
         .into_iter()
         .map(|text| RollingStock::from_json(text).unwrap())
         .collect();
-        let mut sections: Vec<SectionProperties> = Vec::new();
-        for s in &line.features {
-            for speed in [s.properties.line_speed_kmh, 45.0, 95.0, 130.0] {
-                sections.push(SectionProperties {
-                    line_speed_kmh: speed,
-                    ..s.properties.clone()
-                });
-            }
-        }
+        let sections = sample_sections();
         let (a, b) = (&vehicles[0], &vehicles[1]);
         let stocks: Vec<Vec<StockRef<'_>>> = vec![
             vec![(a.id.as_str(), Some(a))],
@@ -410,7 +443,7 @@ mod tests {
 
         let mut compared = 0;
         let mut seen = HashSet::new();
-        for v_d in winds {
+        for v_d in sample_winds(&config) {
             let cases: Vec<(&SectionProperties, &[StockRef<'_>])> = sections
                 .iter()
                 .flat_map(|s| stocks.iter().map(move |k| (s, k.as_slice())))
