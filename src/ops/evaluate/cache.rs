@@ -420,27 +420,6 @@ mod tests {
             vec![(a.id.as_str(), Some(a)), (b.id.as_str(), Some(b))],
             vec![(b.id.as_str(), Some(b)), ("ghost", None)],
         ];
-        let mut winds: Vec<Option<f64>> = [
-            include_str!("../../../data/tracks/crossing-bridge.json"),
-            include_str!("../../../data/tracks/dissipating.json"),
-            include_str!("../../../data/tracks/missing.json"),
-            include_str!("../../../data/tracks/parallel.json"),
-        ]
-        .into_iter()
-        .map(|text| {
-            let track: VortexTrack = serde_json::from_str(text).unwrap();
-            track.design_wind_speed(config.vmax_uncertainty)
-        })
-        .collect();
-        winds.extend([
-            None,
-            Some(15.0),
-            Some(28.0),
-            Some(31.9),
-            Some(36.0),
-            Some(45.0),
-        ]);
-
         let mut compared = 0;
         let mut seen = HashSet::new();
         for v_d in sample_winds(&config) {

@@ -8,8 +8,8 @@ use crate::study::verdicts::data::{CurveData, StudyData};
 use crate::study::verdicts::measure::{SAME, TOL_D};
 use crate::study::verdicts::notes::{margin_notes, study_notes};
 use crate::study::verdicts::shapes::{
-    about_constant, at_end, d_max_small_at_daf_peak, differs, growing, interior_peak, located,
-    model_largest, small_for_negative,
+    about_constant, at_end, d_max_small_at_daf_peak, differs, growing, interior_peak, largest_in,
+    located, model_largest, small_for_negative,
 };
 
 /// The paper's statements, `validation.md` §5 (quoted).
@@ -53,20 +53,8 @@ pub(super) fn finding2(d: &StudyData) -> Finding {
     let mut checks = Vec::new();
     for c in d.curves("fig06") {
         let band = (15.0, 35.0);
-        checks.push(located(
-            c,
-            Quantity::DMax,
-            true,
-            band,
-            "for R_c about 20–30 m",
-        ));
-        checks.push(located(
-            c,
-            Quantity::Daf,
-            true,
-            band,
-            "for R_c about 20–30 m",
-        ));
+        checks.push(largest_in(c, Quantity::DMax, band, "for R_c about 20–30 m"));
+        checks.push(largest_in(c, Quantity::Daf, band, "for R_c about 20–30 m"));
         checks.push(interior_peak(
             c,
             Quantity::DMax,
@@ -114,20 +102,8 @@ pub(super) fn finding5(d: &StudyData) -> Finding {
 pub(super) fn finding6(d: &StudyData) -> Finding {
     let mut checks = Vec::new();
     for c in d.curves("fig10") {
-        checks.push(located(
-            c,
-            Quantity::DMax,
-            true,
-            (45.0, 75.0),
-            "near ψ ≈ +60°",
-        ));
-        checks.push(located(
-            c,
-            Quantity::Daf,
-            true,
-            (-15.0, 15.0),
-            "near ψ ≈ 0°",
-        ));
+        checks.push(largest_in(c, Quantity::DMax, (45.0, 75.0), "near ψ ≈ +60°"));
+        checks.push(largest_in(c, Quantity::Daf, (-15.0, 15.0), "near ψ ≈ 0°"));
         checks.push(d_max_small_at_daf_peak(c));
         checks.push(small_for_negative(c, Quantity::DMax));
         checks.push(small_for_negative(c, Quantity::Daf));
@@ -139,10 +115,9 @@ pub(super) fn finding6(d: &StudyData) -> Finding {
 pub(super) fn finding7(d: &StudyData) -> Finding {
     let mut checks = Vec::new();
     for c in d.curves("fig11") {
-        checks.push(located(
+        checks.push(largest_in(
             c,
             Quantity::DMax,
-            true,
             (0.4, 0.8),
             "near y ≈ +0.6 R_c",
         ));
@@ -158,10 +133,9 @@ pub(super) fn finding8(d: &StudyData) -> Finding {
         checks.push(model_largest(c, Quantity::DMax, " (Table 2: Burgers–Rott)"));
     }
     for c in d.curves("fig06") {
-        checks.push(located(
+        checks.push(largest_in(
             c,
             Quantity::DMax,
-            true,
             (20.0, 40.0),
             "near Table 2's R_c = 30 m",
         ));
@@ -173,19 +147,17 @@ pub(super) fn finding8(d: &StudyData) -> Finding {
         checks.push(at_end(c, Quantity::DMax, true, TABLE2.train_speed_kmh));
     }
     for c in d.curves("fig10") {
-        checks.push(located(
+        checks.push(largest_in(
             c,
             Quantity::DMax,
-            true,
             (55.0, 85.0),
             "near Table 2's ψ = 70°",
         ));
     }
     for c in d.curves("fig11") {
-        checks.push(located(
+        checks.push(largest_in(
             c,
             Quantity::DMax,
-            true,
             (0.3, 0.7),
             "near Table 2's y = 0.5 R_c",
         ));

@@ -24,6 +24,23 @@ fn with_missing(curve: &CurveData, q: Quantity, evidence: String) -> String {
     }
 }
 
+/// The check `"{curve}: {claim(q)}"` of `test(q, series of q)` on the
+/// curve, made on `q` and, when it fails, on each of q's parts; the
+/// evidence counts the points without a value.
+fn shape(
+    curve: &CurveData,
+    q: Quantity,
+    claim: impl Fn(Quantity) -> String,
+    test: impl Fn(Quantity, Vec<(f64, f64)>) -> Option<(bool, String)>,
+) -> Check {
+    split(curve, q, q.parts(), |q| {
+        check(format!("{}: {}", curve.label, claim(q)), || {
+            let (holds, evidence) = test(q, curve.series(q))?;
+            Some((holds, with_missing(curve, q, evidence)))
+        })
+    })
+}
+
 fn extreme(s: &[(f64, f64)], q: Quantity, largest: bool) -> Option<Extremum> {
     if largest {
         maximum(s, tol(q))
@@ -44,209 +61,191 @@ pub(super) fn located(
     (lo, hi): (f64, f64),
     paper: &str,
 ) -> Check {
-    split(curve, q, q.parts(), |q| {
-        let w = word(largest);
-        check(
+    let w = word(largest);
+    shape(
+        curve,
+        q,
+        |q| {
             format!(
-                "{}: {} {w} {paper} (centre of the tied values within {lo}…{hi})",
-                curve.label,
+                "{} {w} {paper} (centre of the tied values within {lo}…{hi})",
                 q.label()
-            ),
-            || {
-                let e = extreme(&curve.series(q), q, largest)?;
-                Some((
-                    (lo..=hi).contains(&e.centre()),
-                    with_missing(curve, q, format!("{w} {}", e.describe())),
-                ))
-            },
-        )
-    })
+            )
+        },
+        |q, s| {
+            let e = extreme(&s, q, largest)?;
+            Some((
+                (lo..=hi).contains(&e.centre()),
+                format!("{w} {}", e.describe()),
+            ))
+        },
+    )
+}
+
+/// "q is largest `paper`", the centre of the tied values within `band`.
+pub(super) fn largest_in(curve: &CurveData, q: Quantity, band: (f64, f64), paper: &str) -> Check {
+    located(curve, q, true, band, paper)
 }
 
 /// "q grows along the curve" (or, `reverse`, as the parameter falls).
 pub(super) fn growing(curve: &CurveData, q: Quantity, reverse: bool, words: &str) -> Check {
-    split(curve, q, q.parts(), |q| {
-        check(format!("{}: {} {words}", curve.label, q.label()), || {
-            let mut s = curve.series(q);
+    shape(
+        curve,
+        q,
+        |q| format!("{} {words}", q.label()),
+        |q, mut s| {
             if reverse {
                 s.reverse();
             }
-            let (holds, evidence) = grows(&s, tol(q))?;
-            Some((holds, with_missing(curve, q, evidence)))
-        })
-    })
+            grows(&s, tol(q))
+        },
+    )
 }
 
 /// Burgers–Rott (index 1) at least as large as the others, within tolerance.
 pub(super) fn model_largest(curve: &CurveData, q: Quantity, suffix: &str) -> Check {
-    split(curve, q, q.parts(), |q| {
-        check(
-            format!(
-                "{}: Burgers–Rott gives the largest {}{suffix}",
-                curve.label,
-                q.label()
-            ),
-            || {
-                let s = curve.series(q);
-                let br = at(&s, 1.0)?;
-                let others = s
-                    .iter()
-                    .filter(|(x, _)| *x != 1.0)
-                    .map(|&(_, v)| v)
-                    .reduce(f64::max)?;
-                let values: Vec<String> = s
-                    .iter()
-                    .map(|&(x, v)| format!("{} {v:.3}", MODEL_NAMES[x as usize]))
-                    .collect();
-                let tied = (br - others).abs() <= tol(q);
-                Some((
-                    br >= others - tol(q),
-                    with_missing(
-                        curve,
-                        q,
-                        format!("{}{}", values.join(", "), if tied { " (tied)" } else { "" }),
-                    ),
-                ))
-            },
-        )
-    })
+    shape(
+        curve,
+        q,
+        |q| format!("Burgers–Rott gives the largest {}{suffix}", q.label()),
+        |q, s| {
+            let br = at(&s, 1.0)?;
+            let others = s
+                .iter()
+                .filter(|(x, _)| *x != 1.0)
+                .map(|&(_, v)| v)
+                .reduce(f64::max)?;
+            let values: Vec<String> = s
+                .iter()
+                .map(|&(x, v)| format!("{} {v:.3}", MODEL_NAMES[x as usize]))
+                .collect();
+            let tied = (br - others).abs() <= tol(q);
+            Some((
+                br >= others - tol(q),
+                format!("{}{}", values.join(", "), if tied { " (tied)" } else { "" }),
+            ))
+        },
+    )
 }
 
 /// The maximum falls off toward both ends of the curve.
 pub(super) fn interior_peak(curve: &CurveData, q: Quantity, why: &str) -> Check {
-    split(curve, q, q.parts(), |q| {
-        check(
-            format!(
-                "{}: {} falls off on both sides of its peak ({why})",
-                curve.label,
-                q.label()
-            ),
-            || {
-                let s = curve.series(q);
-                let e = maximum(&s, tol(q))?;
-                let (first, last) = (s.first()?, s.last()?);
-                Some((
-                    first.1 < e.value - tol(q) && last.1 < e.value - tol(q),
-                    with_missing(
-                        curve,
-                        q,
-                        format!(
-                            "{:.3} at {}, peak {}, {:.3} at {}",
-                            first.1,
-                            first.0,
-                            e.describe(),
-                            last.1,
-                            last.0
-                        ),
-                    ),
-                ))
-            },
-        )
-    })
+    shape(
+        curve,
+        q,
+        |q| format!("{} falls off on both sides of its peak ({why})", q.label()),
+        |q, s| {
+            let e = maximum(&s, tol(q))?;
+            let (first, last) = (s.first()?, s.last()?);
+            Some((
+                first.1 < e.value - tol(q) && last.1 < e.value - tol(q),
+                format!(
+                    "{:.3} at {}, peak {}, {:.3} at {}",
+                    first.1,
+                    first.0,
+                    e.describe(),
+                    last.1,
+                    last.0
+                ),
+            ))
+        },
+    )
 }
 
+/// "q about constant": (max − min)/mean at most [`CONSTANT_SPREAD`].
 pub(super) fn about_constant(curve: &CurveData, q: Quantity) -> Check {
-    split(curve, q, q.parts(), |q| {
-        check(
+    shape(
+        curve,
+        q,
+        |q| {
             format!(
-                "{}: {} about constant ((max − min)/mean ≤ {CONSTANT_SPREAD})",
-                curve.label,
+                "{} about constant ((max − min)/mean ≤ {CONSTANT_SPREAD})",
                 q.label()
-            ),
-            || {
-                let s = curve.series(q);
-                let spread = relative_spread(&s)?;
-                let (lo, hi) = (minimum(&s, 0.0)?, maximum(&s, 0.0)?);
-                Some((
-                    spread <= CONSTANT_SPREAD,
-                    with_missing(
-                        curve,
-                        q,
-                        format!(
-                            "from {} to {}, spread {spread:.3}",
-                            lo.describe(),
-                            hi.describe()
-                        ),
-                    ),
-                ))
-            },
-        )
-    })
+            )
+        },
+        |_, s| {
+            let spread = relative_spread(&s)?;
+            let (lo, hi) = (minimum(&s, 0.0)?, maximum(&s, 0.0)?);
+            Some((
+                spread <= CONSTANT_SPREAD,
+                format!(
+                    "from {} to {}, spread {spread:.3}",
+                    lo.describe(),
+                    hi.describe()
+                ),
+            ))
+        },
+    )
 }
 
 /// The extreme is at the curve's end `x` (within tolerance).
 pub(super) fn at_end(curve: &CurveData, q: Quantity, largest: bool, x: f64) -> Check {
-    split(curve, q, q.parts(), |q| {
-        let w = word(largest);
-        check(format!("{}: {} {w} at {x}", curve.label, q.label()), || {
-            let s = curve.series(q);
+    let w = word(largest);
+    shape(
+        curve,
+        q,
+        |q| format!("{} {w} at {x}", q.label()),
+        |q, s| {
             let e = extreme(&s, q, largest)?;
             let there = at(&s, x)?;
             Some((
                 (e.x_lo..=e.x_hi).contains(&x),
-                with_missing(curve, q, format!("{w} {}; {there:.3} at {x}", e.describe())),
+                format!("{w} {}; {there:.3} at {x}", e.describe()),
             ))
-        })
-    })
+        },
+    )
 }
 
 /// The largest value over x < 0 is "small": its excess over the baseline
 /// (0 for D, 1 for DAF: no amplification) at most SMALL_FRACTION of the
 /// curve's largest excess.
 pub(super) fn small_for_negative(curve: &CurveData, q: Quantity) -> Check {
-    split(curve, q, q.parts(), |q| {
-        let base = if q.is_ratio() { 1.0 } else { 0.0 };
-        check(
+    let base = |q: Quantity| if q.is_ratio() { 1.0 } else { 0.0 };
+    shape(
+        curve,
+        q,
+        |q| {
             format!(
-                "{}: {} small for negative ψ (excess over {base} at most {SMALL_FRACTION} × the curve's largest)",
-                curve.label,
-                q.label()
-            ),
-            || {
-                let s = curve.series(q);
-                let all = maximum(&s, 0.0)?;
-                let negative: Vec<(f64, f64)> =
-                    s.iter().copied().filter(|(x, _)| *x < 0.0).collect();
-                let neg = maximum(&negative, 0.0)?;
-                let limit = base + SMALL_FRACTION * (all.value - base);
-                Some((
-                    neg.value <= limit,
-                    with_missing(
-                        curve,
-                        q,
-                        format!(
-                            "largest for ψ < 0 {} (limit {limit:.3}); maximum {}",
-                            neg.describe(),
-                            all.describe()
-                        ),
-                    ),
-                ))
-            },
-        )
-    })
+                "{} small for negative ψ (excess over {} at most {SMALL_FRACTION} × the curve's largest)",
+                q.label(),
+                base(q)
+            )
+        },
+        |q, s| {
+            let all = maximum(&s, 0.0)?;
+            let negative: Vec<(f64, f64)> = s.iter().copied().filter(|(x, _)| *x < 0.0).collect();
+            let neg = maximum(&negative, 0.0)?;
+            let limit = base(q) + SMALL_FRACTION * (all.value - base(q));
+            Some((
+                neg.value <= limit,
+                format!(
+                    "largest for ψ < 0 {} (limit {limit:.3}); maximum {}",
+                    neg.describe(),
+                    all.describe()
+                ),
+            ))
+        },
+    )
 }
 
+/// "q differs between +x and −x": the largest |f(x) − f(−x)| above [`DIFFER`].
 pub(super) fn differs(curve: &CurveData, q: Quantity, what: &str) -> Check {
-    split(curve, q, q.parts(), |q| {
-        check(
+    shape(
+        curve,
+        q,
+        |q| {
             format!(
-                "{}: {} differs between +{what} and −{what} (largest |difference| > {DIFFER})",
-                curve.label,
+                "{} differs between +{what} and −{what} (largest |difference| > {DIFFER})",
                 q.label()
-            ),
-            || {
-                let (x, diff) = asymmetry(&curve.series(q))?;
-                Some((
-                    diff > DIFFER,
-                    with_missing(
-                        curve,
-                        q,
-                        format!("largest |f(x) − f(−x)| = {diff:.3} at x = ±{x}"),
-                    ),
-                ))
-            },
-        )
-    })
+            )
+        },
+        |_, s| {
+            let (x, diff) = asymmetry(&s)?;
+            Some((
+                diff > DIFFER,
+                format!("largest |f(x) − f(−x)| = {diff:.3} at x = ±{x}"),
+            ))
+        },
+    )
 }
 
 /// D_max where DAF peaks is "small" (≤ SMALL_FRACTION of the largest D_max).
