@@ -38,6 +38,45 @@ fn counter_clockwise() -> i32 {
     1
 }
 
+/// A point's exact bits: equal keys are the same encounter, exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PointKey([u64; 7], i32);
+
+impl Point {
+    /// The point's [`PointKey`].
+    pub fn key(&self) -> PointKey {
+        PointKey(
+            [
+                model_index(self.model) as u64,
+                self.core_radius_m.to_bits(),
+                self.v_max_ms.to_bits(),
+                self.c_t.to_bits(),
+                self.train_speed_kmh.to_bits(),
+                self.psi_deg.to_bits(),
+                self.y_over_rc.to_bits(),
+            ],
+            self.rotation,
+        )
+    }
+
+    /// The seven parameters in words: `{model:?}, R_c … m, V_max … m/s,
+    /// c_t …, V_v … km/h, ψ …°, y … R_c`; `ascii` writes ψ as `psi` and ° as
+    /// ` deg`.
+    pub fn describe(&self, ascii: bool) -> String {
+        let (psi, deg) = if ascii { ("psi", " deg") } else { ("ψ", "°") };
+        format!(
+            "{:?}, R_c {} m, V_max {} m/s, c_t {}, V_v {} km/h, {psi} {}{deg}, y {} R_c",
+            self.model,
+            self.core_radius_m,
+            self.v_max_ms,
+            self.c_t,
+            self.train_speed_kmh,
+            self.psi_deg,
+            self.y_over_rc
+        )
+    }
+}
+
 /// The paper's Table 1 basic values with R_c = 40 m (the middle of its
 /// three basic core radii): Burgers–Rott, V_max = 30 m/s, c_t = 0.5,
 /// V_v = 120 km/h, ψ = 90°, y = 0.
@@ -379,6 +418,22 @@ pub fn cartesian(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The words of `report.md` (Table 2's finding) and of `study
+    /// worst-case`'s summary.
+    #[test]
+    fn a_point_in_words() {
+        assert_eq!(
+            BASIC.describe(false),
+            "BurgersRott, R_c 40 m, V_max 30 m/s, c_t 0.5, V_v 120 km/h, ψ 90°, y 0 R_c"
+        );
+        assert_eq!(
+            TABLE2.describe(true),
+            "BurgersRott, R_c 30 m, V_max 30 m/s, c_t 0.4, V_v 120 km/h, psi 70 deg, y 0.5 R_c"
+        );
+        assert_ne!(BASIC.key(), TABLE2.key());
+        assert_eq!(BASIC.key(), Point { ..BASIC }.key());
+    }
 
     /// 0, 0.1, …, 1 is eleven values, the last exactly 1 (not 0.1·10 rounded).
     #[test]

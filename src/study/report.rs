@@ -437,18 +437,11 @@ pub fn worst_case_summary(table2: &Row, results: &[(Objective, Vec<SearchResult>
     let mut s = String::new();
     for (objective, found) in results {
         if let Some(best) = best_of(*objective, found) {
-            let p = best.point();
             let _ = writeln!(
                 s,
-                "{} (model {:?}, R_c {} m, V_max {} m/s, c_t {}, V_v {} km/h, psi {} deg, y {} R_c)",
+                "{} (model {})",
                 comparison(*objective, best, table2),
-                p.model,
-                p.core_radius_m,
-                p.v_max_ms,
-                p.c_t,
-                p.train_speed_kmh,
-                p.psi_deg,
-                p.y_over_rc
+                best.point().describe(true)
             );
         }
     }

@@ -13,7 +13,7 @@ use crate::physics::simulation::{
     capped_step, simulate_encounter,
 };
 use crate::physics::vehicle::Vehicle;
-use crate::study::grid::{Point, model_index};
+use crate::study::grid::{Point, PointKey};
 use crate::study::row::{Row, RunInputs};
 use rayon::iter::{ParallelBridge, ParallelIterator};
 use std::collections::{BTreeMap, HashMap};
@@ -79,27 +79,6 @@ pub struct Runner {
     coefficients_id: String,
     memo: Mutex<HashMap<PointKey, Row>>,
     simulated: AtomicUsize,
-}
-
-/// A point's exact bits (the runner's vehicle and settings are fixed).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-struct PointKey([u64; 7], i32);
-
-impl PointKey {
-    fn of(p: &Point) -> Self {
-        PointKey(
-            [
-                model_index(p.model) as u64,
-                p.core_radius_m.to_bits(),
-                p.v_max_ms.to_bits(),
-                p.c_t.to_bits(),
-                p.train_speed_kmh.to_bits(),
-                p.psi_deg.to_bits(),
-                p.y_over_rc.to_bits(),
-            ],
-            p.rotation,
-        )
-    }
 }
 
 impl Runner {
@@ -183,12 +162,12 @@ impl Runner {
     /// Remember a row (read back from a CSV) as the result of its point.
     pub fn remember(&self, row: &Row) {
         let mut memo = self.memo.lock().expect("memo lock");
-        memo.insert(PointKey::of(&row.point()), row.clone());
+        memo.insert(row.point().key(), row.clone());
     }
 
     /// The row of a point: remembered, or simulated now.
     pub fn row(&self, p: &Point) -> Row {
-        let key = PointKey::of(p);
+        let key = p.key();
         if let Some(r) = self.memo.lock().expect("memo lock").get(&key) {
             return r.clone();
         }

@@ -10,7 +10,7 @@
 //! [`Objective`] (D_max saturates at 1 on wheel lift) is fine.
 
 use crate::physics::vortex::VortexModel;
-use crate::study::grid::{Axis, GridSpec, Parameter, Point, Value};
+use crate::study::grid::{Axis, GridSpec, Parameter, Point, PointKey, Value};
 use crate::study::row::Row;
 use std::cmp::Ordering;
 use std::collections::HashSet;
@@ -121,19 +121,6 @@ pub struct SearchResult {
     pub steps: [f64; 6],
 }
 
-fn key(p: &Point) -> [u64; 8] {
-    [
-        crate::study::grid::model_index(p.model) as u64,
-        p.core_radius_m.to_bits(),
-        p.v_max_ms.to_bits(),
-        p.c_t.to_bits(),
-        p.train_speed_kmh.to_bits(),
-        p.psi_deg.to_bits(),
-        p.y_over_rc.to_bits(),
-        p.rotation as u64,
-    ]
-}
-
 /// The trial points around `p`: ± step in each continuous parameter
 /// (clamped to the paper's range, dropped when the clamp leaves it
 /// unchanged), then every other model.
@@ -165,12 +152,12 @@ pub fn compass_search<E>(
 ) -> Result<SearchResult, E> {
     let mut best = start;
     let mut steps = FIRST_STEPS;
-    let mut seen: HashSet<[u64; 8]> = HashSet::from([key(&best.point())]);
+    let mut seen: HashSet<PointKey> = HashSet::from([best.point().key()]);
     let (mut evaluations, mut moves, mut halvings) = (0, 0, 0);
     while halvings <= settings.halvings && evaluations < settings.max_evaluations {
         let mut trials: Vec<Point> = neighbours(&best.point(), &steps)
             .into_iter()
-            .filter(|p| seen.insert(key(p)))
+            .filter(|p| seen.insert(p.key()))
             .collect();
         trials.truncate(settings.max_evaluations - evaluations);
         let rows = if trials.is_empty() {
@@ -261,7 +248,7 @@ mod tests {
             max_evaluations: 400,
         };
         let r = compass_search(start, Objective::DMax, settings, &mut |pts: &[Point]| {
-            seen.extend(pts.iter().map(key));
+            seen.extend(pts.iter().map(Point::key));
             Ok::<_, ()>(pts.iter().map(synthetic).collect())
         })
         .unwrap();

@@ -198,20 +198,12 @@ fn table2_most_severe(d: &StudyData) -> Check {
                 .flat_map(|f| f.rows())
                 .filter_map(|r| r.d_max.map(|v| (v, r)))
                 .max_by(|a, b| a.0.total_cmp(&b.0))?;
-            let p = at.point();
             Some((
                 t >= worst - TOL_D,
                 format!(
-                    "Table 2 D_max {t:.3}{}; largest {worst:.3} ({:?}, R_c {} m, V_max {} m/s, \
-                     c_t {}, V_v {} km/h, ψ {}°, y {} R_c)",
+                    "Table 2 D_max {t:.3}{}; largest {worst:.3} ({})",
                     if table2.lifted() { " (wheel lift)" } else { "" },
-                    p.model,
-                    p.core_radius_m,
-                    p.v_max_ms,
-                    p.c_t,
-                    p.train_speed_kmh,
-                    p.psi_deg,
-                    p.y_over_rc
+                    at.point().describe(false)
                 ),
             ))
         },
