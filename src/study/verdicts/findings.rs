@@ -40,90 +40,92 @@ pub fn evaluate(data: &StudyData) -> Vec<Finding> {
     ]
 }
 
+/// Finding `number` shown by one figure: `checks(curve)` on each of its
+/// curves, in order, with the figure's notes.
+fn per_curve(
+    d: &StudyData,
+    number: u8,
+    figure: &'static str,
+    checks: impl Fn(&CurveData) -> Vec<Check>,
+) -> Finding {
+    let all = d.curves(figure).iter().flat_map(checks).collect();
+    let statement = STATEMENTS[usize::from(number) - 1];
+    Finding::new(number, figure, statement, all, study_notes(d, figure))
+}
+
 pub(super) fn finding1(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig05") {
-        checks.push(model_largest(c, Quantity::DMax, ""));
-        checks.push(model_largest(c, Quantity::Daf, ""));
-    }
-    Finding::new(1, "fig05", STATEMENTS[0], checks, study_notes(d, "fig05"))
+    per_curve(d, 1, "fig05", |c| {
+        vec![
+            model_largest(c, Quantity::DMax, ""),
+            model_largest(c, Quantity::Daf, ""),
+        ]
+    })
 }
 
 pub(super) fn finding2(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig06") {
-        let band = (15.0, 35.0);
-        checks.push(largest_in(c, Quantity::DMax, band, "for R_c about 20–30 m"));
-        checks.push(largest_in(c, Quantity::Daf, band, "for R_c about 20–30 m"));
-        checks.push(interior_peak(
-            c,
-            Quantity::DMax,
-            "smaller vortices too brief, larger too slow",
-        ));
-    }
-    Finding::new(2, "fig06", STATEMENTS[1], checks, study_notes(d, "fig06"))
+    let (band, paper) = ((15.0, 35.0), "for R_c about 20–30 m");
+    per_curve(d, 2, "fig06", |c| {
+        vec![
+            largest_in(c, Quantity::DMax, band, paper),
+            largest_in(c, Quantity::Daf, band, paper),
+            interior_peak(
+                c,
+                Quantity::DMax,
+                "smaller vortices too brief, larger too slow",
+            ),
+        ]
+    })
 }
 
 pub(super) fn finding3(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig07") {
-        checks.push(growing(c, Quantity::DMax, false, "grows with V_max"));
-        checks.push(about_constant(c, Quantity::Daf));
-    }
-    Finding::new(3, "fig07", STATEMENTS[2], checks, study_notes(d, "fig07"))
+    per_curve(d, 3, "fig07", |c| {
+        vec![
+            growing(c, Quantity::DMax, false, "grows with V_max"),
+            about_constant(c, Quantity::Daf),
+        ]
+    })
 }
 
 pub(super) fn finding4(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig08") {
-        checks.push(located(
-            c,
-            Quantity::DMax,
-            false,
-            (0.45, 0.75),
-            "near c_t ≈ 0.6",
-        ));
-        checks.push(at_end(c, Quantity::DMax, true, 0.0));
-        checks.push(at_end(c, Quantity::Daf, false, 1.0));
-        checks.push(growing(c, Quantity::Daf, true, "grows as c_t falls"));
-    }
-    Finding::new(4, "fig08", STATEMENTS[3], checks, study_notes(d, "fig08"))
+    per_curve(d, 4, "fig08", |c| {
+        vec![
+            located(c, Quantity::DMax, false, (0.45, 0.75), "near c_t ≈ 0.6"),
+            at_end(c, Quantity::DMax, true, 0.0),
+            at_end(c, Quantity::Daf, false, 1.0),
+            growing(c, Quantity::Daf, true, "grows as c_t falls"),
+        ]
+    })
 }
 
 pub(super) fn finding5(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig09") {
-        checks.push(growing(c, Quantity::DMax, false, "grows with V_v"));
-        checks.push(growing(c, Quantity::Daf, false, "grows with V_v"));
-    }
-    Finding::new(5, "fig09", STATEMENTS[4], checks, study_notes(d, "fig09"))
+    per_curve(d, 5, "fig09", |c| {
+        vec![
+            growing(c, Quantity::DMax, false, "grows with V_v"),
+            growing(c, Quantity::Daf, false, "grows with V_v"),
+        ]
+    })
 }
 
 pub(super) fn finding6(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig10") {
-        checks.push(largest_in(c, Quantity::DMax, (45.0, 75.0), "near ψ ≈ +60°"));
-        checks.push(largest_in(c, Quantity::Daf, (-15.0, 15.0), "near ψ ≈ 0°"));
-        checks.push(d_max_small_at_daf_peak(c));
-        checks.push(small_for_negative(c, Quantity::DMax));
-        checks.push(small_for_negative(c, Quantity::Daf));
-        checks.push(differs(c, Quantity::DMax, "ψ"));
-    }
-    Finding::new(6, "fig10", STATEMENTS[5], checks, study_notes(d, "fig10"))
+    per_curve(d, 6, "fig10", |c| {
+        vec![
+            largest_in(c, Quantity::DMax, (45.0, 75.0), "near ψ ≈ +60°"),
+            largest_in(c, Quantity::Daf, (-15.0, 15.0), "near ψ ≈ 0°"),
+            d_max_small_at_daf_peak(c),
+            small_for_negative(c, Quantity::DMax),
+            small_for_negative(c, Quantity::Daf),
+            differs(c, Quantity::DMax, "ψ"),
+        ]
+    })
 }
 
 pub(super) fn finding7(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig11") {
-        checks.push(largest_in(
-            c,
-            Quantity::DMax,
-            (0.4, 0.8),
-            "near y ≈ +0.6 R_c",
-        ));
-        checks.push(differs(c, Quantity::DMax, "y"));
-    }
-    Finding::new(7, "fig11", STATEMENTS[6], checks, study_notes(d, "fig11"))
+    per_curve(d, 7, "fig11", |c| {
+        vec![
+            largest_in(c, Quantity::DMax, (0.4, 0.8), "near y ≈ +0.6 R_c"),
+            differs(c, Quantity::DMax, "y"),
+        ]
+    })
 }
 
 /// Table 2 against the study's own optima and its largest D_max.
