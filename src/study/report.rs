@@ -109,7 +109,13 @@ fn curve_table(c: &CurveData) -> String {
 
 fn note(r: &Row) -> String {
     if !r.is_ok() {
-        let first = r.status.split(':').take(2).collect::<Vec<_>>().join(":");
+        let first = r
+            .status
+            .as_str()
+            .split(':')
+            .take(2)
+            .collect::<Vec<_>>()
+            .join(":");
         return format!("no D ({first})");
     }
     let mut notes = Vec::new();
@@ -405,7 +411,7 @@ fn parameters_table(s: &mut String, rows: &[(&str, &Row)]) {
     line(s, "load factor D_qs/D_S", &|r| fmt(r.load_factor));
     line(s, "dynamic factor D_max/D_qs", &|r| fmt(r.dynamic_factor));
     line(s, "D_HBN (β = 90°)", &|r| fmt(r.d_hbn));
-    line(s, "status", &|r| r.status.clone());
+    line(s, "status", &|r| r.status.as_str().to_string());
 }
 
 /// The one-paragraph comparison of an objective's best with Table 2.

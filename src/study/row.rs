@@ -4,10 +4,57 @@
 use crate::physics::coefficients::Structure;
 use crate::physics::vortex::VortexModel;
 use crate::study::grid::Point;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// `status` of a row whose simulation succeeded.
 pub const OK: &str = "ok";
+
+/// The `status` column of a row: empty before the simulation, [`OK`], or
+/// why there is no result (the error's message, which names its kind).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum RunStatus {
+    /// Not simulated yet (empty).
+    #[default]
+    Pending,
+    /// The simulation succeeded (`ok`).
+    Ok,
+    /// The simulation failed, and why.
+    Failed(String),
+}
+
+impl RunStatus {
+    /// The text of the column.
+    pub fn as_str(&self) -> &str {
+        match self {
+            RunStatus::Pending => "",
+            RunStatus::Ok => OK,
+            RunStatus::Failed(why) => why,
+        }
+    }
+}
+
+impl From<&str> for RunStatus {
+    /// The status a column's text stands for.
+    fn from(text: &str) -> Self {
+        match text {
+            "" => RunStatus::Pending,
+            OK => RunStatus::Ok,
+            why => RunStatus::Failed(why.to_string()),
+        }
+    }
+}
+
+impl Serialize for RunStatus {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for RunStatus {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Ok(RunStatus::from(String::deserialize(deserializer)?.as_str()))
+    }
+}
 
 /// The CSV record of one simulation. The columns before `status` are the
 /// inputs: a resumed row is reused only when all of them match.
@@ -29,7 +76,7 @@ pub struct Row {
     /// RK4 step of the run, s.
     pub step_s: f64,
     /// `ok`, or why there is no result.
-    pub status: String,
+    pub status: RunStatus,
     /// D_max: filtered worst wheel over the pass (`physics.md` §6).
     pub d_max: Option<f64>,
     /// D_S: the steady wind of V_max at 90°, filtered worst wheel.
@@ -151,7 +198,7 @@ impl Row {
             coefficients: run.coefficients.clone(),
             structure: run.structure,
             step_s: run.step_s,
-            status: String::new(),
+            status: RunStatus::Pending,
             d_max: None,
             d_s: None,
             daf: None,
@@ -182,7 +229,7 @@ impl Row {
 
     /// The row of a failed simulation.
     pub fn failed(mut self, why: impl Into<String>) -> Row {
-        self.status = why.into();
+        self.status = RunStatus::Failed(why.into());
         self
     }
 
@@ -200,8 +247,9 @@ impl Row {
         }
     }
 
+    /// The simulation succeeded.
     pub fn is_ok(&self) -> bool {
-        self.status == OK
+        self.status == RunStatus::Ok
     }
 
     /// A quantity, `None` when the simulation failed (or D_S ≤ 0 for DAF).

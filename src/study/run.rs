@@ -14,7 +14,7 @@ use crate::physics::simulation::{
 };
 use crate::physics::vehicle::Vehicle;
 use crate::study::grid::{Point, PointKey};
-use crate::study::row::{Row, RunInputs};
+use crate::study::row::{Row, RunInputs, RunStatus};
 use rayon::iter::{ParallelBridge, ParallelIterator};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Mutex;
@@ -237,7 +237,7 @@ impl Runner {
         let worst = self.rtri.worst_d(p.v_max_ms, train);
         let finite = |d: f64| d.is_finite().then_some(d);
         let kin = p.encounter().kinematics().ok();
-        row.status = crate::study::row::OK.into();
+        row.status = RunStatus::Ok;
         row.d_max = Some(r.d_max.filtered.wheel);
         row.d_s = Some(r.d_s.d.wheel);
         row.daf = r.daf.map(|d| d.wheel);

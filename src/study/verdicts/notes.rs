@@ -19,9 +19,9 @@ pub fn data_notes(rows: &[&Row]) -> Vec<String> {
             rows.len()
         ));
     }
-    let mut failures: Vec<(String, usize)> = Vec::new();
+    let mut failures: Vec<(FailureKind, usize)> = Vec::new();
     for r in rows.iter().filter(|r| !r.is_ok()) {
-        let kind = failure_kind(&r.status);
+        let kind = FailureKind::of(r.status.as_str());
         match failures.iter_mut().find(|(k, _)| *k == kind) {
             Some((_, n)) => *n += 1,
             None => failures.push((kind, 1)),
@@ -29,8 +29,9 @@ pub fn data_notes(rows: &[&Row]) -> Vec<String> {
     }
     for (kind, n) in failures {
         notes.push(format!(
-            "{n} of {} simulations gave no D: {kind}",
-            rows.len()
+            "{n} of {} simulations gave no D: {}",
+            rows.len(),
+            kind.describe()
         ));
     }
     notes.extend(runaway_timing(rows));
@@ -46,10 +47,11 @@ fn runaway_timing(rows: &[&Row]) -> Option<String> {
     let settle = SETTLE_RAMP_S + SETTLE_HOLD_S;
     let taus: Vec<(f64, f64)> = rows
         .iter()
-        .filter(|r| r.status.contains("runaway"))
+        .filter(|r| FailureKind::of(r.status.as_str()) == FailureKind::Runaway)
         .filter_map(|r| {
             let t: f64 = r
                 .status
+                .as_str()
                 .split("runaway at t = ")
                 .nth(1)?
                 .split(' ')
@@ -74,18 +76,44 @@ fn runaway_timing(rows: &[&Row]) -> Option<String> {
     ))
 }
 
-/// A failure message without its numbers (time, value), for grouping.
-fn failure_kind(status: &str) -> String {
-    if status.contains("runaway") {
-        "the 42-DOF model ran away: a body rotation exceeded the model's range of 0.6 rad \
-         (the car overturned or the integration diverged; the simulation gives no D for it)"
-            .into()
-    } else if status.contains("at most") {
-        "the run exceeds the simulation's limit on simulated time or steps (long windows \
-         of a slow encounter)"
-            .into()
-    } else {
-        status.to_string()
+/// What kind of failure a row's status message names, for grouping
+/// (a message carries numbers: time, value).
+#[derive(Debug, Clone, PartialEq)]
+enum FailureKind {
+    /// The 42-DOF model ran away (`runaway` in the message).
+    Runaway,
+    /// The run exceeds the simulation's limits (`at most` in the message).
+    Limit,
+    /// Any other message, as it is.
+    Other(String),
+}
+
+impl FailureKind {
+    fn of(status: &str) -> FailureKind {
+        if status.contains("runaway") {
+            FailureKind::Runaway
+        } else if status.contains("at most") {
+            FailureKind::Limit
+        } else {
+            FailureKind::Other(status.to_string())
+        }
+    }
+
+    /// The kind in words, without the numbers of its messages.
+    fn describe(&self) -> String {
+        match self {
+            FailureKind::Runaway => {
+                "the 42-DOF model ran away: a body rotation exceeded the model's range of 0.6 rad \
+                 (the car overturned or the integration diverged; the simulation gives no D for it)"
+                    .into()
+            }
+            FailureKind::Limit => {
+                "the run exceeds the simulation's limit on simulated time or steps (long windows \
+                 of a slow encounter)"
+                    .into()
+            }
+            FailureKind::Other(message) => message.clone(),
+        }
     }
 }
 
