@@ -7,6 +7,7 @@ use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{SETTLE_HOLD_S, SETTLE_RAMP_S, STEADY_AVERAGE_S};
 use crate::physics::vehicle::{Vehicle, modes};
+use crate::study::paper::Kind;
 use crate::study::row::{Quantity, Row};
 use crate::study::run::RunSettings;
 use crate::study::search::{self, Objective, SearchResult, SearchSettings};
@@ -133,7 +134,7 @@ fn note(r: &Row) -> String {
 
 /// The file a finding links to: its figure's SVG, or Table 2's CSV.
 fn figure_file(f: &Finding) -> String {
-    if f.figure == "table2" {
+    if f.kind == Kind::Table2 {
         "table2.csv".into()
     } else {
         format!("{}.svg", f.figure)
@@ -162,7 +163,7 @@ fn check_row(s: &mut String, c: &crate::study::verdicts::Check, indent: &str) {
 fn finding_section(s: &mut String, f: &Finding, figure: Option<&FigureData>) {
     let _ = writeln!(s, "## Finding {}\n", f.number);
     let _ = writeln!(s, "> {}\n", f.statement);
-    if f.figure != "table2" {
+    if f.kind != Kind::Table2 {
         let _ = writeln!(s, "![{}]({}.svg)\n", f.figure, f.figure);
     }
     let _ = writeln!(s, "Data: [`{}.csv`]({}.csv).\n", f.figure, f.figure);

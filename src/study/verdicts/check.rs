@@ -2,6 +2,7 @@
 //! holds, the numbers, and its quasi-static and dynamic parts), where a
 //! failed one differs ([`Locus`]), a [`Finding`] and its [`Verdict`].
 
+use crate::study::paper::Kind;
 use crate::study::row::Quantity;
 use crate::study::verdicts::data::CurveData;
 use crate::study::verdicts::measure::spread;
@@ -149,6 +150,8 @@ pub struct Finding {
     pub number: u8,
     /// The figure (file stem) that shows it.
     pub figure: &'static str,
+    /// What that figure is: a curve plot, Table 2 (no plot), Figure 12.
+    pub kind: Kind,
     /// The paper's statement (`validation.md` §5).
     pub statement: &'static str,
     pub checks: Vec<Check>,
@@ -161,7 +164,7 @@ impl Finding {
     /// The finding `number` with its verdict from `checks`.
     pub(super) fn new(
         number: u8,
-        figure: &'static str,
+        (figure, kind): (&'static str, Kind),
         statement: &'static str,
         checks: Vec<Check>,
         notes: Vec<String>,
@@ -170,6 +173,7 @@ impl Finding {
         Finding {
             number,
             figure,
+            kind,
             statement,
             checks,
             notes,

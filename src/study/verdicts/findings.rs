@@ -2,6 +2,7 @@
 //! with the checks that make it measurable on the study's data.
 
 use crate::study::grid::TABLE2;
+use crate::study::paper::Kind;
 use crate::study::row::Quantity;
 use crate::study::verdicts::check::{Check, Finding, check, split};
 use crate::study::verdicts::data::{CurveData, StudyData};
@@ -50,7 +51,13 @@ fn per_curve(
 ) -> Finding {
     let all = d.curves(figure).iter().flat_map(checks).collect();
     let statement = STATEMENTS[usize::from(number) - 1];
-    Finding::new(number, figure, statement, all, study_notes(d, figure))
+    Finding::new(
+        number,
+        (figure, Kind::OneAtATime),
+        statement,
+        all,
+        study_notes(d, figure),
+    )
 }
 
 pub(super) fn finding1(d: &StudyData) -> Finding {
@@ -184,7 +191,7 @@ pub(super) fn finding8(d: &StudyData) -> Finding {
          parameters together"
             .into(),
     );
-    Finding::new(8, "table2", STATEMENTS[7], checks, notes)
+    Finding::new(8, ("table2", Kind::Table2), STATEMENTS[7], checks, notes)
 }
 
 /// Table 2's D_max is the largest of every simulation of the study.
@@ -238,7 +245,7 @@ pub(super) fn finding9(d: &StudyData) -> Finding {
         checks.push(hbn_above(c));
         notes.extend(margin_notes(c));
     }
-    Finding::new(9, "fig12", STATEMENTS[8], checks, notes)
+    Finding::new(9, ("fig12", Kind::Comparison), STATEMENTS[8], checks, notes)
 }
 
 /// D_HBN > D_max at every speed (every speed needs both); when it fails,

@@ -3,6 +3,7 @@
 
 use crate::physics::coefficients::Structure;
 use crate::study::grid::{BASIC, Parameter, Point, Value};
+use crate::study::paper::Kind;
 use crate::study::row::Row;
 use crate::study::row::RunInputs;
 use crate::study::verdicts::check::{Check, Finding, Locus, Verdict, check};
@@ -300,7 +301,7 @@ fn likely_reason_counts_every_failed_check() {
     };
     let f = Finding::new(
         1,
-        "fig05",
+        ("fig05", Kind::OneAtATime),
         STATEMENTS[0],
         vec![
             fail(vec![part(true, 1.0), part(false, 1.2)]),
@@ -313,6 +314,12 @@ fn likely_reason_counts_every_failed_check() {
     assert!(why.starts_with("dynamic in 1 of 2 failed checks"), "{why}");
     assert!(why.contains("1 of 2 failed checks not split"), "{why}");
     assert_eq!(f.loci_summary(), "dynamic 1");
-    let agrees = Finding::new(1, "fig05", STATEMENTS[0], vec![part(true, 1.0)], vec![]);
+    let agrees = Finding::new(
+        1,
+        ("fig05", Kind::OneAtATime),
+        STATEMENTS[0],
+        vec![part(true, 1.0)],
+        vec![],
+    );
     assert_eq!(agrees.likely_reason(), "");
 }
