@@ -137,40 +137,27 @@ pub(super) fn finding7(d: &StudyData) -> Finding {
 
 /// Table 2 against the study's own optima and its largest D_max.
 pub(super) fn finding8(d: &StudyData) -> Finding {
-    let mut checks = Vec::new();
-    for c in d.curves("fig05") {
-        checks.push(model_largest(c, Quantity::DMax, " (Table 2: Burgers–Rott)"));
-    }
-    for c in d.curves("fig06") {
-        checks.push(largest_in(
-            c,
-            Quantity::DMax,
-            (20.0, 40.0),
-            "near Table 2's R_c = 30 m",
-        ));
-    }
-    for c in d.curves("fig07") {
-        checks.push(at_end(c, Quantity::DMax, true, TABLE2.v_max_ms));
-    }
-    for c in d.curves("fig09") {
-        checks.push(at_end(c, Quantity::DMax, true, TABLE2.train_speed_kmh));
-    }
-    for c in d.curves("fig10") {
-        checks.push(largest_in(
-            c,
-            Quantity::DMax,
-            (55.0, 85.0),
-            "near Table 2's ψ = 70°",
-        ));
-    }
-    for c in d.curves("fig11") {
-        checks.push(largest_in(
-            c,
-            Quantity::DMax,
-            (0.3, 0.7),
-            "near Table 2's y = 0.5 R_c",
-        ));
-    }
+    let on = |figure: &str, check: &dyn Fn(&CurveData) -> Check| -> Vec<Check> {
+        d.curves(figure).iter().map(check).collect()
+    };
+    let d_max = Quantity::DMax;
+    let mut checks = [
+        on("fig05", &|c| {
+            model_largest(c, d_max, " (Table 2: Burgers–Rott)")
+        }),
+        on("fig06", &|c| {
+            largest_in(c, d_max, (20.0, 40.0), "near Table 2's R_c = 30 m")
+        }),
+        on("fig07", &|c| at_end(c, d_max, true, TABLE2.v_max_ms)),
+        on("fig09", &|c| at_end(c, d_max, true, TABLE2.train_speed_kmh)),
+        on("fig10", &|c| {
+            largest_in(c, d_max, (55.0, 85.0), "near Table 2's ψ = 70°")
+        }),
+        on("fig11", &|c| {
+            largest_in(c, d_max, (0.3, 0.7), "near Table 2's y = 0.5 R_c")
+        }),
+    ]
+    .concat();
     checks.push(table2_most_severe(d));
     let mut notes = study_notes(d, "table2");
     let failed: usize = d
