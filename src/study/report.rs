@@ -7,6 +7,7 @@ use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{SETTLE_HOLD_S, SETTLE_RAMP_S, STEADY_AVERAGE_S};
 use crate::physics::vehicle::{Vehicle, modes};
+use crate::study::paper::Kind;
 use crate::study::row::{Quantity, Row};
 use crate::study::run::RunSettings;
 use crate::study::search::{self, Objective, SearchResult, SearchSettings};
@@ -109,7 +110,13 @@ fn curve_table(c: &CurveData) -> String {
 
 fn note(r: &Row) -> String {
     if !r.is_ok() {
-        let first = r.status.split(':').take(2).collect::<Vec<_>>().join(":");
+        let first = r
+            .status
+            .as_str()
+            .split(':')
+            .take(2)
+            .collect::<Vec<_>>()
+            .join(":");
         return format!("no D ({first})");
     }
     let mut notes = Vec::new();
@@ -127,7 +134,7 @@ fn note(r: &Row) -> String {
 
 /// The file a finding links to: its figure's SVG, or Table 2's CSV.
 fn figure_file(f: &Finding) -> String {
-    if f.figure == "table2" {
+    if f.kind == Kind::Table2 {
         "table2.csv".into()
     } else {
         format!("{}.svg", f.figure)
@@ -156,7 +163,7 @@ fn check_row(s: &mut String, c: &crate::study::verdicts::Check, indent: &str) {
 fn finding_section(s: &mut String, f: &Finding, figure: Option<&FigureData>) {
     let _ = writeln!(s, "## Finding {}\n", f.number);
     let _ = writeln!(s, "> {}\n", f.statement);
-    if f.figure != "table2" {
+    if f.kind != Kind::Table2 {
         let _ = writeln!(s, "![{}]({}.svg)\n", f.figure, f.figure);
     }
     let _ = writeln!(s, "Data: [`{}.csv`]({}.csv).\n", f.figure, f.figure);
@@ -405,7 +412,7 @@ fn parameters_table(s: &mut String, rows: &[(&str, &Row)]) {
     line(s, "load factor D_qs/D_S", &|r| fmt(r.load_factor));
     line(s, "dynamic factor D_max/D_qs", &|r| fmt(r.dynamic_factor));
     line(s, "D_HBN (β = 90°)", &|r| fmt(r.d_hbn));
-    line(s, "status", &|r| r.status.clone());
+    line(s, "status", &|r| r.status.as_str().to_string());
 }
 
 /// The one-paragraph comparison of an objective's best with Table 2.
@@ -437,18 +444,11 @@ pub fn worst_case_summary(table2: &Row, results: &[(Objective, Vec<SearchResult>
     let mut s = String::new();
     for (objective, found) in results {
         if let Some(best) = best_of(*objective, found) {
-            let p = best.point();
             let _ = writeln!(
                 s,
-                "{} (model {:?}, R_c {} m, V_max {} m/s, c_t {}, V_v {} km/h, psi {} deg, y {} R_c)",
+                "{} (model {})",
                 comparison(*objective, best, table2),
-                p.model,
-                p.core_radius_m,
-                p.v_max_ms,
-                p.c_t,
-                p.train_speed_kmh,
-                p.psi_deg,
-                p.y_over_rc
+                best.point().describe(true)
             );
         }
     }
