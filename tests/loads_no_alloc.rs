@@ -6,8 +6,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use tornado_guard::physics::aero::StripCar;
 use tornado_guard::physics::coefficients::CoefficientSet;
-use tornado_guard::physics::encounter::{Encounter, UniformWind};
+use tornado_guard::physics::encounter::Encounter;
 use tornado_guard::physics::vortex::VortexModel;
+use tornado_guard::physics::wind_field::UniformWind;
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };

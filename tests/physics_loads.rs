@@ -9,9 +9,10 @@
 use proptest::prelude::*;
 use tornado_guard::physics::aero::{Loads, StripCar, strip_count};
 use tornado_guard::physics::coefficients::CoefficientSet;
-use tornado_guard::physics::encounter::{Encounter, Kinematics, UniformWind};
+use tornado_guard::physics::encounter::{Encounter, Kinematics};
 use tornado_guard::physics::load_series::{DEFAULT_DT, load_series};
 use tornado_guard::physics::vortex::{VortexModel, sullivan};
+use tornado_guard::physics::wind_field::UniformWind;
 
 fn flat() -> CoefficientSet {
     serde_json::from_str(include_str!(

@@ -7,7 +7,7 @@
 //! summed with the midpoint rule.
 
 use crate::physics::coefficients::CoefficientSet;
-use crate::physics::encounter::{WindField, relative_air_velocity, yaw_angle};
+use crate::physics::wind_field::{WindField, relative_air_velocity, yaw_angle};
 use serde::Serialize;
 
 /// Fewest strips (`physics.md` §4: N ≥ 20).

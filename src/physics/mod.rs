@@ -1,7 +1,8 @@
 //! Pure physics: no I/O, no async, no database types.
 //!
-//! The pipeline, one module a stage: vortex profile → encounter geometry and
-//! relative wind → aerodynamic loads → vehicle response → criterion (D).
+//! The pipeline, one module a stage: vortex profile → wind field and relative
+//! wind → aerodynamic loads → encounter geometry and load history → vehicle
+//! response → criterion (D).
 //! Beside it, the quasi-static RTRI detailed equation.
 
 pub mod aero;
@@ -15,6 +16,7 @@ pub mod rtri;
 pub mod simulation;
 pub mod vehicle;
 pub mod vortex;
+pub mod wind_field;
 
 /// Version of the physical model; recorded with every result.
 ///

@@ -11,7 +11,7 @@
 //! prefix, so existing files keep loading.
 
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
-use crate::physics::vehicle::parameters::DynamicParameters;
+use crate::physics::vehicle::dynamics::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;

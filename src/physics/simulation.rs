@@ -24,7 +24,7 @@
 use crate::physics::MODEL_VERSION;
 use crate::physics::aero::{Loads, StripCar, strip_count};
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
-use crate::physics::encounter::{Encounter, TimeWindow, UniformWind};
+use crate::physics::encounter::{Encounter, TimeWindow};
 use crate::physics::load_series::MAX_STRIPS;
 use crate::physics::response::{DMetrics, FILTER_DESCRIPTION, Interval, ResponseTracker};
 use crate::physics::rolling_stock::RollingStock;
@@ -35,6 +35,7 @@ use crate::physics::vehicle::integrate::{
 };
 use crate::physics::vehicle::stability::{self, StepLimit};
 use crate::physics::vehicle::{Vehicle, VehicleError};
+use crate::physics::wind_field::UniformWind;
 use serde::Serialize;
 
 /// Default RK4 step, s (see `docs/vehicle-model.md`: |ΔD_max| against h/4).

@@ -1,7 +1,7 @@
 //! The older rigid-body formulas, for comparison with the detailed equation
 //! (`physics.md` §7): Kunieda (1972) and the curve overturning speed.
 
-use super::G;
+use super::constants::G;
 use super::equation::RtriCase;
 use super::section::WindSide;
 

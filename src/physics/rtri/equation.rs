@@ -2,9 +2,9 @@
 //! one function, [`RtriCase::evaluate`], so that the verbatim published form
 //! can replace it.
 
+use super::constants::{AIR_DENSITY_KG_M3, G};
 use super::section::{Section, WindSide};
 use super::yaw_table::YawTable;
-use super::{AIR_DENSITY_KG_M3, G};
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::rolling_stock::RollingStock;
 use serde::{Deserialize, Serialize};

@@ -21,6 +21,7 @@
 //! the library and km/h in requests and reports.
 
 pub mod classic;
+mod constants;
 pub mod critical;
 pub mod equation;
 pub mod report;
@@ -29,6 +30,7 @@ pub mod solve;
 pub mod speed;
 mod yaw_table;
 
+pub use constants::{AIR_DENSITY_KG_M3, G, MODEL_NAME};
 pub use critical::{CriticalWind, WorstD, WorstDirection};
 pub use equation::{
     CaseError, Condition, DValue, Displacements, Evaluation, RtriCase, Stage, SuspensionModel,
@@ -36,10 +38,3 @@ pub use equation::{
 };
 pub use section::{Section, WindSide};
 pub use speed::{SafeSpeed, SafeSpeedOutcome, SpeedCheck, steps_below};
-
-/// Standard gravity (m/s²).
-pub const G: f64 = 9.80665;
-/// Default air density ρ (kg/m³), `physics.md` §4.
-pub const AIR_DENSITY_KG_M3: f64 = 1.225;
-/// The name every output carries.
-pub const MODEL_NAME: &str = "RTRI detailed equation (reconstructed)";

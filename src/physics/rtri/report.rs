@@ -3,10 +3,10 @@
 //! unknown fields rejected, [`RtriRequest::validate`] names every bad field
 //! by JSON pointer, and the result serialises to exactly what the CLI prints.
 
+use super::constants::{AIR_DENSITY_KG_M3, MODEL_NAME};
 use super::critical::CriticalWind;
 use super::equation::{Condition, DValue, RtriCase, SuspensionModel, Terms};
 use super::section::{Section, WindSide};
-use super::{AIR_DENSITY_KG_M3, MODEL_NAME};
 use crate::physics::MODEL_VERSION;
 use crate::physics::coefficients::{FieldError, Structure};
 use crate::physics::rolling_stock::RollingStock;

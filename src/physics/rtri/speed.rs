@@ -2,7 +2,7 @@
 //! the highest speed in steps (5 km/h) with D at the worst wind direction
 //! below the limit, and the exact speed where that D reaches the limit.
 
-use super::MODEL_NAME;
+use super::constants::MODEL_NAME;
 use super::critical::WorstD;
 use super::equation::RtriCase;
 use super::solve::brent_root;

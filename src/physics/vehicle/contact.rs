@@ -16,7 +16,7 @@
 //! gets −s k_f (s y_w − c) laterally at rail level.
 
 use super::bodies::{Kinematics, Wrench};
-use super::parameters::ContactParameters;
+use super::dynamics::ContactParameters;
 use nalgebra::Vector3;
 
 /// One wheel: its wheelset, side and static load.

@@ -28,6 +28,13 @@ fn fd_step(vehicle: &Vehicle) -> f64 {
         .min(1e-7)
 }
 
+impl Vehicle {
+    /// The static equilibrium under gravity alone (straight level track).
+    pub fn static_equilibrium(&self) -> Result<Equilibrium, VehicleError> {
+        solve(self, &Loads::default())
+    }
+}
+
 /// A solved equilibrium.
 #[derive(Debug, Clone)]
 pub struct Equilibrium {

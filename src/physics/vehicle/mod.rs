@@ -13,6 +13,7 @@
 
 pub mod bodies;
 pub mod contact;
+pub mod dynamics;
 pub mod equilibrium;
 pub mod integrate;
 pub mod modes;
@@ -355,11 +356,6 @@ impl Vehicle {
     /// The design static wheel load used for the overlaps (W/8 for the symmetric car).
     pub fn design_wheel_load(&self) -> f64 {
         self.wheels[0].static_load
-    }
-
-    /// The static equilibrium under gravity alone (straight level track).
-    pub fn static_equilibrium(&self) -> Result<equilibrium::Equilibrium, VehicleError> {
-        equilibrium::solve(self, &Loads::default())
     }
 
     /// P₀,ij: the wheel loads of the gravity-only equilibrium (`physics.md` §6).
