@@ -123,7 +123,7 @@ pub struct StockResult {
     /// Why the result is what it is, in words.
     pub reasons: Vec<String>,
     /// `representative` or `measured`.
-    pub data_quality: Option<String>,
+    pub data_quality: Option<crate::physics::data_quality::DataQuality>,
 }
 
 impl StockResult {
@@ -709,7 +709,7 @@ fn evaluate_running(
         standing_safe: standing.safe,
         curvature: Some(curvature),
         reasons,
-        data_quality: Some(vehicle.data_quality.clone()),
+        data_quality: Some(vehicle.data_quality),
     };
     fail_safe_on_numbers(
         &mut result,

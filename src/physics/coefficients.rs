@@ -6,6 +6,7 @@
 //! A set carries its reference length, height and area and the height of its
 //! moment reference point above rail top on the track centreline.
 
+use crate::physics::data_quality::DataQuality;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -140,8 +141,8 @@ pub struct CoefficientSet {
     pub moment_reference_height_m: f64,
     /// Where the numbers come from.
     pub source: String,
-    /// `measured` or `representative` (`reference-data.md`).
-    pub data_quality: String,
+    /// `measured`, `representative` or `estimated` (`reference-data.md`).
+    pub data_quality: DataQuality,
     /// Yaw angles of the table, strictly increasing from 0 to 90 or 180 degrees.
     pub yaw_deg: Vec<f64>,
     pub c_s: Vec<f64>,
@@ -314,7 +315,7 @@ mod tests {
             reference_area_m2: 73.0,
             moment_reference_height_m: 0.0,
             source: "test".into(),
-            data_quality: "representative".into(),
+            data_quality: DataQuality::Representative,
             yaw_deg: vec![0.0, 45.0, 90.0],
             c_s: vec![0.0, 0.5, 0.6],
             c_l: vec![0.1, 0.2, 0.3],

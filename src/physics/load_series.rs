@@ -4,6 +4,7 @@
 use crate::physics::MODEL_VERSION;
 use crate::physics::aero::{Loads, StripCar, side_force_star, strip_count};
 use crate::physics::coefficients::{CoefficientSet, FieldError};
+use crate::physics::data_quality::DataQuality;
 use crate::physics::encounter::{Encounter, Kinematics, TimeWindow};
 use serde::Serialize;
 
@@ -97,7 +98,7 @@ impl LoadSample {
 pub struct LoadSeries {
     pub model_version: &'static str,
     /// The coefficient set's `data_quality` (`representative` for shipped sets).
-    pub data_quality: String,
+    pub data_quality: DataQuality,
     pub coefficients_id: String,
     /// Height above rail top, on the track centreline, that M_R refers to.
     pub moment_reference_height_m: f64,
@@ -202,7 +203,7 @@ pub fn load_series(
     let spec = kin.vortex.spec;
     Ok(LoadSeries {
         model_version: MODEL_VERSION,
-        data_quality: coefficients.data_quality.clone(),
+        data_quality: coefficients.data_quality,
         coefficients_id: coefficients.id.clone(),
         moment_reference_height_m: coefficients.moment_reference_height_m,
         encounter: encounter.clone(),

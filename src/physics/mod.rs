@@ -7,6 +7,7 @@
 
 pub mod aero;
 pub mod coefficients;
+pub mod data_quality;
 pub mod encounter;
 pub mod load_series;
 pub mod quasi_static;

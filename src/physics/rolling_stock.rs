@@ -11,6 +11,7 @@
 //! prefix, so existing files keep loading.
 
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
+use crate::physics::data_quality::DataQuality;
 use crate::physics::vehicle::dynamics::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -69,8 +70,10 @@ pub struct Vibration {
 pub struct RollingStock {
     pub id: String,
     pub name: String,
-    /// `measured` or `representative` (`reference-data.md`).
-    pub data_quality: String,
+    /// `measured` or `representative` (`reference-data.md`); a vehicle's
+    /// values are never `estimated` (that is for inferred line data), and
+    /// [`RollingStock::validate`] refuses it.
+    pub data_quality: DataQuality,
     /// m_B.
     pub body_mass_kg: f64,
     /// m_T, one bogie frame including its two wheelsets.
@@ -217,7 +220,7 @@ impl RollingStock {
         if self.name.trim().is_empty() {
             c.push("name", "must not be empty");
         }
-        if !matches!(self.data_quality.as_str(), "measured" | "representative") {
+        if self.data_quality == DataQuality::Estimated {
             c.push("data_quality", "must be `measured` or `representative`");
         }
     }
@@ -350,7 +353,7 @@ mod tests {
         assert_eq!((s.body_mass_kg, s.contact_half_distance_m), (30000.0, 0.75));
         assert_eq!(s.max_speed_kmh, 320.0);
         for v in [c, s] {
-            assert_eq!(v.data_quality, "representative");
+            assert_eq!(v.data_quality, DataQuality::Representative);
             assert_eq!(v.aerodynamics.len(), 4);
         }
     }

@@ -24,6 +24,7 @@
 use crate::physics::MODEL_VERSION;
 use crate::physics::aero::{Loads, StripCar, strip_count};
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
+use crate::physics::data_quality::DataQuality;
 use crate::physics::encounter::{Encounter, TimeWindow};
 use crate::physics::load_series::MAX_STRIPS;
 use crate::physics::response::{DMetrics, FILTER_DESCRIPTION, Interval, ResponseTracker};
@@ -326,8 +327,9 @@ impl SeriesPoint {
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct EncounterResult {
     pub model_version: &'static str,
-    /// `measured` only when both the vehicle and the coefficients are measured.
-    pub data_quality: String,
+    /// The worse of the vehicle's and the coefficients' ([`DataQuality::combined`]):
+    /// `measured` only when both are measured.
+    pub data_quality: DataQuality,
     pub vehicle_id: String,
     pub coefficients_id: String,
     pub structure: Structure,
@@ -773,16 +775,9 @@ pub fn simulate_encounter_with_progress(
         longest_s: events.iter().map(|e| e.duration_s).fold(0.0, f64::max),
         events,
     };
-    let quality = if stock.data_quality == "measured" && set.data_quality == "measured" {
-        "measured".to_string()
-    } else if stock.data_quality == "measured" {
-        set.data_quality.clone()
-    } else {
-        stock.data_quality.clone()
-    };
     Ok(EncounterResult {
         model_version: MODEL_VERSION,
-        data_quality: quality,
+        data_quality: stock.data_quality.combined(set.data_quality),
         vehicle_id: stock.id.clone(),
         coefficients_id: set.id.clone(),
         structure: p.structure,

@@ -9,6 +9,7 @@ use super::equation::{Condition, DValue, RtriCase, SuspensionModel, Terms};
 use super::section::{Section, WindSide};
 use crate::physics::MODEL_VERSION;
 use crate::physics::coefficients::{FieldError, Structure};
+use crate::physics::data_quality::DataQuality;
 use crate::physics::rolling_stock::RollingStock;
 use serde::{Deserialize, Serialize};
 
@@ -86,10 +87,10 @@ pub struct CaseInfo {
     pub model_version: &'static str,
     pub vehicle_id: String,
     /// The vehicle's `data_quality` (`representative` for the shipped sets).
-    pub data_quality: String,
+    pub data_quality: DataQuality,
     pub structure: Structure,
     pub coefficient_set_id: String,
-    pub coefficient_data_quality: String,
+    pub coefficient_data_quality: DataQuality,
     pub curve_radius_m: Option<f64>,
     pub cant_m: f64,
     pub d_limit: f64,
@@ -237,10 +238,10 @@ fn case_info(
         model: MODEL_NAME,
         model_version: MODEL_VERSION,
         vehicle_id: vehicle.id.clone(),
-        data_quality: vehicle.data_quality.clone(),
+        data_quality: vehicle.data_quality,
         structure,
         coefficient_set_id: set.id.clone(),
-        coefficient_data_quality: set.data_quality.clone(),
+        coefficient_data_quality: set.data_quality,
         curve_radius_m: section.curve_radius_m,
         cant_m: section.cant_m,
         d_limit,
