@@ -4,6 +4,7 @@
 
 use tornado_guard::physics::coefficients::Structure;
 use tornado_guard::physics::encounter::Encounter;
+use tornado_guard::physics::input::Input;
 use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::simulation::{
     EncounterError, EncounterResult, EncounterSettings, Side, simulate_encounter,
@@ -168,7 +169,7 @@ fn mirror_symmetry_swaps_the_sides() {
 /// A step beyond RK4's stability limit (≈ 2.3 ms for the 190 Hz
 /// A step beyond the car's RK4 stability limit (2.448 ms for the commuter
 /// car at 120 km/h, `tests/physics_stability.rs`) is refused before the run,
-/// at `/dt_s`: between the limit and a blow-up RK4 returns finite but wrong
+/// as the step (`/dt_s` of a request): between the limit and a blow-up RK4 returns finite but wrong
 /// wheel loads (at 5 ms this encounter showed lift-off on every wheel).
 #[test]
 fn unstable_step_is_refused_before_the_run() {
@@ -180,26 +181,34 @@ fn unstable_step_is_refused_before_the_run() {
         match simulate_encounter(&stock(), &table2(), Structure::Flat, None, &settings) {
             Err(EncounterError::Invalid(e)) => {
                 assert_eq!(e.len(), 1);
-                assert_eq!(e[0].pointer, "/dt_s");
-                assert!(e[0].message.contains("stability limit"), "{}", e[0].message);
+                assert_eq!((e[0].input, e[0].error.pointer.as_str()), (Input::Step, ""));
+                assert!(
+                    e[0].error.message.contains("stability limit"),
+                    "{}",
+                    e[0].error.message
+                );
             }
             other => panic!("{h} s: expected a refusal, got {other:?}"),
         }
     }
 }
 
-/// Bad input is refused with the JSON pointer of the field; the work is bounded.
+/// Bad input is refused naming the input and the JSON pointer of the field
+/// within it (`input/pointer` here); the work is bounded.
 #[test]
 fn bad_input_names_the_field() {
     let pointers = |r: Result<EncounterResult, EncounterError>| match r {
-        Err(EncounterError::Invalid(e)) => e.into_iter().map(|f| f.pointer).collect::<Vec<_>>(),
+        Err(EncounterError::Invalid(e)) => e
+            .into_iter()
+            .map(|f| format!("{}{}", f.input.as_str(), f.error.pointer))
+            .collect::<Vec<_>>(),
         other => panic!("expected invalid input, got {other:?}"),
     };
     let s = EncounterSettings::default();
     let mut e = table2();
     e.core_radius_m = -1.0;
     let p = pointers(simulate_encounter(&stock(), &e, Structure::Flat, None, &s));
-    assert_eq!(p, ["/encounter/core_radius_m"]);
+    assert_eq!(p, ["encounter/core_radius_m"]);
     let p = pointers(simulate_encounter(
         &stock(),
         &table2(),
@@ -207,7 +216,7 @@ fn bad_input_names_the_field() {
         None,
         &s,
     ));
-    assert_eq!(p, ["/structure"]);
+    assert_eq!(p, ["structure"]);
     let tiny = EncounterSettings {
         step_s: Some(1e-6),
         ..s
@@ -219,7 +228,7 @@ fn bad_input_names_the_field() {
         None,
         &tiny,
     ));
-    assert_eq!(p, ["/dt_s"]);
+    assert_eq!(p, ["step_s"]);
     let mut slow = table2();
     // R_c = 3 km: the window is at least 2 · 8 R_c / V_r ≈ 48 km / 34 m/s > 300 s
     slow.c_t = Some(0.01);
@@ -231,9 +240,9 @@ fn bad_input_names_the_field() {
         None,
         &s,
     ));
-    assert_eq!(p, ["/encounter"]);
+    assert_eq!(p, ["encounter"]);
     let mut v = stock();
     v.body_mass_kg = f64::NAN;
     let p = pointers(simulate_encounter(&v, &table2(), Structure::Flat, None, &s));
-    assert_eq!(p, ["/vehicle/body_mass_kg"]);
+    assert_eq!(p, ["vehicle/body_mass_kg"]);
 }

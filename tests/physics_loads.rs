@@ -10,6 +10,7 @@ use proptest::prelude::*;
 use tornado_guard::physics::aero::{Loads, StripCar, strip_count};
 use tornado_guard::physics::coefficients::CoefficientSet;
 use tornado_guard::physics::encounter::{Encounter, Kinematics};
+use tornado_guard::physics::input::Input;
 use tornado_guard::physics::load_series::{DEFAULT_DT, load_series};
 use tornado_guard::physics::vortex::{VortexModel, sullivan};
 use tornado_guard::physics::wind_field::UniformWind;
@@ -614,22 +615,33 @@ fn load_series_reports_every_error() {
     let mut set = flat();
     set.reference_height_m = f64::NAN;
     let errors = load_series(&e, &set, 0.0).unwrap_err();
-    let pointers: Vec<&str> = errors.iter().map(|e| e.pointer.as_str()).collect();
+    let pointers: Vec<(Input, &str)> = errors
+        .iter()
+        .map(|e| (e.input, e.error.pointer.as_str()))
+        .collect();
     assert_eq!(
         pointers,
         [
-            "/core_radius_m",
-            "/c_t",
-            "/coefficients/reference_height_m",
-            "/dt_s"
+            (Input::Encounter, "/core_radius_m"),
+            (Input::Encounter, "/c_t"),
+            (Input::Coefficients, "/reference_height_m"),
+            (Input::Step, "")
         ]
     );
     let errors = load_series(&shipped_encounter("basic"), &flat(), 1e-6).unwrap_err();
-    assert_eq!(errors[0].pointer, "/dt_s", "too many samples");
+    assert_eq!(
+        (errors[0].input, errors[0].error.pointer.as_str()),
+        (Input::Step, ""),
+        "too many samples"
+    );
     let mut tiny = shipped_encounter("basic");
     tiny.core_radius_m = 0.05; // N = 10·20/0.05 = 4000 strips
     let errors = load_series(&tiny, &flat(), 0.01).unwrap_err();
-    assert_eq!(errors[0].pointer, "/core_radius_m", "too many strips");
+    assert_eq!(
+        (errors[0].input, errors[0].error.pointer.as_str()),
+        (Input::Encounter, "/core_radius_m"),
+        "too many strips"
+    );
 }
 
 // ------------------------------------------------------- the encounter format

@@ -9,6 +9,7 @@ use crate::api::problem::{ApiError, FieldProblem, Problem};
 use crate::api::state::AppState;
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::encounter::Encounter;
+use crate::physics::input::{Input, InputError};
 use crate::physics::load_series::{DEFAULT_DT, LoadSeries, load_series};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::report::{CurveReport, CurveRequest, RtriReport, RtriRequest};
@@ -46,25 +47,24 @@ pub struct LoadsRequest {
     pub dt_s: Option<f64>,
 }
 
-/// Field errors of the physics, re-rooted in the request body.
-fn physics_problems(errors: Vec<FieldError>, encounter_root: &str) -> ApiError {
-    ApiError::validation(
-        errors
-            .into_iter()
-            .map(|e| {
-                let pointer =
-                    if e.pointer.starts_with("/coefficients") || e.pointer.starts_with("/dt_s") {
-                        e.pointer
-                    } else {
-                        format!("{encounter_root}{}", e.pointer)
-                    };
-                FieldProblem {
-                    pointer,
-                    detail: e.message,
-                }
-            })
-            .collect(),
-    )
+/// Where each input of the physics sits in the bodies of [`LoadsRequest`]
+/// and [`EncounterRequest`].
+fn request_root(input: Input) -> &'static str {
+    match input {
+        Input::Vehicle => "/vehicle",
+        Input::Encounter => "/encounter",
+        Input::Structure => "/structure",
+        Input::Coefficients => "/coefficients",
+        Input::Step => "/dt_s",
+        Input::EventSubsteps => "/event_substeps",
+    }
+}
+
+/// Field errors of the physics, rooted in the request body.
+fn physics_problems(errors: Vec<InputError>) -> ApiError {
+    ApiError::validation(crate::api::problem::field_problems(
+        errors.into_iter().map(|e| e.under(request_root)).collect(),
+    ))
 }
 
 /// Run CPU-bound work on the blocking pool.
@@ -102,7 +102,7 @@ pub async fn loads(
         load_series(&request.encounter, coefficients, dt)
     })
     .await?
-    .map_err(|e| physics_problems(e, "/encounter"))?;
+    .map_err(physics_problems)?;
     Ok(Json(series))
 }
 
@@ -288,16 +288,7 @@ pub async fn encounters(
     .await?;
     match result {
         Ok(r) => Ok(Json(r)),
-        // the library's pointers are rooted in this body already
-        Err(EncounterError::Invalid(errors)) => Err(ApiError::validation(
-            errors
-                .into_iter()
-                .map(|e| FieldProblem {
-                    pointer: e.pointer,
-                    detail: e.message,
-                })
-                .collect(),
-        )),
+        Err(EncounterError::Invalid(errors)) => Err(physics_problems(errors)),
         Err(e @ EncounterError::Numerical(_)) => Err(ApiError::validation(vec![FieldProblem {
             pointer: String::new(),
             detail: format!("{e}; no D is given (try a smaller dt_s)"),

@@ -4,6 +4,7 @@
 use super::common::{Panel, field_errors, plot_panels, read_json};
 use crate::physics::coefficients::CoefficientSet;
 use crate::physics::encounter::Encounter;
+use crate::physics::input::Input;
 use crate::physics::load_series::{DEFAULT_DT, LoadSample, LoadSeries, load_series};
 use anyhow::Context;
 use plotters::prelude::*;
@@ -40,6 +41,20 @@ pub struct LoadsArgs {
     pub plot: Option<PathBuf>,
 }
 
+/// The pointer roots of the inputs in this command's messages: the
+/// encounter file's fields as they are, the set's under `/coefficients`,
+/// `--dt` as `/dt_s`.
+fn input_root(input: Input) -> &'static str {
+    match input {
+        Input::Encounter => "",
+        Input::Coefficients => "/coefficients",
+        Input::Step => "/dt_s",
+        Input::Vehicle => "/vehicle",
+        Input::Structure => "/structure",
+        Input::EventSubsteps => "/event_substeps",
+    }
+}
+
 /// Run the command: read, compute, print, plot.
 pub fn run(args: &LoadsArgs) -> anyhow::Result<()> {
     let encounter: Encounter = read_json(&args.encounter)?;
@@ -47,7 +62,8 @@ pub fn run(args: &LoadsArgs) -> anyhow::Result<()> {
         Some(path) => read_json(path)?,
         None => serde_json::from_str(DEFAULT_COEFFICIENTS).context("shipped coefficient set")?,
     };
-    let series = load_series(&encounter, &coefficients, args.dt).map_err(field_errors)?;
+    let series = load_series(&encounter, &coefficients, args.dt)
+        .map_err(|e| field_errors(e.into_iter().map(|e| e.under(input_root)).collect()))?;
     if let Err(e) = print(&series, args.format)
         && e.kind() != std::io::ErrorKind::BrokenPipe
     {

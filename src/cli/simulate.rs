@@ -6,6 +6,7 @@
 use super::common::{Panel, field_errors, plot_panels, read_json};
 use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::encounter::Encounter;
+use crate::physics::input::Input;
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::simulation::{
     EncounterResult, EncounterSettings, SeriesPoint, simulate_encounter_with_progress,
@@ -99,10 +100,23 @@ pub fn compute(args: &SimulateArgs, series: bool) -> anyhow::Result<EncounterRes
     );
     match result {
         Ok(r) => Ok(r),
-        Err(crate::physics::simulation::EncounterError::Invalid(errors)) => {
-            Err(field_errors(errors))
-        }
+        Err(crate::physics::simulation::EncounterError::Invalid(errors)) => Err(field_errors(
+            errors.into_iter().map(|e| e.under(input_root)).collect(),
+        )),
         Err(e) => Err(e.into()),
+    }
+}
+
+/// The pointer roots of the inputs in this command's messages: those of
+/// the `POST /v1/physics/encounters` body (`--dt` as `/dt_s`).
+fn input_root(input: Input) -> &'static str {
+    match input {
+        Input::Vehicle => "/vehicle",
+        Input::Encounter => "/encounter",
+        Input::Structure => "/structure",
+        Input::Coefficients => "/coefficients",
+        Input::Step => "/dt_s",
+        Input::EventSubsteps => "/event_substeps",
     }
 }
 

@@ -108,8 +108,8 @@ impl FieldError {
     }
 }
 
-/// Field errors in one line, `; `-separated (for error messages).
-pub fn join_errors(errors: &[FieldError]) -> String {
+/// Errors in one line, `; `-separated (for error messages).
+pub fn join_errors<E: ToString>(errors: &[E]) -> String {
     errors
         .iter()
         .map(ToString::to_string)

@@ -3,9 +3,10 @@
 
 use crate::physics::MODEL_VERSION;
 use crate::physics::aero::{Loads, StripCar, side_force_star, strip_count};
-use crate::physics::coefficients::{CoefficientSet, FieldError};
+use crate::physics::coefficients::CoefficientSet;
 use crate::physics::data_quality::DataQuality;
 use crate::physics::encounter::{Encounter, Kinematics, TimeWindow};
+use crate::physics::input::{Input, InputError};
 use serde::Serialize;
 
 /// Default sampling step, s.
@@ -156,21 +157,28 @@ fn sample(
 
 /// The load series of `encounter` on a car described by `coefficients`,
 /// sampled every `dt` seconds over the window of `physics.md` §3, with the
-/// strip count of `physics.md` §4. Errors carry JSON pointers: the
-/// encounter's fields as they are, the set's under `/coefficients`, the step
-/// as `/dt_s`.
+/// strip count of `physics.md` §4. Each error names its input (the
+/// encounter, the coefficient set or the step `dt`) and the JSON pointer
+/// within it.
 pub fn load_series(
     encounter: &Encounter,
     coefficients: &CoefficientSet,
     dt: f64,
-) -> Result<LoadSeries, Vec<FieldError>> {
+) -> Result<LoadSeries, Vec<InputError>> {
     let mut errors = Vec::new();
-    let kin = encounter.kinematics().map_err(|e| errors.extend(e)).ok();
+    let kin = encounter
+        .kinematics()
+        .map_err(|e| errors.extend(InputError::all(Input::Encounter, e)))
+        .ok();
     if let Err(e) = coefficients.validate() {
-        errors.extend(e.into_iter().map(|f| f.under("/coefficients")));
+        errors.extend(InputError::all(Input::Coefficients, e));
     }
     if !(dt.is_finite() && dt > 0.0) {
-        errors.push(FieldError::new("/dt_s", "must be a finite number > 0"));
+        errors.push(InputError::new(
+            Input::Step,
+            "",
+            "must be a finite number > 0",
+        ));
     }
     let Some(kin) = kin.filter(|_| errors.is_empty()) else {
         return Err(errors);
@@ -178,7 +186,8 @@ pub fn load_series(
     let rho = encounter.air_density_kg_m3;
     let n = strip_count(coefficients.reference_length_m, encounter.core_radius_m);
     if n > MAX_STRIPS {
-        return Err(vec![FieldError::new(
+        return Err(vec![InputError::new(
+            Input::Encounter,
             "/core_radius_m",
             format!("too small for this car: more than {MAX_STRIPS} strips of at most R_c/10"),
         )]);
@@ -188,8 +197,9 @@ pub fn load_series(
     let (k0, k1) = sample_range(&window, dt);
     let samples = (k1 - k0 + 1) as usize;
     if samples > MAX_SAMPLES || samples * n > MAX_STRIP_EVALUATIONS {
-        return Err(vec![FieldError::new(
-            "/dt_s",
+        return Err(vec![InputError::new(
+            Input::Step,
+            "",
             format!(
                 "too fine for the window {:.1} s .. {:.1} s: {samples} samples of {n} strips \
                  (at most {MAX_SAMPLES} samples and {MAX_STRIP_EVALUATIONS} strip evaluations)",

@@ -9,6 +9,7 @@ pub mod aero;
 pub mod coefficients;
 pub mod data_quality;
 pub mod encounter;
+pub mod input;
 pub mod load_series;
 pub mod quasi_static;
 pub mod response;

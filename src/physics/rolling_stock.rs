@@ -148,18 +148,29 @@ impl Checker<'_> {
             self.push(field, "must be at least 1");
         }
     }
+
+    /// The fields a spring set of either suspension has: its count, its
+    /// [lateral, vertical] stiffness of one spring, half spacing and height.
+    fn springs(&mut self, count: u32, [k_y, k_z]: [f64; 2], half_spacing: f64, height: f64) {
+        self.at_least_one("count", count);
+        self.positive("lateral_stiffness_n_per_m", k_y);
+        self.positive("vertical_stiffness_n_per_m", k_z);
+        self.positive("half_spacing_m", half_spacing);
+        self.non_negative("height_m", height);
+    }
 }
 
 impl SecondarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.at_least_one("count", self.count);
-        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
-        c.positive(
-            "vertical_stiffness_n_per_m",
-            self.vertical_stiffness_n_per_m,
+        c.springs(
+            self.count,
+            [
+                self.lateral_stiffness_n_per_m,
+                self.vertical_stiffness_n_per_m,
+            ],
+            self.half_spacing_m,
+            self.height_m,
         );
-        c.positive("half_spacing_m", self.half_spacing_m);
-        c.non_negative("height_m", self.height_m);
         c.non_negative("stopper_clearance_m", self.stopper_clearance_m);
         c.positive("stopper_stiffness_n_per_m", self.stopper_stiffness_n_per_m);
     }
@@ -167,14 +178,15 @@ impl SecondarySuspension {
 
 impl PrimarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.at_least_one("count", self.count);
-        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
-        c.positive(
-            "vertical_stiffness_n_per_m",
-            self.vertical_stiffness_n_per_m,
+        c.springs(
+            self.count,
+            [
+                self.lateral_stiffness_n_per_m,
+                self.vertical_stiffness_n_per_m,
+            ],
+            self.half_spacing_m,
+            self.height_m,
         );
-        c.positive("half_spacing_m", self.half_spacing_m);
-        c.non_negative("height_m", self.height_m);
     }
 }
 

@@ -8,6 +8,11 @@
 //!   numerically linearised system (I − h/2 J) Δ = −G with a
 //!   forward-difference Jacobian J, refreshed when Newton slows down.
 //!
+//! One loop, [`integrate`], steps either method over a fixed grid and calls
+//! a [`StepObserver`] at every grid point: [`simulate`] records the response
+//! and a trace with it, the encounter simulation its pass, series and
+//! progress (`crate::physics::simulation`).
+//!
 //! A non-finite state, a runaway (a body beyond the model's range of
 //! motion) or a Newton failure is a [`VehicleError`], never a D.
 
@@ -280,6 +285,164 @@ impl Trapezoidal {
     }
 }
 
+/// What a run reports at each point of its grid: the one integrator loop
+/// ([`integrate`]) calls [`StepObserver::observe`] at τ = i·h, i = 0..=n,
+/// with the state there, before the step from it.
+pub trait StepObserver {
+    /// The error of the run: a numerical failure of the model, or whatever
+    /// the observer stops the run with.
+    type Error: From<VehicleError>;
+
+    /// Grid point `i` at clock τ = `tau`: the state `y` and its snapshot
+    /// (contact and bump-stop forces). An error stops the run.
+    fn observe(
+        &mut self,
+        i: usize,
+        tau: f64,
+        y: &State,
+        snap: &Snapshot,
+    ) -> Result<(), Self::Error>;
+
+    /// The time that a numerical failure at clock τ names (default τ).
+    fn time(&self, tau: f64) -> f64 {
+        tau
+    }
+}
+
+/// The fixed grid of one run: `steps` steps of `step` s by `method`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub method: Method,
+    /// h, s.
+    pub step: f64,
+    /// n: the run ends at τ = n·h.
+    pub steps: usize,
+    /// RK4: sub-steps of a step near a lift-off, see [`Settings::event_substeps`].
+    pub event_substeps: usize,
+    /// P₀ (N): a wheel below [`REFINE_LOAD_FRACTION`] × P₀ refines the step.
+    pub static_loads: [f64; 8],
+}
+
+/// Where a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunEnd {
+    pub final_state: State,
+    /// ∫ non-potential power dt (J), RK4 only.
+    pub non_potential_work: f64,
+}
+
+/// The one integrator loop: from `initial` under `loads` over `grid`,
+/// calling `observer` at every grid point. RK4 takes a step that starts
+/// with a wheel load below [`REFINE_LOAD_FRACTION`] × P₀ as
+/// `event_substeps` sub-steps; after every (sub-)step the wheelset spins are
+/// re-based ([`Vehicle::rebase_spin`]) and the state is checked
+/// ([`check_state`], [`Vehicle::check_spin`]).
+pub fn integrate<L, O>(
+    vehicle: &Vehicle,
+    initial: &State,
+    loads: &L,
+    grid: &Grid,
+    observer: &mut O,
+) -> Result<RunEnd, O::Error>
+where
+    L: LoadInput + ?Sized,
+    O: StepObserver,
+{
+    let (n, h) = (grid.steps, grid.step);
+    let mut y = *initial;
+    check_state(0.0, &y)?;
+    let (mut f, mut snap) = vehicle.derivative(&y, &loads.loads(0.0));
+    let mut implicit = Trapezoidal { lu: None };
+    let mut work = 0.0;
+    for i in 0..=n {
+        let tau = i as f64 * h;
+        observer.observe(i, tau, &y, &snap)?;
+        if i == n {
+            break;
+        }
+        y = match grid.method {
+            Method::Rk4 => {
+                let parts = if near_event(&snap, &grid.static_loads) {
+                    grid.event_substeps.max(1)
+                } else {
+                    1
+                };
+                let hs = h / parts as f64;
+                for j in 0..parts {
+                    let ts = tau + j as f64 * hs;
+                    let (mut y1, dw) = rk4_step(vehicle, loads, ts, &y, (&f, &snap), hs);
+                    work += dw;
+                    vehicle.rebase_spin(&mut y1);
+                    let t1 = observer.time(ts + hs);
+                    check_state(t1, &y1)?;
+                    vehicle.check_spin(t1, &y1)?;
+                    (f, snap) = vehicle.derivative(&y1, &loads.loads(ts + hs));
+                    y = y1;
+                }
+                y
+            }
+            Method::Trapezoidal => {
+                let (mut y1, f1, s1) = implicit.step(vehicle, loads, tau, &y, &f, h)?;
+                if vehicle.rebase_spin(&mut y1) {
+                    // new coordinates: f and the Jacobian are re-evaluated
+                    (f, snap) = vehicle.derivative(&y1, &loads.loads(tau + h));
+                    implicit.lu = None;
+                } else {
+                    (f, snap) = (f1, s1);
+                }
+                let t1 = observer.time(tau + h);
+                check_state(t1, &y1)?;
+                vehicle.check_spin(t1, &y1)?;
+                y1
+            }
+        };
+    }
+    Ok(RunEnd {
+        final_state: y,
+        non_potential_work: work,
+    })
+}
+
+/// True when a wheel load is below [`REFINE_LOAD_FRACTION`] × P₀ (near or
+/// in a lift-off, where the contact force is not smooth).
+fn near_event(snap: &Snapshot, static_loads: &[f64; 8]) -> bool {
+    snap.contacts
+        .iter()
+        .zip(static_loads)
+        .any(|(c, p)| c.normal < REFINE_LOAD_FRACTION * p)
+}
+
+/// The observer of [`simulate`]: the response tracker and the trace.
+struct Recorder {
+    tracker: ResponseTracker,
+    trace_every: usize,
+    trace: Vec<TracePoint>,
+}
+
+impl StepObserver for Recorder {
+    type Error = VehicleError;
+
+    fn observe(
+        &mut self,
+        i: usize,
+        tau: f64,
+        y: &State,
+        snap: &Snapshot,
+    ) -> Result<(), VehicleError> {
+        let s = sample(tau, y, snap);
+        self.tracker.push(&s);
+        if self.trace_every > 0 && i.is_multiple_of(self.trace_every) {
+            self.trace.push(TracePoint {
+                t: tau,
+                wheel_loads: s.wheel_loads,
+                body_roll: s.body_roll,
+                body_lateral: s.body_lateral,
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Simulate from `initial` (usually a solved equilibrium) under `loads`.
 pub fn simulate<L: LoadInput + ?Sized>(
     vehicle: &Vehicle,
@@ -290,74 +453,25 @@ pub fn simulate<L: LoadInput + ?Sized>(
     let n = settings.steps()?;
     let h = settings.step;
     let p0 = vehicle.static_wheel_loads()?;
-    let mut tracker = ResponseTracker::new(p0, h, settings.average_from);
-    let mut trace = Vec::with_capacity(n.checked_div(settings.trace_every).map_or(0, |c| c + 1));
-    let mut y = *initial;
-    check_state(0.0, &y)?;
-    let (mut f, mut snap) = vehicle.derivative(&y, &loads.loads(0.0));
-    let mut implicit = Trapezoidal { lu: None };
-    let mut work = 0.0;
-    for i in 0..=n {
-        let t = i as f64 * h;
-        let s = sample(t, &y, &snap);
-        tracker.push(&s);
-        if settings.trace_every > 0 && i % settings.trace_every == 0 {
-            trace.push(TracePoint {
-                t,
-                wheel_loads: s.wheel_loads,
-                body_roll: s.body_roll,
-                body_lateral: s.body_lateral,
-            });
-        }
-        if i == n {
-            break;
-        }
-        y = match settings.method {
-            Method::Rk4 => {
-                let near_event = snap
-                    .contacts
-                    .iter()
-                    .zip(&p0)
-                    .any(|(c, p)| c.normal < REFINE_LOAD_FRACTION * p);
-                let parts = if near_event {
-                    settings.event_substeps.max(1)
-                } else {
-                    1
-                };
-                let hs = h / parts as f64;
-                for j in 0..parts {
-                    let ts = t + j as f64 * hs;
-                    let (mut y1, dw) = rk4_step(vehicle, loads, ts, &y, (&f, &snap), hs);
-                    work += dw;
-                    vehicle.rebase_spin(&mut y1);
-                    check_state(ts + hs, &y1)?;
-                    vehicle.check_spin(ts + hs, &y1)?;
-                    (f, snap) = vehicle.derivative(&y1, &loads.loads(ts + hs));
-                    y = y1;
-                }
-                y
-            }
-            Method::Trapezoidal => {
-                let (mut y1, f1, s1) = implicit.step(vehicle, loads, t, &y, &f, h)?;
-                if vehicle.rebase_spin(&mut y1) {
-                    // new coordinates: f and the Jacobian are re-evaluated
-                    (f, snap) = vehicle.derivative(&y1, &loads.loads(t + h));
-                    implicit.lu = None;
-                } else {
-                    (f, snap) = (f1, s1);
-                }
-                check_state(t + h, &y1)?;
-                vehicle.check_spin(t + h, &y1)?;
-                y1
-            }
-        };
-    }
-    Ok(Simulation {
-        response: tracker.finish(),
-        final_state: y,
+    let mut recorder = Recorder {
+        tracker: ResponseTracker::new(p0, h, settings.average_from),
+        trace_every: settings.trace_every,
+        trace: Vec::with_capacity(n.checked_div(settings.trace_every).map_or(0, |c| c + 1)),
+    };
+    let grid = Grid {
+        method: settings.method,
+        step: h,
         steps: n,
-        trace,
-        non_potential_work: work,
+        event_substeps: settings.event_substeps,
+        static_loads: p0,
+    };
+    let end = integrate(vehicle, initial, loads, &grid, &mut recorder)?;
+    Ok(Simulation {
+        response: recorder.tracker.finish(),
+        final_state: end.final_state,
+        steps: n,
+        trace: recorder.trace,
+        non_potential_work: end.non_potential_work,
     })
 }
 
@@ -396,9 +510,23 @@ pub fn steady_d(
         trace_every: 0,
         event_substeps: 1,
     };
-    let input = |t: f64| loads.scaled(raised_cosine(t, 0.0, STEADY_RISE_S));
-    let sim = simulate(vehicle, &eq.state, &input, &settings)?;
-    sim.response
+    settled_d(vehicle, &eq.state, loads, STEADY_RISE_S, &settings)
+}
+
+/// The settled D of a steady load: from `initial`, `loads` ramped in by a
+/// raised cosine over `rise` s and then held, simulated by `settings`; D of
+/// the filtered wheel loads averaged from `settings.average_from` to the
+/// end, each metric, the worse side.
+pub fn settled_d(
+    vehicle: &Vehicle,
+    initial: &State,
+    loads: &super::Loads,
+    rise: f64,
+    settings: &Settings,
+) -> Result<DMetrics, VehicleError> {
+    let input = |t: f64| loads.scaled(raised_cosine(t, 0.0, rise));
+    simulate(vehicle, initial, &input, settings)?
+        .response
         .settled()
         .ok_or_else(|| VehicleError::Settings("no averaging samples".into()))
 }

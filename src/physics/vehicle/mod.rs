@@ -164,6 +164,49 @@ pub struct SpeedHold {
     pub damping: f64,
 }
 
+/// The eight axle-box springs (bearing elements), two per wheelset at
+/// ±primary_half_spacing, preloaded by the static load f1 of one spring.
+fn push_primary_elements(
+    params: &ModelParameters,
+    design: &[Vector3<f64>; N_BODIES],
+    f1: f64,
+    elements: &mut Vec<Element>,
+) {
+    for w in 0..4 {
+        let (iw, jf) = (bodies::wheelset(w), bodies::frame(w / 2));
+        for s in [1.0, -1.0] {
+            let x = design[iw] - design[jf];
+            let y = s * params.primary_half_spacing;
+            elements.push(Element {
+                i: iw,
+                j: jf,
+                a_local: Vector3::new(0.0, y, params.primary_height - design[iw].z),
+                b_local: Vector3::new(x.x, y, params.primary_height - design[jf].z),
+                stiffness: Vector3::from(params.primary_stiffness),
+                damping: Vector3::from(params.primary_damping),
+                free_offset: Vector3::new(0.0, 0.0, f1 / params.primary_stiffness[2]),
+                stop: None,
+                bearing: true,
+            });
+        }
+    }
+}
+
+/// One anti-roll bar per bogie (frame to body) of this roll stiffness; none at 0.
+fn anti_roll_bars(stiffness: f64) -> Vec<AntiRollBar> {
+    if stiffness > 0.0 {
+        (0..2)
+            .map(|f| AntiRollBar {
+                i: bodies::frame(f),
+                j: bodies::BODY,
+                stiffness,
+            })
+            .collect()
+    } else {
+        Vec::new()
+    }
+}
+
 impl Vehicle {
     /// Assemble the model at design geometry, standing (V = 0). The
     /// suspension preloads and wheel overlaps follow from the statics of the
@@ -178,24 +221,7 @@ impl Vehicle {
         let f1 = (2.0 * f2 + params.frames[0].mass * g) / 4.0;
         let p0 = f1 + params.wheelsets[0].mass * g / 2.0;
         let mut elements = Vec::with_capacity(12);
-        for w in 0..4 {
-            let (iw, jf) = (bodies::wheelset(w), bodies::frame(w / 2));
-            for s in [1.0, -1.0] {
-                let x = design[iw] - design[jf];
-                let y = s * params.primary_half_spacing;
-                elements.push(Element {
-                    i: iw,
-                    j: jf,
-                    a_local: Vector3::new(0.0, y, params.primary_height - design[iw].z),
-                    b_local: Vector3::new(x.x, y, params.primary_height - design[jf].z),
-                    stiffness: Vector3::from(params.primary_stiffness),
-                    damping: Vector3::from(params.primary_damping),
-                    free_offset: Vector3::new(0.0, 0.0, f1 / params.primary_stiffness[2]),
-                    stop: None,
-                    bearing: true,
-                });
-            }
-        }
+        push_primary_elements(&params, &design, f1, &mut elements);
         let secondary = |f: usize, y: f64, stiffness: Vector3<f64>, damping, offset, stop| {
             let (i, j) = (bodies::frame(f), bodies::BODY);
             let h = params.secondary_height;
@@ -237,17 +263,7 @@ impl Vehicle {
                 Some(stop),
             )
         });
-        let anti_roll = if params.anti_roll_stiffness > 0.0 {
-            (0..2)
-                .map(|f| AntiRollBar {
-                    i: bodies::frame(f),
-                    j: bodies::BODY,
-                    stiffness: params.anti_roll_stiffness,
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let anti_roll = anti_roll_bars(params.anti_roll_stiffness);
         let wheels = std::array::from_fn(|n| {
             let body = bodies::wheelset(n / 2);
             Wheel {

@@ -8,7 +8,7 @@
 //! m_T h_T = m_frame h_frame + 2 m_w r₀ so that the car is the RTRI car).
 
 use super::dynamics::{ContactParameters, DynamicParameters, Inertia};
-use crate::physics::rolling_stock::RollingStock;
+use crate::physics::rolling_stock::{RollingStock, SecondarySuspension};
 
 /// Why a rolling stock cannot be modelled.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -98,6 +98,125 @@ fn inertia(prefix: &'static str, i: &Inertia) -> Result<[f64; 3], ParameterError
     ])
 }
 
+/// The model has 8 axle-box springs and 4 air springs (`vehicle-model.md` §1).
+fn check_counts(stock: &RollingStock) -> Result<(), ParameterError> {
+    if stock.primary.count != 8 {
+        return Err(ParameterError::Count {
+            what: "axle-box springs",
+            expected: 8,
+            got: stock.primary.count,
+        });
+    }
+    if stock.secondary.count != 4 {
+        return Err(ParameterError::Count {
+            what: "air springs",
+            expected: 4,
+            got: stock.secondary.count,
+        });
+    }
+    Ok(())
+}
+
+/// m_frame = m_T − 2 m_w and the frame CG height from
+/// m_T h_T = m_frame h_frame + 2 m_w r₀, both positive.
+fn frame_mass_and_height(
+    m_bogie: f64,
+    m_ws: f64,
+    r0: f64,
+    h_bogie: f64,
+) -> Result<(f64, f64), ParameterError> {
+    let m_frame = m_bogie - 2.0 * m_ws;
+    if m_frame <= 0.0 {
+        return Err(ParameterError::FrameMass {
+            bogie: m_bogie,
+            wheelsets: 2.0 * m_ws,
+        });
+    }
+    let h_frame = (m_bogie * h_bogie - 2.0 * m_ws * r0) / m_frame;
+    if h_frame.is_nan() || h_frame <= 0.0 {
+        return Err(ParameterError::FrameHeight(h_frame));
+    }
+    Ok((m_frame, h_frame))
+}
+
+/// k_y2 of one air spring and the stopper stiffness per bogie beyond the
+/// air springs, (k_stop − n k_y2)/2; the lateral stopper must be stiffer
+/// than the air springs together (n k_y2).
+fn secondary_lateral_stiffness(s: &SecondarySuspension) -> Result<(f64, f64), ParameterError> {
+    let k_stop = positive(
+        "secondary.stopper_stiffness_n_per_m",
+        s.stopper_stiffness_n_per_m,
+    )?;
+    let k_y2 = positive(
+        "secondary.lateral_stiffness_n_per_m",
+        s.lateral_stiffness_n_per_m,
+    )?;
+    let springs = f64::from(s.count) * k_y2;
+    if k_stop <= springs {
+        return Err(ParameterError::Stopper {
+            stop: k_stop,
+            springs,
+        });
+    }
+    Ok((k_y2, (k_stop - springs) / 2.0))
+}
+
+/// The contact data positive; the dampers, tangential stiffness, conicity
+/// and anti-roll stiffness non-negative.
+fn check_contact_and_damping(dynamics: &DynamicParameters) -> Result<(), ParameterError> {
+    let c = &dynamics.contact;
+    for (field, v) in [
+        (
+            "contact.normal_stiffness_n_per_m",
+            c.normal_stiffness_n_per_m,
+        ),
+        ("contact.friction", c.friction),
+        ("contact.longitudinal_creep_n", c.longitudinal_creep_n),
+        ("contact.lateral_creep_n", c.lateral_creep_n),
+        (
+            "contact.regularisation_speed_m_per_s",
+            c.regularisation_speed_m_per_s,
+        ),
+        ("contact.flangeway_clearance_m", c.flangeway_clearance_m),
+        (
+            "contact.flange_stiffness_n_per_m",
+            c.flange_stiffness_n_per_m,
+        ),
+    ] {
+        positive(field, v)?;
+    }
+    for (field, v) in [
+        (
+            "contact.normal_damping_n_s_per_m",
+            c.normal_damping_n_s_per_m,
+        ),
+        (
+            "contact.tangential_stiffness_n_per_m",
+            c.tangential_stiffness_n_per_m,
+        ),
+        ("contact.conicity", c.conicity),
+        (
+            "dynamics.primary_vertical_damping_n_s_per_m",
+            dynamics.primary_vertical_damping_n_s_per_m,
+        ),
+        (
+            "dynamics.secondary_vertical_damping_n_s_per_m",
+            dynamics.secondary_vertical_damping_n_s_per_m,
+        ),
+        (
+            "dynamics.secondary_lateral_damping_n_s_per_m",
+            dynamics.secondary_lateral_damping_n_s_per_m,
+        ),
+        (
+            "dynamics.anti_roll_stiffness_n_m_per_rad",
+            dynamics.anti_roll_stiffness_n_m_per_rad,
+        ),
+    ] {
+        non_negative(field, v)?;
+    }
+    Ok(())
+}
+
 impl ModelParameters {
     /// Resolve and validate: the rolling stock's own fields plus its `dynamics`
     /// (or the §3 defaults when absent).
@@ -110,54 +229,17 @@ impl ModelParameters {
     /// Resolve with explicit dynamic parameters.
     pub fn new(stock: &RollingStock, dynamics: &DynamicParameters) -> Result<Self, ParameterError> {
         let (p, s, c) = (&stock.primary, &stock.secondary, &dynamics.contact);
-        if p.count != 8 {
-            return Err(ParameterError::Count {
-                what: "axle-box springs",
-                expected: 8,
-                got: p.count,
-            });
-        }
-        if s.count != 4 {
-            return Err(ParameterError::Count {
-                what: "air springs",
-                expected: 4,
-                got: s.count,
-            });
-        }
+        check_counts(stock)?;
         let m_body = positive("body_mass_kg", stock.body_mass_kg)?;
         let m_bogie = positive("bogie_mass_kg", stock.bogie_mass_kg)?;
         let m_ws = positive("wheelset_mass_kg", stock.wheelset_mass_kg)?;
         let r0 = positive("wheel_radius_m", stock.wheel_radius_m)?;
         let h_body = positive("body_cg_height_m", stock.body_cg_height_m)?;
         let h_bogie = positive("bogie_cg_height_m", stock.bogie_cg_height_m)?;
-        let m_frame = m_bogie - 2.0 * m_ws;
-        if m_frame <= 0.0 {
-            return Err(ParameterError::FrameMass {
-                bogie: m_bogie,
-                wheelsets: 2.0 * m_ws,
-            });
-        }
-        let h_frame = (m_bogie * h_bogie - 2.0 * m_ws * r0) / m_frame;
-        if h_frame.is_nan() || h_frame <= 0.0 {
-            return Err(ParameterError::FrameHeight(h_frame));
-        }
+        let (m_frame, h_frame) = frame_mass_and_height(m_bogie, m_ws, r0, h_bogie)?;
         let l_c = positive("bogie_centre_distance_m", stock.bogie_centre_distance_m)? / 2.0;
         let a = positive("wheelbase_m", stock.wheelbase_m)? / 2.0;
-        let k_stop = positive(
-            "secondary.stopper_stiffness_n_per_m",
-            s.stopper_stiffness_n_per_m,
-        )?;
-        let k_y2 = positive(
-            "secondary.lateral_stiffness_n_per_m",
-            s.lateral_stiffness_n_per_m,
-        )?;
-        let springs = f64::from(s.count) * k_y2;
-        if k_stop <= springs {
-            return Err(ParameterError::Stopper {
-                stop: k_stop,
-                springs,
-            });
-        }
+        let (k_y2, stopper_per_bogie) = secondary_lateral_stiffness(s)?;
         let frame_inertia = inertia("dynamics.frame_inertia", &dynamics.frame_inertia)?;
         let ws_inertia = inertia("dynamics.wheelset_inertia", &dynamics.wheelset_inertia)?;
         let frame = |x: f64| BodyData {
@@ -170,55 +252,7 @@ impl ModelParameters {
             inertia: ws_inertia,
             design_position: [x, 0.0, r0],
         };
-        for (field, v) in [
-            (
-                "contact.normal_stiffness_n_per_m",
-                c.normal_stiffness_n_per_m,
-            ),
-            ("contact.friction", c.friction),
-            ("contact.longitudinal_creep_n", c.longitudinal_creep_n),
-            ("contact.lateral_creep_n", c.lateral_creep_n),
-            (
-                "contact.regularisation_speed_m_per_s",
-                c.regularisation_speed_m_per_s,
-            ),
-            ("contact.flangeway_clearance_m", c.flangeway_clearance_m),
-            (
-                "contact.flange_stiffness_n_per_m",
-                c.flange_stiffness_n_per_m,
-            ),
-        ] {
-            positive(field, v)?;
-        }
-        for (field, v) in [
-            (
-                "contact.normal_damping_n_s_per_m",
-                c.normal_damping_n_s_per_m,
-            ),
-            (
-                "contact.tangential_stiffness_n_per_m",
-                c.tangential_stiffness_n_per_m,
-            ),
-            ("contact.conicity", c.conicity),
-            (
-                "dynamics.primary_vertical_damping_n_s_per_m",
-                dynamics.primary_vertical_damping_n_s_per_m,
-            ),
-            (
-                "dynamics.secondary_vertical_damping_n_s_per_m",
-                dynamics.secondary_vertical_damping_n_s_per_m,
-            ),
-            (
-                "dynamics.secondary_lateral_damping_n_s_per_m",
-                dynamics.secondary_lateral_damping_n_s_per_m,
-            ),
-            (
-                "dynamics.anti_roll_stiffness_n_m_per_rad",
-                dynamics.anti_roll_stiffness_n_m_per_rad,
-            ),
-        ] {
-            non_negative(field, v)?;
-        }
+        check_contact_and_damping(dynamics)?;
         Ok(Self {
             body: BodyData {
                 mass: m_body,
@@ -275,7 +309,7 @@ impl ModelParameters {
             secondary_half_spacing: positive("secondary.half_spacing_m", s.half_spacing_m)?,
             secondary_height: positive("secondary.height_m", s.height_m)?,
             stopper_clearance: positive("secondary.stopper_clearance_m", s.stopper_clearance_m)?,
-            stopper_stiffness_per_bogie: (k_stop - springs) / 2.0,
+            stopper_stiffness_per_bogie: stopper_per_bogie,
             anti_roll_stiffness: dynamics.anti_roll_stiffness_n_m_per_rad,
             contact: c.clone(),
         })
