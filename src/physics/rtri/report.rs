@@ -175,77 +175,75 @@ pub struct CurveReport {
     pub points: Vec<CurvePoint>,
 }
 
-/// Checks shared by both requests.
-fn validate_case(
-    vehicle: &RollingStock,
-    structure: Structure,
-    section: &Section,
-    d_limit: f64,
-    air_density: f64,
-) -> Vec<FieldError> {
-    let mut errors: Vec<FieldError> = vehicle
-        .validate()
-        .into_iter()
-        .map(|e| e.under("/vehicle"))
-        .collect();
-    if errors.is_empty() {
-        if vehicle.coefficients(structure).is_none() {
-            errors.push(FieldError::new(
-                "/structure",
-                format!(
-                    "vehicle `{}` has no coefficient set for `{structure}`",
-                    vehicle.id
-                ),
-            ));
-        }
-        errors.extend(section.validate(vehicle.contact_half_distance_m));
-    }
-    if !(d_limit.is_finite() && d_limit > 0.0 && d_limit <= 1.0) {
-        errors.push(FieldError::new("/d_limit", "must be in (0, 1]"));
-    }
-    if !(air_density.is_finite() && air_density > 0.0 && air_density <= 2.0) {
-        errors.push(FieldError::new(
-            "/air_density_kg_m3",
-            "must be in (0, 2] kg/m³",
-        ));
-    }
-    errors
-}
-
-/// The case of a validated request.
-fn build_case(
-    vehicle: &RollingStock,
+/// The fields both requests share: the case they describe.
+struct CaseInputs<'a> {
+    vehicle: &'a RollingStock,
     structure: Structure,
     section: Section,
-    air_density: f64,
-) -> RtriCase {
-    RtriCase::new(vehicle, structure, section)
-        .expect("validated: the vehicle, the section and the set for the structure")
-        .with_air_density(air_density)
-}
-
-fn case_info(
-    vehicle: &RollingStock,
-    structure: Structure,
-    section: &Section,
     d_limit: f64,
     air_density: f64,
-) -> CaseInfo {
-    let set = vehicle
-        .coefficients(structure)
-        .expect("validated: the vehicle has a set for the structure");
-    CaseInfo {
-        model: MODEL_NAME,
-        model_version: MODEL_VERSION,
-        vehicle_id: vehicle.id.clone(),
-        data_quality: vehicle.data_quality,
-        structure,
-        coefficient_set_id: set.id.clone(),
-        coefficient_data_quality: set.data_quality,
-        curve_radius_m: section.curve_radius_m,
-        cant_m: section.cant_m,
-        d_limit,
-        air_density_kg_m3: air_density,
+}
+
+impl CaseInputs<'_> {
+    /// Checks shared by both requests.
+    fn validate(&self) -> Vec<FieldError> {
+        let (vehicle, structure) = (self.vehicle, self.structure);
+        let mut errors: Vec<FieldError> = vehicle
+            .validate()
+            .into_iter()
+            .map(|e| e.under("/vehicle"))
+            .collect();
+        if errors.is_empty() {
+            if vehicle.coefficients(structure).is_none() {
+                errors.push(FieldError::new(
+                    "/structure",
+                    format!(
+                        "vehicle `{}` has no coefficient set for `{structure}`",
+                        vehicle.id
+                    ),
+                ));
+            }
+            errors.extend(self.section.validate(vehicle.contact_half_distance_m));
+        }
+        if !(self.d_limit.is_finite() && self.d_limit > 0.0 && self.d_limit <= 1.0) {
+            errors.push(FieldError::new("/d_limit", "must be in (0, 1]"));
+        }
+        let rho = self.air_density;
+        if !(rho.is_finite() && rho > 0.0 && rho <= 2.0) {
+            errors.push(FieldError::new(
+                "/air_density_kg_m3",
+                "must be in (0, 2] kg/m³",
+            ));
+        }
+        errors
+    }
+
+    /// The case of a validated request.
+    fn case(&self) -> RtriCase {
+        RtriCase::new(self.vehicle, self.structure, self.section)
+            .expect("validated: the vehicle, the section and the set for the structure")
+            .with_air_density(self.air_density)
+    }
+
+    /// What the result says about its model and data.
+    fn info(&self) -> CaseInfo {
+        let set = self
+            .vehicle
+            .coefficients(self.structure)
+            .expect("validated: the vehicle has a set for the structure");
+        CaseInfo {
+            model: MODEL_NAME,
+            model_version: MODEL_VERSION,
+            vehicle_id: self.vehicle.id.clone(),
+            data_quality: self.vehicle.data_quality,
+            structure: self.structure,
+            coefficient_set_id: set.id.clone(),
+            coefficient_data_quality: set.data_quality,
+            curve_radius_m: self.section.curve_radius_m,
+            cant_m: self.section.cant_m,
+            d_limit: self.d_limit,
+            air_density_kg_m3: self.air_density,
+        }
     }
 }
 
@@ -287,15 +285,20 @@ impl RtriRequest {
         }
     }
 
+    /// The case fields of the request.
+    fn inputs(&self) -> CaseInputs<'_> {
+        CaseInputs {
+            vehicle: &self.vehicle,
+            structure: self.structure,
+            section: self.section(),
+            d_limit: self.d_limit,
+            air_density: self.air_density_kg_m3,
+        }
+    }
+
     /// Every problem with the request, by JSON pointer; empty when valid.
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut errors = validate_case(
-            &self.vehicle,
-            self.structure,
-            &self.section(),
-            self.d_limit,
-            self.air_density_kg_m3,
-        );
+        let mut errors = self.inputs().validate();
         non_negative(
             &mut errors,
             "/wind_speed_ms",
@@ -326,12 +329,7 @@ impl RtriRequest {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let case = build_case(
-            &self.vehicle,
-            self.structure,
-            self.section(),
-            self.air_density_kg_m3,
-        );
+        let case = self.inputs().case();
         let v = self.train_speed_kmh / 3.6;
         let (direction_deg, mode) = if self.worst_direction {
             let worst = case.worst_d(self.wind_speed_ms, v);
@@ -361,13 +359,7 @@ impl RtriRequest {
         let (at_direction, _) = critical_over_sides(&case, direction_deg, v, self.d_limit);
         let rigid = case.clone().with_suspension(SuspensionModel::Rigid);
         Ok(RtriReport {
-            info: case_info(
-                &self.vehicle,
-                self.structure,
-                &self.section(),
-                self.d_limit,
-                self.air_density_kg_m3,
-            ),
+            info: self.inputs().info(),
             wind_speed_ms: self.wind_speed_ms,
             train_speed_kmh: self.train_speed_kmh,
             direction_deg,
@@ -407,15 +399,20 @@ impl CurveRequest {
         }
     }
 
+    /// The case fields of the request.
+    fn inputs(&self) -> CaseInputs<'_> {
+        CaseInputs {
+            vehicle: &self.vehicle,
+            structure: self.structure,
+            section: self.section(),
+            d_limit: self.d_limit,
+            air_density: self.air_density_kg_m3,
+        }
+    }
+
     /// Every problem with the request, by JSON pointer; empty when valid.
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut errors = validate_case(
-            &self.vehicle,
-            self.structure,
-            &self.section(),
-            self.d_limit,
-            self.air_density_kg_m3,
-        );
+        let mut errors = self.inputs().validate();
         if !(self.step_kmh.is_finite() && self.step_kmh >= 1.0 && self.step_kmh <= 100.0) {
             errors.push(FieldError::new("/step_kmh", "must be in [1, 100] km/h"));
         }
@@ -439,12 +436,7 @@ impl CurveRequest {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let case = build_case(
-            &self.vehicle,
-            self.structure,
-            self.section(),
-            self.air_density_kg_m3,
-        );
+        let case = self.inputs().case();
         let points = self
             .speeds_kmh()
             .into_iter()
@@ -462,13 +454,7 @@ impl CurveRequest {
             })
             .collect();
         Ok(CurveReport {
-            info: case_info(
-                &self.vehicle,
-                self.structure,
-                &self.section(),
-                self.d_limit,
-                self.air_density_kg_m3,
-            ),
+            info: self.inputs().info(),
             max_speed_kmh: self.vehicle.max_speed_kmh,
             step_kmh: self.step_kmh,
             points,
