@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The quality of an input's data, worst first (the order of [`Ord`]).
+/// The quality of an input's data, worst first (the order of `Ord`).
 ///
 /// JSON: `"estimated"`, `"representative"`, `"measured"`.
 #[derive(

@@ -72,7 +72,7 @@ pub struct RollingStock {
     pub name: String,
     /// `measured` or `representative` (`reference-data.md`); a vehicle's
     /// values are never `estimated` (that is for inferred line data), and
-    /// [`RollingStock::validate`] refuses it.
+    /// validation refuses it.
     pub data_quality: DataQuality,
     /// m_B.
     pub body_mass_kg: f64,

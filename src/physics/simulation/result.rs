@@ -183,8 +183,8 @@ impl SeriesPoint {
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct EncounterResult {
     pub model_version: &'static str,
-    /// The worse of the vehicle's and the coefficients' ([`DataQuality::combined`]):
-    /// `measured` only when both are measured.
+    /// The worse of the vehicle's and the coefficients' quality
+    /// (`DataQuality::combined`): `measured` only when both are measured.
     pub data_quality: DataQuality,
     pub vehicle_id: String,
     pub coefficients_id: String,
