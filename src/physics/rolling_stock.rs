@@ -11,7 +11,8 @@
 //! prefix, so existing files keep loading.
 
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
-use crate::physics::vehicle::parameters::DynamicParameters;
+use crate::physics::data_quality::DataQuality;
+use crate::physics::vehicle::dynamics::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -69,8 +70,10 @@ pub struct Vibration {
 pub struct RollingStock {
     pub id: String,
     pub name: String,
-    /// `measured` or `representative` (`reference-data.md`).
-    pub data_quality: String,
+    /// `measured` or `representative` (`reference-data.md`); a vehicle's
+    /// values are never `estimated` (that is for inferred line data), and
+    /// validation refuses it.
+    pub data_quality: DataQuality,
     /// m_B.
     pub body_mass_kg: f64,
     /// m_T, one bogie frame including its two wheelsets.
@@ -145,18 +148,29 @@ impl Checker<'_> {
             self.push(field, "must be at least 1");
         }
     }
+
+    /// The fields a spring set of either suspension has: its count, its
+    /// [lateral, vertical] stiffness of one spring, half spacing and height.
+    fn springs(&mut self, count: u32, [k_y, k_z]: [f64; 2], half_spacing: f64, height: f64) {
+        self.at_least_one("count", count);
+        self.positive("lateral_stiffness_n_per_m", k_y);
+        self.positive("vertical_stiffness_n_per_m", k_z);
+        self.positive("half_spacing_m", half_spacing);
+        self.non_negative("height_m", height);
+    }
 }
 
 impl SecondarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.at_least_one("count", self.count);
-        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
-        c.positive(
-            "vertical_stiffness_n_per_m",
-            self.vertical_stiffness_n_per_m,
+        c.springs(
+            self.count,
+            [
+                self.lateral_stiffness_n_per_m,
+                self.vertical_stiffness_n_per_m,
+            ],
+            self.half_spacing_m,
+            self.height_m,
         );
-        c.positive("half_spacing_m", self.half_spacing_m);
-        c.non_negative("height_m", self.height_m);
         c.non_negative("stopper_clearance_m", self.stopper_clearance_m);
         c.positive("stopper_stiffness_n_per_m", self.stopper_stiffness_n_per_m);
     }
@@ -164,14 +178,15 @@ impl SecondarySuspension {
 
 impl PrimarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.at_least_one("count", self.count);
-        c.positive("lateral_stiffness_n_per_m", self.lateral_stiffness_n_per_m);
-        c.positive(
-            "vertical_stiffness_n_per_m",
-            self.vertical_stiffness_n_per_m,
+        c.springs(
+            self.count,
+            [
+                self.lateral_stiffness_n_per_m,
+                self.vertical_stiffness_n_per_m,
+            ],
+            self.half_spacing_m,
+            self.height_m,
         );
-        c.positive("half_spacing_m", self.half_spacing_m);
-        c.non_negative("height_m", self.height_m);
     }
 }
 
@@ -217,7 +232,7 @@ impl RollingStock {
         if self.name.trim().is_empty() {
             c.push("name", "must not be empty");
         }
-        if !matches!(self.data_quality.as_str(), "measured" | "representative") {
+        if self.data_quality == DataQuality::Estimated {
             c.push("data_quality", "must be `measured` or `representative`");
         }
     }
@@ -350,7 +365,7 @@ mod tests {
         assert_eq!((s.body_mass_kg, s.contact_half_distance_m), (30000.0, 0.75));
         assert_eq!(s.max_speed_kmh, 320.0);
         for v in [c, s] {
-            assert_eq!(v.data_quality, "representative");
+            assert_eq!(v.data_quality, DataQuality::Representative);
             assert_eq!(v.aerodynamics.len(), 4);
         }
     }

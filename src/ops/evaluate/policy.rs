@@ -246,7 +246,7 @@ pub fn running_case(
         standing_safe: standing.safe,
         curvature: Some(curvature),
         reasons,
-        data_quality: Some(vehicle.data_quality.clone()),
+        data_quality: Some(vehicle.data_quality),
     };
     fail_safe_on_numbers(
         &mut result,

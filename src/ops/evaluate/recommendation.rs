@@ -114,7 +114,7 @@ pub struct StockResult {
     /// Why the result is what it is, in words.
     pub reasons: Vec<String>,
     /// `representative` or `measured`.
-    pub data_quality: Option<String>,
+    pub data_quality: Option<crate::physics::data_quality::DataQuality>,
 }
 
 impl StockResult {
