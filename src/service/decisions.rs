@@ -37,14 +37,17 @@ pub struct DecisionView {
 }
 
 impl DecisionView {
-    /// The view of a stored decision, its record read as its type (so that
-    /// what is served is what the chain covers).
+    /// The view of a stored decision: its stored canonical text, served as
+    /// it is (RFC 8785 writes 70.0 as 70), once it has been read as a
+    /// decision record (a stored text the type would write otherwise is an
+    /// error, not served).
     pub fn from_stored(d: &StoredDecision) -> Result<Self, ServiceError> {
+        d.read()?;
         Ok(DecisionView {
             seq: d.seq,
             hash: d.hash.clone(),
             prev_hash: d.prev_hash.clone(),
-            record: d.read()?.to_json(),
+            record: serde_json::from_str(&d.record).map_err(ServiceError::internal)?,
         })
     }
 }
