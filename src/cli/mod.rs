@@ -8,7 +8,7 @@ mod common;
 pub mod loads;
 mod migrate;
 mod openapi;
-mod retime;
+pub mod retime;
 pub mod rtri;
 mod serve;
 pub mod simulate;
