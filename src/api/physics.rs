@@ -47,23 +47,14 @@ pub struct LoadsRequest {
     pub dt_s: Option<f64>,
 }
 
-/// Where each input of the physics sits in the bodies of [`LoadsRequest`]
-/// and [`EncounterRequest`].
-fn request_root(input: Input) -> &'static str {
-    match input {
-        Input::Vehicle => "/vehicle",
-        Input::Encounter => "/encounter",
-        Input::Structure => "/structure",
-        Input::Coefficients => "/coefficients",
-        Input::Step => "/dt_s",
-        Input::EventSubsteps => "/event_substeps",
-    }
-}
-
-/// Field errors of the physics, rooted in the request body.
+/// Field errors of the physics, rooted in the request body ([`LoadsRequest`],
+/// [`EncounterRequest`]: [`Input::request_root`]).
 fn physics_problems(errors: Vec<InputError>) -> ApiError {
     ApiError::validation(crate::api::problem::field_problems(
-        errors.into_iter().map(|e| e.under(request_root)).collect(),
+        errors
+            .into_iter()
+            .map(|e| e.under(Input::request_root))
+            .collect(),
     ))
 }
 
@@ -83,10 +74,7 @@ pub async fn blocking<T: Send + 'static>(
     request_body = LoadsRequest,
     responses(
         (status = 200, description = "The load series", body = LoadSeries),
-        problem::MalformedJson,
-        problem::Unauthorized,
-        problem::BodyTooLarge,
-        problem::NotJson,
+        problem::JsonBodyErrors,
         problem::InvalidFields,
     ))]
 pub async fn loads(
@@ -166,54 +154,53 @@ async fn run_report<T: Send + 'static>(
     Ok(Json(report))
 }
 
-/// The RTRI detailed equation (reconstructed, `physics.md` §7): D with every
-/// term, U_cr and the worst direction; the same result as `tornado-guard
-/// rtri --format json`. The vehicle is given inline (`vehicle`) or by the id
-/// of a stored rolling stock type (`vehicle_id`).
-#[utoipa::path(post, path = "/v1/physics/rtri", tag = "physics",
-    security(("bearer" = [])),
-    request_body(content = RtriRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
-    responses(
-        (status = 200, description = "D with its terms, U_cr and the worst direction", body = RtriReport),
-        problem::MalformedJson,
-        problem::Unauthorized,
-        problem::BodyTooLarge,
-        problem::NotJson,
-        problem::InvalidFields,
-        problem::DbUnavailableForVehicle,
-    ))]
-pub async fn rtri(
-    _caller: Caller,
-    State(state): State<AppState>,
-    headers: axum::http::HeaderMap,
-    body: Bytes,
-) -> Result<Json<RtriReport>, ApiError> {
-    let request: RtriRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
-    run_report(move || request.run()).await
+/// An endpoint whose body names a vehicle inline or by `vehicle_id`
+/// ([`vehicle_body`]), with its OpenAPI path: `$name` answers `$request`
+/// with `$response` (its 200 `$description`), the errors of a JSON body and
+/// `$problem`s, by `$run` of the parsed request.
+macro_rules! vehicle_endpoint {
+    (
+        $(#[$doc:meta])*
+        $name:ident: $path:tt, $request:ident => $response:ident, $description:tt,
+        [$($problem:ident),*], |$parsed:ident| $run:expr
+    ) => {
+        $(#[$doc])*
+        #[utoipa::path(post, path = $path, tag = "physics",
+            security(("bearer" = [])),
+            request_body(content = $request, description = "`vehicle` may be replaced by `vehicle_id`"),
+            responses(
+                (status = 200, description = $description, body = $response),
+                problem::JsonBodyErrors,
+                $(problem::$problem,)*
+            ))]
+        pub async fn $name(
+            _caller: Caller,
+            State(state): State<AppState>,
+            headers: axum::http::HeaderMap,
+            body: Bytes,
+        ) -> Result<Json<$response>, ApiError> {
+            let $parsed: $request = vehicle_body(state.store.as_ref(), &headers, &body).await?;
+            $run.await
+        }
+    };
 }
 
-/// The characteristic wind curve: U_cr against running speed, from 0 to the
-/// vehicle's maximum; the same result as `tornado-guard rtri curve --format json`.
-#[utoipa::path(post, path = "/v1/physics/rtri/curve", tag = "physics",
-    security(("bearer" = [])),
-    request_body(content = CurveRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
-    responses(
-        (status = 200, description = "U_cr against running speed", body = CurveReport),
-        problem::MalformedJson,
-        problem::Unauthorized,
-        problem::BodyTooLarge,
-        problem::NotJson,
-        problem::InvalidFields,
-        problem::DbUnavailableForVehicle,
-    ))]
-pub async fn rtri_curve(
-    _caller: Caller,
-    State(state): State<AppState>,
-    headers: axum::http::HeaderMap,
-    body: Bytes,
-) -> Result<Json<CurveReport>, ApiError> {
-    let request: CurveRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
-    run_report(move || request.run()).await
+vehicle_endpoint! {
+    /// The RTRI detailed equation (reconstructed, `physics.md` §7): D with every
+    /// term, U_cr and the worst direction; the same result as `tornado-guard
+    /// rtri --format json`. The vehicle is given inline (`vehicle`) or by the id
+    /// of a stored rolling stock type (`vehicle_id`).
+    rtri: "/v1/physics/rtri", RtriRequest => RtriReport,
+    "D with its terms, U_cr and the worst direction",
+    [InvalidFields, DbUnavailableForVehicle], |request| run_report(move || request.run())
+}
+
+vehicle_endpoint! {
+    /// The characteristic wind curve: U_cr against running speed, from 0 to the
+    /// vehicle's maximum; the same result as `tornado-guard rtri curve --format json`.
+    rtri_curve: "/v1/physics/rtri/curve", CurveRequest => CurveReport,
+    "U_cr against running speed",
+    [InvalidFields, DbUnavailableForVehicle], |request| run_report(move || request.run())
 }
 
 /// An encounter simulation request: the inputs of `tornado-guard simulate`
@@ -245,30 +232,20 @@ pub struct EncounterRequest {
 /// step and duration limits of the library keep honest requests well below it.
 pub const ENCOUNTER_TIME_BUDGET: std::time::Duration = std::time::Duration::from_secs(60);
 
-/// The encounter simulation of the 42-DOF model (`physics.md` §3, §6):
-/// settle, ramp, pass; D_max (filtered and unfiltered), D_S, DAF, lift-off,
-/// bump stops, body motion; the same result as `tornado-guard simulate
-/// --format json`. A numerical failure of the model is a 422 naming it,
-/// never a D.
-#[utoipa::path(post, path = "/v1/physics/encounters", tag = "physics",
-    security(("bearer" = [])),
-    request_body(content = EncounterRequest, description = "`vehicle` may be replaced by `vehicle_id`"),
-    responses(
-        (status = 200, description = "D_max, D_S, DAF, lift-off and the simulated duration", body = EncounterResult),
-        problem::MalformedJson,
-        problem::Unauthorized,
-        problem::BodyTooLarge,
-        problem::NotJson,
-        problem::InvalidEncounter,
-        problem::EncountersUnavailable,
-    ))]
-pub async fn encounters(
-    _caller: Caller,
-    State(state): State<AppState>,
-    headers: axum::http::HeaderMap,
-    body: Bytes,
-) -> Result<Json<EncounterResult>, ApiError> {
-    let request: EncounterRequest = vehicle_body(state.store.as_ref(), &headers, &body).await?;
+vehicle_endpoint! {
+    /// The encounter simulation of the 42-DOF model (`physics.md` §3, §6):
+    /// settle, ramp, pass; D_max (filtered and unfiltered), D_S, DAF, lift-off,
+    /// bump stops, body motion; the same result as `tornado-guard simulate
+    /// --format json`. A numerical failure of the model is a 422 naming it,
+    /// never a D.
+    encounters: "/v1/physics/encounters", EncounterRequest => EncounterResult,
+    "D_max, D_S, DAF, lift-off and the simulated duration",
+    [InvalidEncounter, EncountersUnavailable], |request| simulate(request)
+}
+
+/// Simulate a parsed encounter request on the blocking pool, within
+/// [`ENCOUNTER_TIME_BUDGET`].
+async fn simulate(request: EncounterRequest) -> Result<Json<EncounterResult>, ApiError> {
     let result = blocking(move || {
         let settings = EncounterSettings {
             step_s: request.dt_s,

@@ -384,3 +384,21 @@ problem_responses! {
     /// Not ready: the database is unreachable or its schema not current.
     NotReady = 503, "Database unreachable or schema not current";
 }
+
+/// The errors of every authenticated endpoint with a JSON body, as one entry
+/// of `responses(…)`: [`MalformedJson`], [`Unauthorized`], [`BodyTooLarge`]
+/// and [`NotJson`] (400, 401, 413, 415), each as it documents itself.
+pub struct JsonBodyErrors;
+
+impl utoipa::IntoResponses for JsonBodyErrors {
+    fn responses() -> std::collections::BTreeMap<
+        String,
+        utoipa::openapi::RefOr<utoipa::openapi::response::Response>,
+    > {
+        let mut responses = MalformedJson::responses();
+        responses.extend(Unauthorized::responses());
+        responses.extend(BodyTooLarge::responses());
+        responses.extend(NotJson::responses());
+        responses
+    }
+}

@@ -100,11 +100,8 @@ pub struct CreatedToken {
     request_body = NewTokenRequest,
     responses(
         (status = 201, description = "Created; the token is shown once", body = CreatedToken),
-        problem::MalformedJson,
-        problem::Unauthorized,
+        problem::JsonBodyErrors,
         problem::NotAdmin,
-        problem::BodyTooLarge,
-        problem::NotJson,
         problem::InvalidFields,
         problem::DbUnavailableNothingStored,
     ))]

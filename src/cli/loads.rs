@@ -42,16 +42,12 @@ pub struct LoadsArgs {
 }
 
 /// The pointer roots of the inputs in this command's messages: the
-/// encounter file's fields as they are, the set's under `/coefficients`,
-/// `--dt` as `/dt_s`.
+/// encounter file's fields as they are, the others as in the request body
+/// ([`Input::request_root`]: the set's under `/coefficients`, `--dt` as `/dt_s`).
 fn input_root(input: Input) -> &'static str {
     match input {
         Input::Encounter => "",
-        Input::Coefficients => "/coefficients",
-        Input::Step => "/dt_s",
-        Input::Vehicle => "/vehicle",
-        Input::Structure => "/structure",
-        Input::EventSubsteps => "/event_substeps",
+        other => other.request_root(),
     }
 }
 

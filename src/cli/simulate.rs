@@ -101,22 +101,12 @@ pub fn compute(args: &SimulateArgs, series: bool) -> anyhow::Result<EncounterRes
     match result {
         Ok(r) => Ok(r),
         Err(crate::physics::simulation::EncounterError::Invalid(errors)) => Err(field_errors(
-            errors.into_iter().map(|e| e.under(input_root)).collect(),
+            errors
+                .into_iter()
+                .map(|e| e.under(Input::request_root))
+                .collect(),
         )),
         Err(e) => Err(e.into()),
-    }
-}
-
-/// The pointer roots of the inputs in this command's messages: those of
-/// the `POST /v1/physics/encounters` body (`--dt` as `/dt_s`).
-fn input_root(input: Input) -> &'static str {
-    match input {
-        Input::Vehicle => "/vehicle",
-        Input::Encounter => "/encounter",
-        Input::Structure => "/structure",
-        Input::Coefficients => "/coefficients",
-        Input::Step => "/dt_s",
-        Input::EventSubsteps => "/event_substeps",
     }
 }
 

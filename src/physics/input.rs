@@ -38,6 +38,22 @@ impl Input {
             Self::EventSubsteps => "event_substeps",
         }
     }
+
+    /// Where the input sits in a document that carries all of them: the
+    /// bodies of `POST /v1/physics/loads` and `/v1/physics/encounters`,
+    /// and so the messages of `tornado-guard simulate` and `loads` (the
+    /// step, a flag there, as `/dt_s`). The one prefix table of the API
+    /// and the CLI for [`InputError::under`].
+    pub fn request_root(self) -> &'static str {
+        match self {
+            Self::Vehicle => "/vehicle",
+            Self::Encounter => "/encounter",
+            Self::Structure => "/structure",
+            Self::Coefficients => "/coefficients",
+            Self::Step => "/dt_s",
+            Self::EventSubsteps => "/event_substeps",
+        }
+    }
 }
 
 /// A field error in one input: `error.pointer` is relative to `input`
