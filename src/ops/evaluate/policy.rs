@@ -27,13 +27,7 @@ pub fn evaluate_section(
     config: &DecisionConfig,
 ) -> SectionEvaluation {
     section_with(section, stock, design_wind_ms, |vehicle, v_d, curvature| {
-        let mut s = solver(
-            vehicle,
-            section.structure.kind,
-            curvature,
-            v_d,
-            config.d_ops,
-        );
+        let mut s = section_solver(section, vehicle, v_d, curvature, config);
         running_case(&mut s, section, vehicle, curvature, config)
     })
 }
@@ -47,15 +41,27 @@ pub fn standing_safe(
     config: &DecisionConfig,
 ) -> bool {
     standing_with(section, stock, Some(v_d), |vehicle, v_d, curvature| {
-        let mut s = solver(
-            vehicle,
-            section.structure.kind,
-            curvature,
-            v_d,
-            config.d_ops,
-        );
+        let mut s = section_solver(section, vehicle, v_d, curvature, config);
         standing_case(&mut s)
     })
+}
+
+/// The solver of one case of the section: `vehicle` on its structure and
+/// `curvature` at V_d `v_d`, against `config`'s D_ops.
+fn section_solver(
+    section: &SectionProperties,
+    vehicle: &RollingStock,
+    v_d: f64,
+    curvature: Curvature,
+    config: &DecisionConfig,
+) -> Solver {
+    solver(
+        vehicle,
+        section.structure.kind,
+        curvature,
+        v_d,
+        config.d_ops,
+    )
 }
 
 /// Tunnels are sheltered (`operations.md` §5): nothing is computed for them.
@@ -385,16 +391,22 @@ pub(super) mod tests {
         vec![("commuter-lead-car", Some(COMMUTER.get_or_init(commuter)))]
     }
 
+    /// The evaluation of a `section(kind, 120 km/h)` with the commuter car
+    /// at V_d = `wind_ms` under the default configuration.
+    fn evaluate_at_120(kind: Structure, wind_ms: f64) -> SectionEvaluation {
+        evaluate_section(
+            &section(kind, 120.0),
+            &stock(),
+            Some(wind_ms),
+            &DecisionConfig::default(),
+        )
+    }
+
     /// Weak wind: CONTINUE. validation.md §3: D(20 m/s, 90°, V = 0) = 0.1879,
     /// far below 0.8, and D at the worst direction is of the same order.
     #[test]
     fn weak_wind_continues() {
-        let e = evaluate_section(
-            &section(Structure::Flat, 120.0),
-            &stock(),
-            Some(15.0),
-            &DecisionConfig::default(),
-        );
+        let e = evaluate_at_120(Structure::Flat, 15.0);
         assert_eq!(e.recommendation, Recommendation::Continue);
         assert!(e.standing_safe);
         let r = &e.rolling_stock[0];
@@ -413,12 +425,7 @@ pub(super) mod tests {
     #[test]
     fn strong_wind_restricts_to_a_5_kmh_step() {
         let config = DecisionConfig::default();
-        let e = evaluate_section(
-            &section(Structure::Flat, 120.0),
-            &stock(),
-            Some(33.0),
-            &config,
-        );
+        let e = evaluate_at_120(Structure::Flat, 33.0);
         let Recommendation::Restrict { speed_kmh } = e.recommendation else {
             panic!("expected RESTRICT, got {e:?}");
         };
@@ -438,24 +445,14 @@ pub(super) mod tests {
 
     #[test]
     fn extreme_wind_stops_and_standing_is_unsafe() {
-        let e = evaluate_section(
-            &section(Structure::Bridge, 120.0),
-            &stock(),
-            Some(60.0),
-            &DecisionConfig::default(),
-        );
+        let e = evaluate_at_120(Structure::Bridge, 60.0);
         assert_eq!(e.recommendation, Recommendation::Stop);
         assert!(!e.standing_safe);
     }
 
     #[test]
     fn tunnels_are_sheltered() {
-        let e = evaluate_section(
-            &section(Structure::Tunnel, 120.0),
-            &stock(),
-            Some(80.0),
-            &DecisionConfig::default(),
-        );
+        let e = evaluate_at_120(Structure::Tunnel, 80.0);
         assert_eq!(e.recommendation, Recommendation::Continue);
         assert!(e.reasons[0].contains("sheltered"));
     }
