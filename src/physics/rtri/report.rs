@@ -277,25 +277,46 @@ fn non_negative(errors: &mut Vec<FieldError>, pointer: &str, v: f64, max: f64) {
     }
 }
 
+/// The case methods of a request with the case fields (`vehicle`,
+/// `structure`, `curve_radius_m`, `cant_m`, `d_limit`,
+/// `air_density_kg_m3`, declared alike in each): one definition for
+/// [`RtriRequest`] and [`CurveRequest`].
+macro_rules! case_request {
+    ($($request:ty),*) => {$(
+        impl $request {
+            pub fn section(&self) -> Section {
+                Section {
+                    curve_radius_m: self.curve_radius_m,
+                    cant_m: self.cant_m,
+                }
+            }
+
+            /// The case fields of the request.
+            fn inputs(&self) -> CaseInputs<'_> {
+                CaseInputs {
+                    vehicle: &self.vehicle,
+                    structure: self.structure,
+                    section: self.section(),
+                    d_limit: self.d_limit,
+                    air_density: self.air_density_kg_m3,
+                }
+            }
+
+            /// The case of a valid request, or every problem with it.
+            fn valid_case(&self) -> Result<RtriCase, Vec<FieldError>> {
+                let errors = self.validate();
+                if !errors.is_empty() {
+                    return Err(errors);
+                }
+                Ok(self.inputs().case())
+            }
+        }
+    )*};
+}
+
+case_request!(RtriRequest, CurveRequest);
+
 impl RtriRequest {
-    pub fn section(&self) -> Section {
-        Section {
-            curve_radius_m: self.curve_radius_m,
-            cant_m: self.cant_m,
-        }
-    }
-
-    /// The case fields of the request.
-    fn inputs(&self) -> CaseInputs<'_> {
-        CaseInputs {
-            vehicle: &self.vehicle,
-            structure: self.structure,
-            section: self.section(),
-            d_limit: self.d_limit,
-            air_density: self.air_density_kg_m3,
-        }
-    }
-
     /// Every problem with the request, by JSON pointer; empty when valid.
     pub fn validate(&self) -> Vec<FieldError> {
         let mut errors = self.inputs().validate();
@@ -325,11 +346,7 @@ impl RtriRequest {
 
     /// Validate and compute the report.
     pub fn run(&self) -> Result<RtriReport, Vec<FieldError>> {
-        let errors = self.validate();
-        if !errors.is_empty() {
-            return Err(errors);
-        }
-        let case = self.inputs().case();
+        let case = self.valid_case()?;
         let v = self.train_speed_kmh / 3.6;
         let (direction_deg, mode) = if self.worst_direction {
             let worst = case.worst_d(self.wind_speed_ms, v);
@@ -392,24 +409,6 @@ impl RtriRequest {
 }
 
 impl CurveRequest {
-    pub fn section(&self) -> Section {
-        Section {
-            curve_radius_m: self.curve_radius_m,
-            cant_m: self.cant_m,
-        }
-    }
-
-    /// The case fields of the request.
-    fn inputs(&self) -> CaseInputs<'_> {
-        CaseInputs {
-            vehicle: &self.vehicle,
-            structure: self.structure,
-            section: self.section(),
-            d_limit: self.d_limit,
-            air_density: self.air_density_kg_m3,
-        }
-    }
-
     /// Every problem with the request, by JSON pointer; empty when valid.
     pub fn validate(&self) -> Vec<FieldError> {
         let mut errors = self.inputs().validate();
@@ -432,11 +431,7 @@ impl CurveRequest {
 
     /// Validate and compute the characteristic wind curve.
     pub fn run(&self) -> Result<CurveReport, Vec<FieldError>> {
-        let errors = self.validate();
-        if !errors.is_empty() {
-            return Err(errors);
-        }
-        let case = self.inputs().case();
+        let case = self.valid_case()?;
         let points = self
             .speeds_kmh()
             .into_iter()
