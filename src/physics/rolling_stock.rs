@@ -148,29 +148,25 @@ impl Checker<'_> {
             self.push(field, "must be at least 1");
         }
     }
+}
 
-    /// The fields a spring set of either suspension has: its count, its
-    /// [lateral, vertical] stiffness of one spring, half spacing and height.
-    fn springs(&mut self, count: u32, [k_y, k_z]: [f64; 2], half_spacing: f64, height: f64) {
-        self.at_least_one("count", count);
-        self.positive("lateral_stiffness_n_per_m", k_y);
-        self.positive("vertical_stiffness_n_per_m", k_z);
-        self.positive("half_spacing_m", half_spacing);
-        self.non_negative("height_m", height);
-    }
+/// Check the fields a spring set of either suspension has (the two types
+/// declare them alike): its count, the lateral and vertical stiffness of
+/// one spring, its half spacing and height, in that order.
+macro_rules! check_springs {
+    ($c:expr, $set:expr) => {{
+        let (c, set) = ($c, $set);
+        c.at_least_one("count", set.count);
+        c.positive("lateral_stiffness_n_per_m", set.lateral_stiffness_n_per_m);
+        c.positive("vertical_stiffness_n_per_m", set.vertical_stiffness_n_per_m);
+        c.positive("half_spacing_m", set.half_spacing_m);
+        c.non_negative("height_m", set.height_m);
+    }};
 }
 
 impl SecondarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.springs(
-            self.count,
-            [
-                self.lateral_stiffness_n_per_m,
-                self.vertical_stiffness_n_per_m,
-            ],
-            self.half_spacing_m,
-            self.height_m,
-        );
+        check_springs!(&mut *c, self);
         c.non_negative("stopper_clearance_m", self.stopper_clearance_m);
         c.positive("stopper_stiffness_n_per_m", self.stopper_stiffness_n_per_m);
     }
@@ -178,15 +174,7 @@ impl SecondarySuspension {
 
 impl PrimarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        c.springs(
-            self.count,
-            [
-                self.lateral_stiffness_n_per_m,
-                self.vertical_stiffness_n_per_m,
-            ],
-            self.half_spacing_m,
-            self.height_m,
-        );
+        check_springs!(&mut *c, self);
     }
 }
 
