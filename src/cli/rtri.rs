@@ -384,15 +384,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn both_forms_parse() {
-        let point = parse(&[
+    /// `tornado-guard rtri --vehicle v.json --wind-speed 30`, then `rest`.
+    fn parse_point(rest: &[&str]) -> Result<RtriArgs, clap::Error> {
+        let mut args = vec![
             "tornado-guard",
             "rtri",
             "--vehicle",
             "v.json",
             "--wind-speed",
             "30",
+        ];
+        args.extend_from_slice(rest);
+        parse(&args)
+    }
+
+    #[test]
+    fn both_forms_parse() {
+        let point = parse_point(&[
             "--train-speed-kmh",
             "100",
             "--worst-direction",
@@ -427,13 +435,7 @@ mod tests {
     fn point_form_requires_its_arguments() {
         assert!(parse(&["tornado-guard", "rtri", "--vehicle", "v.json"]).is_err());
         assert!(
-            parse(&[
-                "tornado-guard",
-                "rtri",
-                "--vehicle",
-                "v.json",
-                "--wind-speed",
-                "30",
+            parse_point(&[
                 "--train-speed-kmh",
                 "0",
                 "--direction-deg",
