@@ -100,8 +100,11 @@ pub struct CreatedToken {
     request_body = NewTokenRequest,
     responses(
         (status = 201, description = "Created; the token is shown once", body = CreatedToken),
-        problem::JsonBodyErrors,
+        problem::MalformedJson,
+        problem::Unauthorized,
         problem::NotAdmin,
+        problem::BodyTooLarge,
+        problem::NotJson,
         problem::InvalidFields,
         problem::DbUnavailableNothingStored,
     ))]
