@@ -13,6 +13,7 @@ use common::TestDb;
 use tornado_guard::access::Role;
 use tornado_guard::ids::SectionId;
 use tornado_guard::ops::config::DecisionConfig;
+use tornado_guard::ops::evaluate::RecommendationName;
 use tornado_guard::ops::track::VortexTrack;
 use tornado_guard::service::decisions::{ChainStatus, DecisionQuery};
 use tornado_guard::service::status::When;
@@ -79,7 +80,7 @@ async fn the_use_cases_run_without_http(db: &TestDb) {
         .section_status(&operator, &section, at)
         .await
         .unwrap();
-    assert_eq!(status.recommendation.as_deref(), Some("STOP"));
+    assert_eq!(status.recommendation, Some(RecommendationName::Stop));
     let release = service
         .release(&dispatcher, bridge.decision_id, "checked on site")
         .await

@@ -6,7 +6,7 @@
 //! t. The caller gathers those facts from the store; this module decides.
 
 use crate::ids::{LineId, RadarId, RollingStockId, SectionId, VortexId};
-use crate::ops::evaluate::Recommendation;
+use crate::ops::evaluate::{Recommendation, RecommendationName};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use time::OffsetDateTime;
@@ -113,7 +113,7 @@ pub struct SectionStatus {
     pub as_of: Option<OffsetDateTime>,
     /// STOP, RESTRICT or CONTINUE from the governing decision; null when no
     /// decision is active (tornado-guard restricts nothing there).
-    pub recommendation: Option<String>,
+    pub recommendation: Option<RecommendationName>,
     pub speed_kmh: Option<f64>,
     /// The most restrictive active decision.
     pub governing: Option<CoveringDecision>,

@@ -124,7 +124,7 @@ impl Service {
             line_id: line_id.clone(),
             at: when.at,
             as_of: when.as_of,
-            recommendation: gov.as_ref().map(|g| g.recommendation.as_str().to_string()),
+            recommendation: gov.as_ref().map(|g| g.recommendation.name()),
             speed_kmh: gov.as_ref().and_then(|g| g.recommendation.speed_kmh()),
             governing: gov,
             covering,

@@ -21,4 +21,6 @@ pub mod solver;
 
 pub use cache::{EvaluationMemo, Evaluator};
 pub use policy::{evaluate_section, standing_safe};
-pub use recommendation::{Curvature, Recommendation, SectionEvaluation, StockRef, StockResult};
+pub use recommendation::{
+    Curvature, Recommendation, RecommendationName, SectionEvaluation, StockRef, StockResult,
+};

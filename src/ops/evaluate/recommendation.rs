@@ -19,13 +19,31 @@ pub enum Recommendation {
     Continue,
 }
 
+/// A recommendation's name, without its speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum RecommendationName {
+    Stop,
+    Restrict,
+    Continue,
+}
+
 impl Recommendation {
     /// STOP, RESTRICT or CONTINUE.
     pub fn as_str(&self) -> &'static str {
+        match self.name() {
+            RecommendationName::Stop => "STOP",
+            RecommendationName::Restrict => "RESTRICT",
+            RecommendationName::Continue => "CONTINUE",
+        }
+    }
+
+    /// Its name, without the speed.
+    pub fn name(&self) -> RecommendationName {
         match self {
-            Recommendation::Stop => "STOP",
-            Recommendation::Restrict { .. } => "RESTRICT",
-            Recommendation::Continue => "CONTINUE",
+            Recommendation::Stop => RecommendationName::Stop,
+            Recommendation::Restrict { .. } => RecommendationName::Restrict,
+            Recommendation::Continue => RecommendationName::Continue,
         }
     }
 
