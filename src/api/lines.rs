@@ -1,13 +1,12 @@
 //! Lines and sections: administrators write, every role reads.
 
-use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath};
-use crate::api::master::{VersionInfo, current_or_404, etag_headers, parse_stored, put_document};
-use crate::api::problem::{self, ApiError, FieldProblem};
+use crate::api::master::{VersionInfo, etag_headers, if_match, written_response};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::ids::SectionId;
-use crate::ops::line::{Line, Section, valid_id};
+use crate::ops::line::{Line, Section};
 use crate::store::MasterKind;
 use axum::Json;
 use axum::extract::State;
@@ -64,67 +63,15 @@ pub async fn put_line(
     headers: HeaderMap,
     ApiJson(line): ApiJson<Line>,
 ) -> Result<(StatusCode, HeaderMap, Json<LineDocument>), ApiError> {
-    caller.require(&[Role::Admin])?;
-    check_path_id(&id)?;
-    line.validate()
-        .map_err(|e| ApiError::validation(crate::api::problem::field_problems(e)))?;
-    check_rolling_stock_exists(&state, &line).await?;
-    let section_ids: Vec<String> = line.features.iter().map(|s| s.id.clone()).collect();
-    let (status, record) = put_document(
-        state.store.as_ref(),
-        &caller,
-        MasterKind::Line,
-        &id,
-        &line,
-        &headers,
-        &section_ids,
-    )
-    .await?;
-    Ok((
-        status,
-        etag_headers(&record),
-        Json(LineDocument {
-            version: VersionInfo::from(&record),
-            line,
-        }),
-    ))
-}
-
-/// A path id must be a plain identifier.
-pub fn check_path_id(id: &str) -> Result<(), ApiError> {
-    if valid_id(id) {
-        Ok(())
-    } else {
-        Err(ApiError::validation(vec![FieldProblem {
-            pointer: "/path/id".into(),
-            detail: "must be 1–64 characters of letters, digits, '-', '_' or '.'".into(),
-        }]))
-    }
-}
-
-/// Every rolling stock id a section names must be stored.
-async fn check_rolling_stock_exists(state: &AppState, line: &Line) -> Result<(), ApiError> {
-    let mut problems = Vec::new();
-    for (i, section) in line.features.iter().enumerate() {
-        for (j, stock) in section.properties.rolling_stock.iter().enumerate() {
-            if state
-                .store
-                .current_master(MasterKind::RollingStock, stock)
-                .await?
-                .is_none()
-            {
-                problems.push(FieldProblem {
-                    pointer: format!("/features/{i}/properties/rolling_stock/{j}"),
-                    detail: format!("no rolling stock `{stock}` is stored; create it first"),
-                });
-            }
-        }
-    }
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(ApiError::validation(problems))
-    }
+    let expected = if_match(&headers)?;
+    let written = state
+        .service
+        .put_line(&caller.actor(), &id, line, expected.as_deref())
+        .await?;
+    Ok(written_response(written, |version, line| LineDocument {
+        version,
+        line,
+    }))
 }
 
 /// The current version of a line.
@@ -138,17 +85,16 @@ async fn check_rolling_stock_exists(state: &AppState, line: &Line) -> Result<(),
         problem::DbUnavailable,
     ))]
 pub async fn get_line(
-    _caller: Caller,
+    caller: Caller,
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,
 ) -> Result<(HeaderMap, Json<LineDocument>), ApiError> {
-    let record = current_or_404(state.store.as_ref(), MasterKind::Line, &id).await?;
-    let line = parse_stored(&record)?;
+    let line = state.service.line(&caller.actor(), &id).await?;
     Ok((
-        etag_headers(&record),
+        etag_headers(&line.record),
         Json(LineDocument {
-            version: VersionInfo::from(&record),
-            line,
+            version: VersionInfo::from(&line.record),
+            line: line.document,
         }),
     ))
 }
@@ -162,10 +108,13 @@ pub async fn get_line(
         problem::DbUnavailable,
     ))]
 pub async fn list_lines(
-    _caller: Caller,
+    caller: Caller,
     State(state): State<AppState>,
 ) -> Result<Json<Vec<VersionInfo>>, ApiError> {
-    let records = state.store.list_current_master(MasterKind::Line).await?;
+    let records = state
+        .service
+        .master_versions(&caller.actor(), MasterKind::Line)
+        .await?;
     Ok(Json(records.iter().map(VersionInfo::from).collect()))
 }
 
@@ -180,27 +129,18 @@ pub async fn list_lines(
         problem::DbUnavailable,
     ))]
 pub async fn get_section(
-    _caller: Caller,
+    caller: Caller,
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,
 ) -> Result<Json<SectionDocument>, ApiError> {
-    let missing = || ApiError::not_found(format!("no section `{id}`"));
-    let line_id = state
-        .store
-        .section_line(&SectionId::from(id.as_str()))
-        .await?
-        .ok_or_else(missing)?;
-    let record = current_or_404(state.store.as_ref(), MasterKind::Line, line_id.as_str()).await?;
-    let line: Line = parse_stored(&record)?;
-    let section = line
-        .features
-        .into_iter()
-        .find(|s| s.id == id)
-        .ok_or_else(missing)?;
+    let found = state
+        .service
+        .section(&caller.actor(), &SectionId::from(id.as_str()))
+        .await?;
     Ok(Json(SectionDocument {
-        line_id: line_id.0,
-        line_version: record.version,
-        line_content_hash: record.content_hash,
-        section,
+        line_id: found.line.id,
+        line_version: found.line.version,
+        line_content_hash: found.line.content_hash,
+        section: found.section,
     }))
 }

@@ -1,13 +1,13 @@
-//! Shared mechanics of the master-data endpoints: content hashes, ETags,
-//! `If-Match`, versioned envelopes.
+//! What the master-data endpoints share over HTTP: ETags, `If-Match`,
+//! versioned envelopes (the writes themselves are
+//! [`crate::service::master`]).
 
-use crate::api::auth::Caller;
 use crate::api::problem::ApiError;
-use crate::canonical::{canonical_json, sha256_hex};
-use crate::store::{MasterKind, MasterPut, MasterRecord, MasterWrite, Store, now_utc_millis};
+use crate::service::master::{Versioned, Written};
+use crate::store::MasterRecord;
+use axum::Json;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use serde::Serialize;
-use serde::de::DeserializeOwned;
 use utoipa::ToSchema;
 
 /// Version metadata of a stored document.
@@ -68,54 +68,23 @@ pub fn if_match(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     ))
 }
 
-/// Store a validated document as a new version: canonical JSON, hash,
-/// precondition. Returns the status to answer with and the stored record.
-pub async fn put_document<T: Serialize>(
-    store: &dyn Store,
-    caller: &Caller,
-    kind: MasterKind,
-    id: &str,
-    document: &T,
-    headers: &HeaderMap,
-    section_ids: &[String],
-) -> Result<(StatusCode, MasterRecord), ApiError> {
-    let body = canonical_json(document).map_err(|e| ApiError::internal(&e))?;
-    let content_hash = sha256_hex(&body);
-    let expected = if_match(headers)?;
-    let outcome = store
-        .put_master(&MasterWrite {
-            kind,
-            id,
-            body: &body,
-            content_hash: &content_hash,
-            expected_hash: expected.as_deref(),
-            section_ids,
-            created_at: now_utc_millis(),
-            created_by: caller.token_id,
-        })
-        .await?;
-    let status = match &outcome {
-        MasterPut::Created(_) => StatusCode::CREATED,
-        MasterPut::Updated(_) | MasterPut::Unchanged(_) => StatusCode::OK,
+/// The answer to a write: 201 for a new document, 200 for a new version
+/// (or an unchanged one), the version's ETag, and the document as `wrap`
+/// presents it with its version.
+pub fn written_response<T, D>(
+    written: Written<T>,
+    wrap: impl FnOnce(VersionInfo, T) -> D,
+) -> (StatusCode, HeaderMap, Json<D>) {
+    let status = if written.created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
     };
-    if !matches!(outcome, MasterPut::Unchanged(_)) {
-        tracing::info!(kind = kind.as_str(), id, version = outcome.record().version, hash = %content_hash, by = %caller.token_id, "master data stored");
-    }
-    Ok((status, outcome.record().clone()))
-}
-
-/// Parse a stored body back into its type (it was validated when stored).
-pub fn parse_stored<T: DeserializeOwned>(record: &MasterRecord) -> Result<T, ApiError> {
-    serde_json::from_str(&record.body).map_err(|e| ApiError::internal(&e))
-}
-
-/// The current version of a document, or 404.
-pub async fn current_or_404(
-    store: &dyn Store,
-    kind: MasterKind,
-    id: &str,
-) -> Result<MasterRecord, ApiError> {
-    store.current_master(kind, id).await?.ok_or_else(|| {
-        ApiError::not_found(format!("no {} `{id}`", kind.as_str().replace('_', " ")))
-    })
+    let Versioned { record, document } = written.version;
+    let headers = etag_headers(&record);
+    (
+        status,
+        headers,
+        Json(wrap(VersionInfo::from(&record), document)),
+    )
 }

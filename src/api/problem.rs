@@ -261,6 +261,11 @@ impl ApiError {
                     })
                     .collect(),
             ),
+            // The use cases that take an id take it from the request path.
+            E::InvalidId(detail) => ApiError::validation(vec![FieldProblem {
+                pointer: "/path/id".into(),
+                detail,
+            }]),
             forbidden @ E::Forbidden { .. } => ApiError::forbidden(forbidden.to_string()),
             E::NotFound(detail) => ApiError::not_found(detail),
             E::Conflict(detail) => ApiError::conflict(detail),

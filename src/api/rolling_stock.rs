@@ -1,11 +1,9 @@
 //! Rolling stock types: administrators write, every role reads.
 
-use crate::access::Role;
 use crate::api::auth::Caller;
 use crate::api::extract::{ApiJson, ApiPath};
-use crate::api::lines::check_path_id;
-use crate::api::master::{VersionInfo, current_or_404, etag_headers, parse_stored, put_document};
-use crate::api::problem::{self, ApiError, FieldProblem, field_problems};
+use crate::api::master::{VersionInfo, etag_headers, if_match, written_response};
+use crate::api::problem::{self, ApiError};
 use crate::api::state::AppState;
 use crate::physics::rolling_stock::RollingStock;
 use crate::store::MasterKind;
@@ -52,36 +50,17 @@ pub async fn put_rolling_stock(
     headers: HeaderMap,
     ApiJson(vehicle): ApiJson<RollingStock>,
 ) -> Result<(StatusCode, HeaderMap, Json<RollingStockDocument>), ApiError> {
-    caller.require(&[Role::Admin])?;
-    check_path_id(&id)?;
-    let mut problems = field_problems(vehicle.validate());
-    if vehicle.id != id {
-        problems.push(FieldProblem {
-            pointer: "/id".into(),
-            detail: format!("must equal the id in the path (`{id}`)"),
-        });
-    }
-    if !problems.is_empty() {
-        return Err(ApiError::validation(problems));
-    }
-    let (status, record) = put_document(
-        state.store.as_ref(),
-        &caller,
-        MasterKind::RollingStock,
-        &id,
-        &vehicle,
-        &headers,
-        &[],
-    )
-    .await?;
-    Ok((
-        status,
-        etag_headers(&record),
-        Json(RollingStockDocument {
-            version: VersionInfo::from(&record),
-            rolling_stock: vehicle,
-        }),
-    ))
+    let expected = if_match(&headers)?;
+    let written = state
+        .service
+        .put_rolling_stock(&caller.actor(), &id, vehicle, expected.as_deref())
+        .await?;
+    Ok(written_response(written, |version, rolling_stock| {
+        RollingStockDocument {
+            version,
+            rolling_stock,
+        }
+    }))
 }
 
 /// The current version of a rolling stock type.
@@ -95,17 +74,16 @@ pub async fn put_rolling_stock(
         problem::DbUnavailable,
     ))]
 pub async fn get_rolling_stock(
-    _caller: Caller,
+    caller: Caller,
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,
 ) -> Result<(HeaderMap, Json<RollingStockDocument>), ApiError> {
-    let record = current_or_404(state.store.as_ref(), MasterKind::RollingStock, &id).await?;
-    let rolling_stock = parse_stored(&record)?;
+    let vehicle = state.service.rolling_stock(&caller.actor(), &id).await?;
     Ok((
-        etag_headers(&record),
+        etag_headers(&vehicle.record),
         Json(RollingStockDocument {
-            version: VersionInfo::from(&record),
-            rolling_stock,
+            version: VersionInfo::from(&vehicle.record),
+            rolling_stock: vehicle.document,
         }),
     ))
 }
@@ -119,12 +97,12 @@ pub async fn get_rolling_stock(
         problem::DbUnavailable,
     ))]
 pub async fn list_rolling_stock(
-    _caller: Caller,
+    caller: Caller,
     State(state): State<AppState>,
 ) -> Result<Json<Vec<VersionInfo>>, ApiError> {
     let records = state
-        .store
-        .list_current_master(MasterKind::RollingStock)
+        .service
+        .master_versions(&caller.actor(), MasterKind::RollingStock)
         .await?;
     Ok(Json(records.iter().map(VersionInfo::from).collect()))
 }

@@ -11,6 +11,9 @@ use crate::store::StoreError;
 pub enum ServiceError {
     #[error("invalid input: {}", crate::physics::coefficients::join_errors(.0))]
     Invalid(Vec<FieldError>),
+    /// The id naming the document to write is not a valid id.
+    #[error("invalid id: {0}")]
+    InvalidId(String),
     #[error("role `{role}` may not do this; allowed: {}", roles(.allowed))]
     Forbidden { role: Role, allowed: Vec<Role> },
     #[error("{0}")]

@@ -12,6 +12,7 @@
 //! - [`decisions`]: read and list stored decisions; verify the chain.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
+//! - [`master`]: lines, sections and rolling stock, every version kept.
 //! - [`network`]: the master data as tracks are assessed against it, cached.
 //! - [`app`], [`actor`], [`error`], [`pool`]: the service's state, who asks,
 //!   what can go wrong, and the blocking pool.
@@ -26,6 +27,7 @@ pub mod app;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;
+pub mod master;
 pub mod network;
 pub mod pool;
 pub mod release;
