@@ -421,6 +421,14 @@ async fn rolling_stock_documents(db: &TestDb) {
     let r = put("other-id", &shinkansen).send().await.unwrap();
     let body: Value = r.json().await.unwrap();
     assert_eq!(body["errors"][0]["pointer"], "/id");
+    // An id that is no plain path segment (hidden, or `..` in a store's
+    // eyes) is refused at the path, whatever the body says.
+    let mut hidden = shinkansen.clone();
+    hidden["id"] = json!(".hidden");
+    let r = put(".hidden", &hidden).send().await.unwrap();
+    assert_eq!(r.status(), 422);
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(body["errors"][0]["pointer"], "/path/id");
     assert!(
         app.store
             .list_current_master(MasterKind::RollingStock)

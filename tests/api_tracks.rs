@@ -154,6 +154,22 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         r.json::<Value>().await.unwrap()["errors"][0]["pointer"],
         "/centre/lat_deg"
     );
+    // A label with a control character is refused the same way on both
+    // backends (a NUL was stored by SQLite and made PostgreSQL answer 503).
+    for (field, label) in [("radar_id", "R\u{0}1"), ("vortex_id", "V\n1")] {
+        let mut bad = track_now(include_str!("../data/tracks/parallel.json"), 0);
+        bad[field] = json!(label);
+        let r = app
+            .post("/v1/vortex-tracks")
+            .bearer_auth(&dispatcher)
+            .json(&bad)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 422, "{field}");
+        let body: Value = r.json().await.unwrap();
+        assert_eq!(body["errors"][0]["pointer"], format!("/{field}"));
+    }
     // Only dispatchers submit.
     for role in [Role::Operator, Role::Admin, Role::Auditor] {
         let token = app.token(role).await;

@@ -195,11 +195,14 @@ impl Section {
 }
 
 /// What [`valid_id`] admits, as an error message says it.
-pub const ID_RULE: &str = "must be 1–64 characters of letters, digits, '-', '_' or '.'";
+pub const ID_RULE: &str =
+    "must be 1–64 characters of letters, digits, '-', '_' or '.', beginning with a letter or digit";
 
-/// Ids are path segments: keep them plain.
+/// Ids are path segments: keep them plain. The first character is a letter
+/// or digit, so that no id is `.`, `..` or hidden.
 pub fn valid_id(id: &str) -> bool {
     (1..=64).contains(&id.len())
+        && id.starts_with(|c: char| c.is_ascii_alphanumeric())
         && id
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
@@ -395,6 +398,35 @@ impl CurvePiece {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Path-segment ids: plain, and never `.`, `..` or hidden.
+    #[test]
+    fn ids_are_plain_path_segments() {
+        for ok in [
+            "coastal",
+            "CL-05",
+            "commuter-lead-car",
+            "a.b",
+            "9_x",
+            &"x".repeat(64),
+        ] {
+            assert!(valid_id(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            ".",
+            "..",
+            ".hidden",
+            "-x",
+            "_x",
+            "a/b",
+            "a b",
+            "ä",
+            &"x".repeat(65),
+        ] {
+            assert!(!valid_id(bad), "{bad:?}");
+        }
+    }
 
     fn section(id: &str, km: (f64, f64)) -> Section {
         Section {

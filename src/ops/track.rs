@@ -128,10 +128,22 @@ fn check_position(errors: &mut Vec<FieldError>, at: &str, lat: f64, lon: f64) {
     }
 }
 
+/// What a radar or vortex label may be: 1 to 128 bytes of text, not only
+/// white space, with no control character (a NUL, for one, is stored by
+/// SQLite and refused by PostgreSQL, so the same track must be refused on
+/// both).
+pub const LABEL_RULE: &str =
+    "must be 1 to 128 bytes of text, not blank, without control characters";
+
 fn check_label(errors: &mut Vec<FieldError>, at: &str, v: &str) {
-    if v.trim().is_empty() || v.len() > 128 {
-        errors.push(FieldError::new(at, "must be 1 to 128 characters"));
+    if !valid_label(v) {
+        errors.push(FieldError::new(at, LABEL_RULE));
     }
+}
+
+/// Whether `v` is a valid radar or vortex label ([`LABEL_RULE`]).
+pub fn valid_label(v: &str) -> bool {
+    !v.trim().is_empty() && v.len() <= 128 && !v.chars().any(char::is_control)
 }
 
 /// Highest wind speed the service accepts as a radar estimate (above the
@@ -242,6 +254,27 @@ impl VortexTrack {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A label is text of 1 to 128 bytes, not blank, with no control
+    /// character (NUL, newline, escape, DEL, C1).
+    #[test]
+    fn labels_have_one_grammar() {
+        for ok in ["R", "KTLX", "radar 7", "Ümlaut-Radar", &"x".repeat(128)] {
+            assert!(valid_label(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            "  ",
+            "R\u{0}",
+            "R\n1",
+            "\u{1b}[31m",
+            "R\u{7f}",
+            "R\u{85}",
+            &"x".repeat(129),
+        ] {
+            assert!(!valid_label(bad), "{bad:?}");
+        }
+    }
 
     fn track() -> VortexTrack {
         serde_json::from_value(serde_json::json!({
