@@ -39,18 +39,10 @@ impl Caller {
         }
     }
 
-    /// Admit the caller only if its role is one of `roles`.
+    /// Admit the caller only if its role is one of `roles` (the rule of
+    /// [`Actor::require`]).
     pub fn require(&self, roles: &[Role]) -> Result<(), ApiError> {
-        if roles.contains(&self.role) {
-            Ok(())
-        } else {
-            let allowed: Vec<&str> = roles.iter().map(|r| r.as_str()).collect();
-            Err(ApiError::forbidden(format!(
-                "role `{}` may not do this; allowed: {}",
-                self.role,
-                allowed.join(", ")
-            )))
-        }
+        Ok(self.actor().require(roles)?)
     }
 }
 

@@ -16,6 +16,7 @@ use crate::physics::rtri::report::{CurveReport, CurveRequest, RtriReport, RtriRe
 use crate::physics::simulation::{
     EncounterError, EncounterResult, EncounterSettings, simulate_encounter_with_progress,
 };
+use crate::service::blocking;
 use crate::store::{MasterKind, Store};
 use axum::Json;
 use axum::body::Bytes;
@@ -56,15 +57,6 @@ fn physics_problems(errors: Vec<InputError>) -> ApiError {
             .map(|e| e.under(Input::request_root))
             .collect(),
     ))
-}
-
-/// Run CPU-bound work on the blocking pool.
-pub async fn blocking<T: Send + 'static>(
-    work: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, ApiError> {
-    tokio::task::spawn_blocking(work)
-        .await
-        .map_err(|e| ApiError::internal(&e))
 }
 
 /// The aerodynamic load time series of a car running through a moving

@@ -252,15 +252,9 @@ impl ApiError {
     pub fn from_service(e: crate::service::ServiceError, prefix: &str) -> Self {
         use crate::service::ServiceError as E;
         match e {
-            E::Invalid(errors) => ApiError::validation(
-                errors
-                    .into_iter()
-                    .map(|e| FieldProblem {
-                        pointer: format!("{prefix}{}", e.pointer),
-                        detail: e.message,
-                    })
-                    .collect(),
-            ),
+            E::Invalid(errors) => ApiError::validation(field_problems(
+                errors.into_iter().map(|e| e.under(prefix)).collect(),
+            )),
             // The use cases that take an id take it from the request path.
             E::InvalidId(detail) => ApiError::validation(vec![FieldProblem {
                 pointer: "/path/id".into(),

@@ -19,7 +19,6 @@ pub use record::{DecisionKind, DecisionRecord, RecordError, VerdictName};
 
 use crate::canonical::{canonical_json, sha256_hex};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
-use crate::ops::evaluate::Recommendation;
 use serde::Serialize;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -63,24 +62,6 @@ impl From<&DecisionRecord> for DecisionIndex {
             window_end: r.window_end,
             amends: r.amends,
             created_at: r.created_at,
-        }
-    }
-}
-
-impl DecisionIndex {
-    /// The recommendation a stored recommendation or escalation states
-    /// (None for a release).
-    pub fn recommendation(&self) -> Option<Recommendation> {
-        match (self.recommendation, self.speed_kmh) {
-            (VerdictName::Stop, _) => Some(Recommendation::Stop),
-            (VerdictName::Continue, _) => Some(Recommendation::Continue),
-            (VerdictName::Restrict, Some(speed_kmh)) => {
-                Some(Recommendation::Restrict { speed_kmh })
-            }
-            // The record type refuses a RESTRICT without a speed; should a
-            // row hold one all the same, it is read as the safe side.
-            (VerdictName::Restrict, None) => Some(Recommendation::Stop),
-            (VerdictName::Release, _) => None,
         }
     }
 }
