@@ -38,8 +38,11 @@ pub async fn healthz() -> Json<Health> {
     })
 }
 
-/// Readiness: 200 only when the database answers and every shipped migration
-/// is applied (and no unknown one).
+/// Readiness: 200 only when the database answers, every shipped migration
+/// is applied (and no unknown one), and a write commits: the store's write
+/// probe updates this instance's heartbeat row in its own transaction, so a
+/// database that still answers reads but refuses writes (a read-only file
+/// or server, a full disk) makes the instance not ready.
 #[utoipa::path(get, path = "/readyz", tag = "health",
     responses(
         (status = 200, description = "Ready to serve", body = Readiness),
@@ -54,6 +57,12 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
             migrations.pending(),
             migrations.unknown()
         )));
+    }
+    if let Err(e) = state.store.write_probe().await {
+        tracing::error!(error = %e, "readiness: the database does not accept writes");
+        return Err(ApiError::unavailable(
+            "the database does not accept writes; retry later",
+        ));
     }
     Ok(Json(Readiness {
         status: "ready",

@@ -193,6 +193,10 @@ pub fn problem_response(problem: &Problem) -> Response {
     response
 }
 
+/// The `Retry-After` of every 503, seconds: long enough for a pool to
+/// replace a lost connection, short against a decision's deadline.
+const RETRY_AFTER_SECONDS: &str = "1";
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let mut response = problem_response(&self.to_problem());
@@ -200,6 +204,14 @@ impl IntoResponse for ApiError {
             response.headers_mut().insert(
                 header::WWW_AUTHENTICATE,
                 HeaderValue::from_static("Bearer realm=\"tornado-guard\""),
+            );
+        }
+        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+            // Nothing was stored: the same request may be sent again
+            // (RFC 9110 §10.2.3).
+            response.headers_mut().insert(
+                header::RETRY_AFTER,
+                HeaderValue::from_static(RETRY_AFTER_SECONDS),
             );
         }
         response
@@ -381,7 +393,7 @@ problem_responses! {
     /// The track could not be stored, so there is no recommendation.
     TrackNotStored = 503, "Could not be stored: no recommendation; retry";
     /// Not ready: the database is unreachable or its schema not current.
-    NotReady = 503, "Database unreachable or schema not current";
+    NotReady = 503, "Database unreachable, schema not current, or writes refused";
 }
 
 /// The errors of every authenticated endpoint with a JSON body, as one entry

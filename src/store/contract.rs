@@ -16,6 +16,12 @@ pub trait Store: Send + Sync + 'static {
     /// A round trip to the database.
     async fn ping(&self) -> Result<(), StoreError>;
 
+    /// Commit a small write in its own transaction (this store's row in
+    /// `store_heartbeat`): Ok only when the database accepts and commits
+    /// writes now. Readiness uses it, since a database can answer reads
+    /// while every write fails (a read-only file or server, a full disk).
+    async fn write_probe(&self) -> Result<(), StoreError>;
+
     /// Apply the shipped migrations that are not yet applied.
     async fn migrate(&self) -> Result<(), StoreError>;
 

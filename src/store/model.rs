@@ -28,10 +28,18 @@ pub enum StoreError {
     Internal(String),
 }
 
+/// What the schema's BEFORE INSERT triggers of append-only tables say when
+/// the key of a new row is already stored (`migrations/sqlite/
+/// 20261218000001_append_only_closed.sql`): a conflict, as a unique
+/// violation is.
+const KEY_ALREADY_STORED: &str = "the key is already stored";
+
 impl From<sqlx::Error> for StoreError {
     fn from(e: sqlx::Error) -> Self {
         match &e {
-            sqlx::Error::Database(db) if db.is_unique_violation() => {
+            sqlx::Error::Database(db)
+                if db.is_unique_violation() || db.message().ends_with(KEY_ALREADY_STORED) =>
+            {
                 StoreError::Conflict(db.message().to_string())
             }
             sqlx::Error::Io(_)

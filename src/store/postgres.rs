@@ -1,5 +1,13 @@
 //! The PostgreSQL store: the production database, shared by several service
 //! instances behind a load balancer.
+//!
+//! Durability (issue 13, `docs/storage.md`): every connection sets
+//! `synchronous_commit = on`, so a commit returns only after its WAL record
+//! is flushed to disk on the server (and on synchronous standbys, as the
+//! server configures them): a recommendation the service returned survives
+//! a power cut (`operations.md` §5). That holds only while the server runs
+//! with `fsync = on` (and `full_page_writes = on`), which a client cannot
+//! set: the store logs an error at connect when the server says otherwise.
 
 use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
@@ -10,8 +18,8 @@ use crate::store::model::{
     TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
-    sorted,
+    APPEND_BATCH, HEARTBEAT_KEPT, check_precondition, link_decisions, parse_role, parse_verdict,
+    prepare_decisions, sorted,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -26,19 +34,46 @@ static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
 
 pub struct PostgresStore {
     pool: PgPool,
+    /// This store's row in `store_heartbeat`.
+    instance_id: Uuid,
 }
 
 impl PostgresStore {
     /// Connect to the database a `postgres://` URL names.
     pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
-        let options = PgConnectOptions::from_str(database_url)?.application_name("tornado-guard");
+        let options = PgConnectOptions::from_str(database_url)?
+            .application_name("tornado-guard")
+            .options([("synchronous_commit", "on")]);
         let pool = PgPoolOptions::new()
             .max_connections(16)
             .acquire_timeout(Duration::from_secs(5))
             .connect_with(options)
             .await?;
-        Ok(Self { pool })
+        warn_unless_durable(&pool).await?;
+        Ok(Self {
+            pool,
+            instance_id: Uuid::new_v4(),
+        })
     }
+}
+
+/// Log an error when the server's settings void the durability of a commit.
+async fn warn_unless_durable(pool: &PgPool) -> Result<(), StoreError> {
+    let settings: Vec<(String, String)> = sqlx::query_as(
+        "SELECT name, setting FROM pg_settings \
+         WHERE name IN ('fsync', 'full_page_writes', 'synchronous_commit')",
+    )
+    .fetch_all(pool)
+    .await?;
+    for (name, setting) in settings.iter().filter(|(_, v)| v != "on") {
+        tracing::error!(
+            setting = %name,
+            value = %setting,
+            "PostgreSQL is not durable: a stored recommendation may be lost on power loss; \
+             set it to `on` on the server"
+        );
+    }
+    Ok(())
 }
 
 fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError> {
@@ -106,6 +141,25 @@ impl Store for PostgresStore {
 
     async fn ping(&self) -> Result<(), StoreError> {
         sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    async fn write_probe(&self) -> Result<(), StoreError> {
+        let now = OffsetDateTime::now_utc();
+        let mut tx = self.pool.begin().await?;
+        sqlx::query(
+            "INSERT INTO store_heartbeat (instance_id, beat_at) VALUES ($1, $2) \
+             ON CONFLICT (instance_id) DO UPDATE SET beat_at = excluded.beat_at",
+        )
+        .bind(self.instance_id)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?;
+        sqlx::query("DELETE FROM store_heartbeat WHERE beat_at < $1")
+            .bind(now - HEARTBEAT_KEPT)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
         Ok(())
     }
 

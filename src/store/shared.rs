@@ -5,6 +5,11 @@ use crate::access::Role;
 use crate::audit::DecisionRecord;
 use crate::store::model::{MasterRecord, MasterVersion, MasterWrite, StoreError};
 
+/// How long a silent store's `store_heartbeat` row is kept: the write probe
+/// removes older rows, so the table holds about one row per store that ran
+/// in the last day.
+pub(super) const HEARTBEAT_KEPT: time::Duration = time::Duration::days(1);
+
 /// Sort versions by kind, then id (bytewise), then version: the order
 /// [`Store::current_master_versions`] promises, whatever the database's
 /// collation.

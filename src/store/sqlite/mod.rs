@@ -1,15 +1,30 @@
 //! The SQLite store: the embedded default, for one service instance.
 //!
-//! WAL journal (readers never block the writer), a busy timeout, foreign keys
-//! on, and every multi-statement write in `BEGIN IMMEDIATE` so that a write
-//! transaction takes the write lock at its start instead of failing halfway.
-//! SQLite serves one process well; several instances must share PostgreSQL.
+//! Journal and durability (issue 13; the trade-off is in
+//! `docs/storage.md`):
 //!
-//! Checkpoints (copying the WAL back into the database file, with an fsync)
-//! run in a background task every [`CHECKPOINT_INTERVAL`], not in the commit
-//! that happens to cross SQLite's automatic threshold: a track's decisions
-//! are about a megabyte of WAL, so the automatic checkpoint stalled every
-//! few tracks' answers by hundreds of milliseconds.
+//! - **Rollback journal in TRUNCATE mode, no memory mapping.** WAL mode
+//!   keeps its index in the `-shm` file, which SQLite maps into memory; a
+//!   storage fault on that mapping (the file made immutable, truncated, or
+//!   its disk gone) is a SIGBUS that kills the process instead of an error.
+//!   A rollback journal uses no shared memory, and `mmap_size = 0` keeps
+//!   the database file itself unmapped, so every storage fault is an error
+//!   the caller sees (a 503), never a signal. Other processes (the CLI's
+//!   `audit verify`, an auditor's `sqlite3`) can still open the file while
+//!   the server runs, which `locking_mode = EXCLUSIVE` would forbid.
+//! - **`synchronous = FULL`**: the journal is synced before the database is
+//!   written and the database before the commit (the journal's truncation,
+//!   itself synced in TRUNCATE mode) is reported, so a transaction whose
+//!   commit returned survives a power cut (`operations.md` §5: a returned
+//!   recommendation is stored).
+//!
+//! A busy timeout, foreign keys on, `recursive_triggers = ON` (a replacing
+//! INSERT fires the DELETE triggers that keep tables append-only; the schema
+//! refuses it on its own as well), and every write in `BEGIN IMMEDIATE` so
+//! that it takes the write lock at its start instead of failing halfway
+//! (a deferred write that finds another writer committing gets `SQLITE_BUSY`
+//! at once, without waiting). SQLite serves one process well; several
+//! instances must share PostgreSQL.
 
 use crate::audit::StoredDecision;
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
@@ -20,7 +35,7 @@ use crate::store::model::{
     TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, prepare_decisions, sorted,
+    APPEND_BATCH, HEARTBEAT_KEPT, check_precondition, link_decisions, prepare_decisions, sorted,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -43,35 +58,10 @@ static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
 /// How long a connection waits for a lock before it reports busy.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
 
-/// How often the background task checkpoints the WAL.
-const CHECKPOINT_INTERVAL: Duration = Duration::from_secs(1);
-
 pub struct SqliteStore {
     pool: SqlitePool,
-    /// The checkpoint task, stopped with the store.
-    checkpointer: tokio::task::JoinHandle<()>,
-}
-
-impl Drop for SqliteStore {
-    fn drop(&mut self) {
-        self.checkpointer.abort();
-    }
-}
-
-/// PASSIVE checkpoints (they wait for no reader or writer) every
-/// [`CHECKPOINT_INTERVAL`]; a failure is logged and retried at the next tick.
-async fn checkpoint_periodically(pool: SqlitePool) {
-    let mut ticks = tokio::time::interval(CHECKPOINT_INTERVAL);
-    ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    loop {
-        ticks.tick().await;
-        if let Err(e) = sqlx::query("PRAGMA wal_checkpoint(PASSIVE)")
-            .execute(&pool)
-            .await
-        {
-            tracing::warn!(error = %e, "WAL checkpoint failed; retrying at the next tick");
-        }
-    }
+    /// This store's row in `store_heartbeat`.
+    instance_id: Uuid,
 }
 
 impl SqliteStore {
@@ -79,18 +69,21 @@ impl SqliteStore {
     pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
         let options = SqliteConnectOptions::from_str(database_url)?
             .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
+            .journal_mode(SqliteJournalMode::Truncate)
+            .synchronous(SqliteSynchronous::Full)
             .busy_timeout(BUSY_TIMEOUT)
             .foreign_keys(true)
-            .pragma("wal_autocheckpoint", "0");
+            .pragma("mmap_size", "0")
+            .pragma("recursive_triggers", "ON");
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .acquire_timeout(Duration::from_secs(5))
             .connect_with(options)
             .await?;
-        let checkpointer = tokio::spawn(checkpoint_periodically(pool.clone()));
-        Ok(Self { pool, checkpointer })
+        Ok(Self {
+            pool,
+            instance_id: Uuid::new_v4(),
+        })
     }
 
     /// Start a write transaction that holds the write lock from its start.
@@ -107,6 +100,25 @@ impl Store for SqliteStore {
 
     async fn ping(&self) -> Result<(), StoreError> {
         sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    async fn write_probe(&self) -> Result<(), StoreError> {
+        let now = OffsetDateTime::now_utc();
+        let mut tx = self.write_tx().await?;
+        sqlx::query(
+            "INSERT INTO store_heartbeat (instance_id, beat_at) VALUES (?, ?) \
+             ON CONFLICT (instance_id) DO UPDATE SET beat_at = excluded.beat_at",
+        )
+        .bind(self.instance_id.to_string())
+        .bind(SortableTime(now))
+        .execute(&mut *tx)
+        .await?;
+        sqlx::query("DELETE FROM store_heartbeat WHERE beat_at < ?")
+            .bind(SortableTime(now - HEARTBEAT_KEPT))
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
         Ok(())
     }
 
@@ -556,6 +568,7 @@ impl Store for SqliteStore {
     }
 
     async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError> {
+        let mut tx = self.write_tx().await?;
         sqlx::query(
             "INSERT INTO dynamic_checks (id, radar_id, vortex_id, observed_at, state, created_at, updated_at, deadline, report) \
              VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
@@ -570,8 +583,9 @@ impl Store for SqliteStore {
         .bind(SortableTime(row.updated_at))
         .bind(SortableTime(row.deadline))
         .bind(&row.report)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
+        tx.commit().await?;
         Ok(())
     }
 
@@ -599,47 +613,5 @@ impl Store for SqliteStore {
 
     async fn close(&self) {
         self.pool.close().await;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// With automatic checkpoints off, only the background task moves the
-    /// WAL into the database file: the file grows within a few intervals of
-    /// a write, and the WAL is left with nothing to copy.
-    #[tokio::test]
-    async fn the_wal_is_checkpointed_in_the_background() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("t.db");
-        let store = SqliteStore::connect(&format!("sqlite://{}", path.display()))
-            .await
-            .unwrap();
-        sqlx::query("CREATE TABLE blob (b TEXT)")
-            .execute(&store.pool)
-            .await
-            .unwrap();
-        let before = std::fs::metadata(&path).unwrap().len();
-        sqlx::query("INSERT INTO blob VALUES (?)")
-            .bind("x".repeat(1 << 20))
-            .execute(&store.pool)
-            .await
-            .unwrap();
-        let mut grown = false;
-        for _ in 0..50 {
-            tokio::time::sleep(CHECKPOINT_INTERVAL / 10).await;
-            if std::fs::metadata(&path).unwrap().len() > before + (1 << 19) {
-                grown = true;
-                break;
-            }
-        }
-        assert!(grown, "the database file did not receive the WAL's pages");
-        let (_, log, checkpointed): (i64, i64, i64) =
-            sqlx::query_as("PRAGMA wal_checkpoint(PASSIVE)")
-                .fetch_one(&store.pool)
-                .await
-                .unwrap();
-        assert_eq!(log, checkpointed);
     }
 }

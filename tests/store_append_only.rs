@@ -1,0 +1,280 @@
+//! Append-only tables refuse every statement that would change or remove a
+//! stored row, on both backends, whoever runs it (issue 13, storage and
+//! integrity). The statements run on a plain connection of the test's own,
+//! as a tester with database access would, not through the service: on
+//! SQLite that connection has `recursive_triggers` off, SQLite's default.
+//!
+//! Each statement is a template over a table: a new append-only table is
+//! one line of [`APPEND_ONLY`]. The same templates run on a table the
+//! service changes in place ([`MUTABLE`]) and succeed there, which shows
+//! that each is valid SQL that changes rows when nothing refuses it.
+
+mod common;
+
+use common::{TestDb, decision_record, raw_execute};
+use tornado_guard::audit::StoredDecision;
+use tornado_guard::store::{
+    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, Store, StoreError,
+    TrackReceipt, now_utc_millis,
+};
+
+/// A table, its primary key, and a text column a tamperer would change.
+struct Table {
+    name: &'static str,
+    key: &'static str,
+    column: &'static str,
+}
+
+/// Every table whose rows are never changed or removed.
+const APPEND_ONLY: &[Table] = &[
+    Table {
+        name: "decisions",
+        key: "seq",
+        column: "record",
+    },
+    Table {
+        name: "vortex_tracks",
+        key: "radar_id, vortex_id, observed_at",
+        column: "response",
+    },
+    Table {
+        name: "master_data",
+        key: "kind, id, version",
+        column: "body",
+    },
+];
+
+/// A table the service updates in place (the control).
+const MUTABLE: Table = Table {
+    name: "dynamic_checks",
+    key: "id",
+    column: "report",
+};
+
+/// Which backends a statement form exists on.
+#[derive(Clone, Copy, PartialEq)]
+enum On {
+    Both,
+    Sqlite,
+    Postgres,
+}
+
+/// Every way we know to change or remove a row; `{t}` is the table, `{k}`
+/// its primary key, `{c}` the column. Statements that remove rows come
+/// last, so that the control table still has rows for the others.
+const BYPASSES: &[(On, &str)] = &[
+    (On::Both, "UPDATE {t} SET {c} = 'tampered'"),
+    (
+        On::Both,
+        "INSERT INTO {t} SELECT * FROM {t} WHERE true ON CONFLICT ({k}) DO UPDATE SET {c} = 'tampered'",
+    ),
+    // REPLACE deletes the conflicting row without firing DELETE triggers
+    // (recursive_triggers is off on this connection).
+    (
+        On::Sqlite,
+        "CREATE TEMP TABLE copy AS SELECT * FROM {t}; UPDATE copy SET {c} = 'tampered'; \
+         INSERT OR REPLACE INTO {t} SELECT * FROM copy",
+    ),
+    (
+        On::Sqlite,
+        "CREATE TEMP TABLE copy AS SELECT * FROM {t}; UPDATE copy SET {c} = 'tampered'; \
+         REPLACE INTO {t} SELECT * FROM copy",
+    ),
+    (
+        On::Sqlite,
+        "PRAGMA recursive_triggers = ON; CREATE TEMP TABLE copy AS SELECT * FROM {t}; \
+         UPDATE copy SET {c} = 'tampered'; REPLACE INTO {t} SELECT * FROM copy",
+    ),
+    (On::Sqlite, "UPDATE OR REPLACE {t} SET {c} = 'tampered'"),
+    (On::Sqlite, "UPDATE OR IGNORE {t} SET {c} = 'tampered'"),
+    (
+        On::Postgres,
+        "MERGE INTO {t} USING (SELECT 1) AS source ON true WHEN MATCHED THEN UPDATE SET {c} = 'tampered'",
+    ),
+    (
+        On::Postgres,
+        "MERGE INTO {t} USING (SELECT 1) AS source ON true WHEN MATCHED THEN DELETE",
+    ),
+    (On::Sqlite, "DELETE FROM {t}"),
+    (On::Postgres, "DELETE FROM {t}"),
+    (On::Postgres, "TRUNCATE {t}"),
+    (On::Postgres, "TRUNCATE {t} CASCADE"),
+];
+
+/// Statements for one table only: a REPLACE that meets the stored row on
+/// another unique key than the primary key (a decision's id and hash,
+/// under a new seq).
+const TABLE_BYPASSES: &[(On, &str, &str)] = &[(
+    On::Sqlite,
+    "decisions",
+    "CREATE TEMP TABLE copy AS SELECT * FROM decisions; \
+     UPDATE copy SET seq = seq + 1000, record = 'tampered'; \
+     INSERT OR REPLACE INTO decisions SELECT * FROM copy",
+)];
+
+fn statements(db: &TestDb, table: &Table) -> Vec<String> {
+    let backend = match db {
+        TestDb::Sqlite { .. } => On::Sqlite,
+        TestDb::Postgres { .. } => On::Postgres,
+    };
+    let fill = |sql: &str| {
+        sql.replace("{t}", table.name)
+            .replace("{k}", table.key)
+            .replace("{c}", table.column)
+    };
+    let general = BYPASSES
+        .iter()
+        .filter(|(on, _)| *on == On::Both || *on == backend)
+        .map(|(_, sql)| fill(sql));
+    let specific = TABLE_BYPASSES
+        .iter()
+        .filter(|(on, name, _)| *on == backend && *name == table.name)
+        .map(|(_, _, sql)| sql.to_string());
+    // The removals stay last.
+    let (removals, changes): (Vec<String>, Vec<String>) = general
+        .chain(specific)
+        .partition(|sql| sql.starts_with("DELETE") || sql.starts_with("TRUNCATE"));
+    changes.into_iter().chain(removals).collect()
+}
+
+/// What the store holds of the guarded tables, through the store's API.
+#[derive(Debug, PartialEq)]
+struct Stored {
+    decisions: Vec<StoredDecision>,
+    receipt: Option<TrackReceipt>,
+    master: Vec<MasterRecord>,
+    first_version: Option<MasterRecord>,
+}
+
+async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stored {
+    Stored {
+        decisions: s.decisions_after(0, 1000).await.unwrap(),
+        receipt: s
+            .track_receipt(&receipt.radar_id, &receipt.vortex_id, receipt.observed_at)
+            .await
+            .unwrap(),
+        master: s.list_current_master(MasterKind::Line).await.unwrap(),
+        first_version: s
+            .master_by_hash(MasterKind::Line, "L", first_hash)
+            .await
+            .unwrap(),
+    }
+}
+
+fn receipt() -> TrackReceipt {
+    TrackReceipt {
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at: time::macros::datetime!(2026-12-13 10:00 UTC),
+        body_hash: "0".repeat(64),
+        body: "{}".into(),
+        response: "{\"recommendation\":\"STOP\"}".into(),
+        received_at: now_utc_millis(),
+    }
+}
+
+/// Store two versions of line `L` (bodies `{"n":1}`, `{"n":2}`); the first's hash.
+async fn two_versions(s: &dyn Store) -> String {
+    let mut previous: Option<String> = None;
+    let mut first = None;
+    for n in 1..=2 {
+        let body = format!("{{\"n\":{n}}}");
+        let hash = tornado_guard::canonical::sha256_hex(&body);
+        s.put_master(&MasterWrite {
+            kind: MasterKind::Line,
+            id: "L",
+            body: &body,
+            content_hash: &hash,
+            expected_hash: previous.as_deref(),
+            section_ids: &[],
+            created_at: now_utc_millis(),
+            created_by: uuid::Uuid::new_v4(),
+        })
+        .await
+        .unwrap();
+        first.get_or_insert_with(|| hash.clone());
+        previous = Some(hash);
+    }
+    first.unwrap()
+}
+
+on_both_backends!(
+    append_only_tables_refuse_every_bypass,
+    a_stored_key_is_a_conflict_not_a_replacement
+);
+
+async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    let r = receipt();
+    let records = [
+        decision_record("S1", "STOP"),
+        decision_record("S2", "CONTINUE"),
+    ];
+    s.append_decisions(&records, Some(&r)).await.unwrap();
+    let first_hash = two_versions(s.as_ref()).await;
+    let now = now_utc_millis();
+    s.put_dynamic_check(&store::DynamicCheckRow {
+        id: uuid::Uuid::new_v4(),
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at: r.observed_at,
+        state: DynamicCheckState::Queued,
+        created_at: now,
+        updated_at: now,
+        deadline: now + time::Duration::seconds(600),
+        report: "{}".into(),
+    })
+    .await
+    .unwrap();
+    let before = stored(s.as_ref(), &r, &first_hash).await;
+    assert_eq!(before.decisions.len(), 2);
+    assert_eq!(before.master.len(), 1);
+    assert!(before.receipt.is_some() && before.first_version.is_some());
+
+    for table in APPEND_ONLY {
+        for sql in statements(db, table) {
+            match raw_execute(db, &sql).await {
+                Ok(n) => panic!("`{sql}` was accepted ({n} rows)"),
+                Err(e) => assert!(e.to_string().contains("append-only"), "`{sql}`: {e}"),
+            }
+        }
+    }
+    assert_eq!(stored(s.as_ref(), &r, &first_hash).await, before);
+
+    // The control: the same statements run on a table changed in place.
+    let control = statements(db, &MUTABLE);
+    assert!(control.len() >= 3);
+    for sql in control {
+        raw_execute(db, &sql)
+            .await
+            .unwrap_or_else(|e| panic!("`{sql}` is not valid on {}: {e}", MUTABLE.name));
+    }
+}
+
+/// The service's own insert of a receipt or decision already stored (a
+/// concurrent retry of the same track) is a conflict it answers from the
+/// stored receipt, as before the schema refused replacing inserts; nothing
+/// is written.
+async fn a_stored_key_is_a_conflict_not_a_replacement(db: &TestDb) {
+    let s = store::connect(db.url()).await.unwrap();
+    s.migrate().await.unwrap();
+    let r = receipt();
+    s.append_decisions(&[decision_record("S1", "STOP")], Some(&r))
+        .await
+        .unwrap();
+    let again = s
+        .append_decisions(&[decision_record("S1", "CONTINUE")], Some(&r))
+        .await;
+    assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
+    let d = s.decisions_after(0, 10).await.unwrap();
+    assert_eq!(d.len(), 1);
+    // The same decision id again (a new receipt): a conflict too.
+    let mut other = r.clone();
+    other.vortex_id = "V2".into();
+    let mut dup = decision_record("S1", "CONTINUE");
+    dup.id = d[0].index.id;
+    let again = s.append_decisions(&[dup], Some(&other)).await;
+    assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
+    assert_eq!(s.decisions_after(0, 10).await.unwrap(), d);
+}
