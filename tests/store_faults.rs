@@ -284,12 +284,18 @@ impl Child {
         self.process.try_wait().unwrap().is_none()
     }
 
-    /// The ERROR lines logged so far.
-    fn errors(&self) -> Vec<Value> {
-        self.log
-            .try_iter()
-            .filter(|l| l["level"] == "ERROR")
-            .collect()
+    /// The next ERROR line logged, waiting up to 10 s for it (the log is
+    /// written as the request is answered, not before).
+    fn next_error(&self) -> Option<Value> {
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
+            match self.log.recv_timeout(left) {
+                Ok(line) if line["level"] == "ERROR" => return Some(line),
+                Ok(_) => continue,
+                Err(_) => return None,
+            }
+        }
+        None
     }
 }
 
@@ -349,13 +355,14 @@ async fn sqlite_server_maps_no_database_file_and_outlives_faults() {
     assert!(mapped.is_empty(), "mapped: {mapped:?}");
 
     for fault in [Fault::Writes, Fault::Everything] {
+        while child.log.try_recv().is_ok() {} // what was logged before the fault
         inject(&db, fault).await;
         assert_retry_problem(ready().await.unwrap()).await;
         let r = put("shinkansen-car", shinkansen).await.unwrap();
         assert_retry_problem(r).await;
         assert!(child.alive(), "the server died");
-        let errors = child.errors();
-        assert!(!errors.is_empty(), "no ERROR log line");
+        let error = child.next_error().expect("an ERROR log line");
+        assert!(error["error"].is_string(), "the cause is logged: {error}");
         repair(&db).await;
         assert_eq!(ready().await.unwrap().status(), 200);
     }
