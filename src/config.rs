@@ -5,6 +5,7 @@
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::time::Duration;
 
 /// Default database: a SQLite file in the working directory, created if missing.
@@ -29,7 +30,7 @@ pub struct DatabaseArgs {
 }
 
 /// Configuration of the HTTP service.
-#[derive(Debug, Clone, Args, Serialize)]
+#[derive(Clone, Args, Serialize)]
 pub struct ServiceConfig {
     /// Address to listen on.
     #[arg(long, env = "TG_LISTEN", default_value = "127.0.0.1:8080")]
@@ -46,6 +47,45 @@ pub struct ServiceConfig {
     /// Seconds in-flight requests get to finish after SIGTERM or SIGINT.
     #[arg(long, env = "TG_SHUTDOWN_GRACE_S", default_value_t = 30.0)]
     pub shutdown_grace_s: f64,
+    /// The Ed25519 key that signs audit checkpoints: a PKCS#8 PEM file
+    /// (`tornado-guard audit keygen`), read once at start. Without it (or
+    /// `TG_CHECKPOINT_KEY`), `GET /v1/audit/checkpoint` answers 503.
+    #[arg(
+        long,
+        env = "TG_CHECKPOINT_KEY_FILE",
+        conflicts_with = "checkpoint_key"
+    )]
+    pub checkpoint_key_file: Option<PathBuf>,
+    /// The checkpoint key's PKCS#8 PEM text itself, for deployments that
+    /// pass secrets in the environment; never logged.
+    #[arg(long, env = "TG_CHECKPOINT_KEY", hide_env_values = true)]
+    #[serde(skip)]
+    pub checkpoint_key: Option<String>,
+    /// The origin (log id) that signed checkpoints name.
+    #[arg(long, env = "TG_CHECKPOINT_ORIGIN", default_value = DEFAULT_CHECKPOINT_ORIGIN)]
+    pub checkpoint_origin: String,
+}
+
+/// The origin of checkpoints when none is configured.
+pub const DEFAULT_CHECKPOINT_ORIGIN: &str = "tornado-guard";
+
+impl std::fmt::Debug for ServiceConfig {
+    /// Every field but the checkpoint key's text.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ServiceConfig")
+            .field("listen", &self.listen)
+            .field("log_format", &self.log_format)
+            .field("body_limit_bytes", &self.body_limit_bytes)
+            .field("request_timeout_s", &self.request_timeout_s)
+            .field("shutdown_grace_s", &self.shutdown_grace_s)
+            .field("checkpoint_key_file", &self.checkpoint_key_file)
+            .field(
+                "checkpoint_key",
+                &self.checkpoint_key.as_ref().map(|_| "***"),
+            )
+            .field("checkpoint_origin", &self.checkpoint_origin)
+            .finish()
+    }
 }
 
 impl ServiceConfig {
@@ -83,6 +123,9 @@ impl Default for ServiceConfig {
             body_limit_bytes: 1024 * 1024,
             request_timeout_s: 30.0,
             shutdown_grace_s: 30.0,
+            checkpoint_key_file: None,
+            checkpoint_key: None,
+            checkpoint_origin: DEFAULT_CHECKPOINT_ORIGIN.into(),
         }
     }
 }

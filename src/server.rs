@@ -2,10 +2,12 @@
 //! tests), serve until a shutdown signal, let in-flight requests finish.
 
 use crate::api::{self, metrics::HttpMetrics, state::AppState};
+use crate::audit::checkpoint::CheckpointSigner;
 use crate::config::ServiceConfig;
 use crate::ops::config::DecisionConfig;
 use crate::service::Service;
 use crate::store::{self, Store, redact_url};
+use anyhow::Context;
 use std::future::Future;
 use std::sync::Arc;
 use tokio::net::TcpListener;
@@ -27,21 +29,45 @@ pub async fn prepare(
         decisions = %serde_json::to_string(&decisions)?,
         "effective configuration"
     );
-    Ok(state_for(store, config, decisions))
+    state_for(store, config, decisions)
 }
 
-/// The application state over an open store.
+/// The application state over an open store; fails when a configured
+/// checkpoint key cannot be read.
 pub fn state_for(
     store: Arc<dyn Store>,
     config: ServiceConfig,
     decisions: DecisionConfig,
-) -> AppState {
-    AppState {
-        service: Service::new(store.clone(), decisions),
+) -> anyhow::Result<AppState> {
+    let mut service = Service::new(store.clone(), decisions);
+    if let Some(signer) = checkpoint_signer(&config)? {
+        tracing::info!(key_id = signer.key_id(), origin = %config.checkpoint_origin, "audit checkpoints are signed");
+        service = service.with_checkpoint_signer(signer);
+    } else {
+        tracing::warn!("no checkpoint key configured: GET /v1/audit/checkpoint answers 503");
+    }
+    Ok(AppState {
+        service,
         store,
         metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
-    }
+    })
+}
+
+/// The checkpoint signer the configuration names (a key file or the key's
+/// text), read once at start; None when it names none.
+fn checkpoint_signer(config: &ServiceConfig) -> anyhow::Result<Option<CheckpointSigner>> {
+    let pem = match (&config.checkpoint_key_file, &config.checkpoint_key) {
+        (Some(path), _) => zeroize::Zeroizing::new(
+            std::fs::read_to_string(path)
+                .with_context(|| format!("reading the checkpoint key {}", path.display()))?,
+        ),
+        (None, Some(text)) => zeroize::Zeroizing::new(text.clone()),
+        (None, None) => return Ok(None),
+    };
+    let signer = CheckpointSigner::from_pem(&config.checkpoint_origin, &pem)
+        .context("the configured checkpoint key")?;
+    Ok(Some(signer))
 }
 
 /// Serve `state` on `listener` until `shutdown` resolves; then stop accepting

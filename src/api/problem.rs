@@ -124,6 +124,17 @@ impl ApiError {
         .with_detail(detail)
     }
 
+    /// 503: this instance is not configured for the feature (a checkpoint
+    /// without a signing key); the rest of the service works.
+    pub fn not_configured(detail: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "not-configured",
+            "Not configured on this instance",
+        )
+        .with_detail(detail)
+    }
+
     /// 500: an internal error. The cause is logged, never sent to the client.
     pub fn internal(cause: &dyn std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");
@@ -264,6 +275,7 @@ impl ApiError {
             E::NotFound(detail) => ApiError::not_found(detail),
             E::Conflict(detail) => ApiError::conflict(detail),
             E::Store(e) => e.into(),
+            E::NotConfigured(detail) => ApiError::not_configured(detail),
             E::Internal(cause) => ApiError::internal(&cause),
         }
     }
@@ -342,6 +354,8 @@ problem_responses! {
     SectionOfAnotherLine = 409, "A section belongs to another line";
     /// The decision is released already, or is not a recommendation.
     AlreadyReleased = 409, "Already released, or not a recommendation";
+    /// The stored chain has a gap or a malformed hash: no tree is built over it.
+    ChainHasHole = 409, "The stored chain has a gap or a malformed hash";
     /// A release cannot be replayed.
     ReplayOfRelease = 409, "A release (it has nothing to re-evaluate)";
 
@@ -366,6 +380,8 @@ problem_responses! {
     InvalidTrack = 422, "Invalid fields, or a time too far from the server clock";
     /// Invalid fields of an encounter, or a numerical failure of the model.
     InvalidEncounter = 422, "Invalid fields, or a numerical failure of the model";
+    /// An invalid query parameter of a Merkle proof.
+    InvalidProofQuery = 422, "Invalid query parameter (named by `/query/NAME`)";
     /// An invalid filter of the decision list.
     InvalidFilter = 422, "Invalid filter";
 
@@ -380,6 +396,8 @@ problem_responses! {
     EncountersUnavailable = 503, "Database unavailable (for `vehicle_id`), or the time budget exceeded";
     /// The track could not be stored, so there is no recommendation.
     TrackNotStored = 503, "Could not be stored: no recommendation; retry";
+    /// No checkpoint key is configured, or the database is unavailable.
+    CheckpointUnavailable = 503, "No checkpoint signing key configured (`not-configured`), or the database is unavailable";
     /// Not ready: the database is unreachable or its schema not current.
     NotReady = 503, "Database unreachable or schema not current";
 }

@@ -12,7 +12,14 @@
 //! (`DecisionIndex::from(&record)`); verification reads every stored record
 //! as its type and re-derives them, so a column changed behind the
 //! service's back is found like a changed record.
+//!
+//! Links only show that each entry follows the one before: a chain cut
+//! short, or rewritten with every hash recomputed, still links up. The
+//! [`merkle`] tree over the entries and the signed [`checkpoint`]s of its
+//! root are what an auditor keeps to detect both.
 
+pub mod checkpoint;
+pub mod merkle;
 pub mod record;
 
 pub use record::{DecisionKind, DecisionRecord, RecordError, VerdictName};

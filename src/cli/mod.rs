@@ -4,6 +4,7 @@ pub mod modes;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod audit;
 mod common;
 pub mod loads;
 mod migrate;
@@ -29,11 +30,13 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run the HTTP service (applies migrations at start).
-    Serve(serve::ServeArgs),
+    Serve(Box<serve::ServeArgs>),
     /// Apply the database migrations and report the schema state.
     Migrate(crate::config::DatabaseArgs),
     /// Create, list and revoke API tokens.
     Token(token::TokenArgs),
+    /// The audit checkpoint key, and checking a database against a kept checkpoint.
+    Audit(audit::AuditArgs),
     /// Print the OpenAPI document (the committed `openapi/openapi.json`).
     Openapi,
     /// Print the physical model version.
@@ -59,9 +62,10 @@ pub enum Command {
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
 pub fn run(cli: Cli) -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
-        Command::Serve(args) => serve::run(args),
+        Command::Serve(args) => serve::run(*args),
         Command::Migrate(args) => migrate::run(args),
         Command::Token(args) => token::run(args),
+        Command::Audit(args) => audit::run(args),
         Command::Openapi => openapi::run(),
         Command::ModelVersion => {
             println!("{}", crate::physics::MODEL_VERSION);

@@ -1,5 +1,6 @@
 //! The decision service: the state every use case works on.
 
+use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
@@ -16,6 +17,8 @@ pub struct Service {
     pub(super) networks: Arc<NetworkCache>,
     /// Bounds the background dynamic checks of this instance.
     pub(super) dynamic: Arc<DynamicRunner>,
+    /// Signs checkpoints of the audit chain; None when no key is configured.
+    pub(super) checkpoints: Option<Arc<CheckpointSigner>>,
 }
 
 impl Service {
@@ -28,6 +31,13 @@ impl Service {
             )),
             config: Arc::new(config),
             networks: Arc::default(),
+            checkpoints: None,
         }
+    }
+
+    /// The service signing audit checkpoints with `signer`.
+    pub fn with_checkpoint_signer(mut self, signer: CheckpointSigner) -> Self {
+        self.checkpoints = Some(Arc::new(signer));
+        self
     }
 }

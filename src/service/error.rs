@@ -23,6 +23,10 @@ pub enum ServiceError {
     Conflict(String),
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// A feature this instance is not configured for (checkpoint signing
+    /// without a key); everything else works.
+    #[error("{0}")]
+    NotConfigured(String),
     /// A bug or corrupt stored data; the cause is for the log.
     #[error("{0}")]
     Internal(String),

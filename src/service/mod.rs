@@ -10,6 +10,8 @@
 //! - [`status`]: a section's and a line's status at a time, as known at a time.
 //! - [`release`]: a dispatcher ends a decision early.
 //! - [`decisions`]: read and list stored decisions; verify the chain.
+//! - [`checkpoint`]: signed checkpoints of the chain, inclusion and
+//!   consistency proofs, a stored chain against a kept checkpoint.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
 //! - [`master`]: lines, sections and rolling stock, every version kept.
@@ -24,6 +26,7 @@
 
 pub mod actor;
 pub mod app;
+pub mod checkpoint;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;

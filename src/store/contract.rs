@@ -91,6 +91,11 @@ pub trait Store: Send + Sync + 'static {
         limit: i64,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
+    /// The `(seq, hash)` of every chain entry with seq ≤ `up_to`, in chain
+    /// order: the hash column only, for the Merkle tree of the chain
+    /// ([`crate::audit::merkle`]).
+    async fn chain_hashes(&self, up_to: i64) -> Result<Vec<(i64, String)>, StoreError>;
+
     /// The newest observation time stored for a vortex, observed at or
     /// before `observed_by` and received at or before `received_by` (None:
     /// no bound).

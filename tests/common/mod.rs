@@ -171,7 +171,8 @@ impl TestApp {
         let store = store::connect(db.url()).await.expect("connect");
         store.migrate().await.expect("migrate");
         let grace = config.shutdown_grace();
-        let state = tornado_guard::server::state_for(store.clone(), config, decisions);
+        let state =
+            tornado_guard::server::state_for(store.clone(), config, decisions).expect("state");
         let router = extend(tornado_guard::server::app(state));
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
