@@ -93,13 +93,13 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
     let first = take_checkpoint(&app, &auditor).await;
     assert_declared("GET", "/v1/audit/checkpoint", 200, Some("application/json"));
     let first_v = first.verify(&public_key()).unwrap();
-    assert_eq!(first_v.tree_size, 5);
-    assert_eq!(first_v.root, stored_root(&app, 5).await);
+    assert_eq!(first_v.tree_size(), 5);
+    assert_eq!(*first_v.root(), stored_root(&app, 5).await);
 
     append(&app, 3).await;
     let second = take_checkpoint(&app, &auditor).await;
     let second_v = second.verify(&public_key()).unwrap();
-    assert_eq!(second_v.tree_size, 8);
+    assert_eq!(second_v.tree_size(), 8);
 
     // Consistency of the kept checkpoint with the new one.
     let (status, c) = get_json(&app, &auditor, "/v1/audit/proof/consistency?from=5&to=8").await;
@@ -110,8 +110,9 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
         200,
         Some("application/json"),
     );
-    assert_eq!(hash(&c["from_root"]), first_v.root);
-    merkle::verify_consistency(5, 8, &first_v.root, &second_v.root, &hashes(&c["proof"])).unwrap();
+    assert_eq!(hash(&c["from_root"]), *first_v.root());
+    merkle::verify_consistency(5, 8, first_v.root(), second_v.root(), &hashes(&c["proof"]))
+        .unwrap();
 
     // Inclusion of the second decision in both trees.
     let d = &app.store.decisions_after(1, 1).await.unwrap()[0];
@@ -119,7 +120,8 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
     for v in [&first_v, &second_v] {
         let path = format!(
             "/v1/audit/proof/inclusion?decision={}&tree_size={}",
-            d.index.id, v.tree_size
+            d.index.id,
+            v.tree_size()
         );
         let (status, p) = get_json(&app, &auditor, &path).await;
         assert_eq!(status, 200, "{p}");
@@ -128,7 +130,7 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
             (Some(2), Some(1))
         );
         assert_eq!(hash(&p["leaf_hash"]), leaf);
-        merkle::verify_inclusion(&leaf, 1, v.tree_size, &hashes(&p["proof"]), &v.root).unwrap();
+        merkle::verify_inclusion(&leaf, 1, v.tree_size(), &hashes(&p["proof"]), v.root()).unwrap();
     }
     assert_declared(
         "GET",
@@ -241,12 +243,44 @@ async fn bad_proof_queries_name_the_parameter(db: &TestDb) {
     assert_eq!(get_json(&app, &auditor, &path).await.0, 404);
 }
 
-/// `tornado-guard audit verify` on files holding `checkpoint` and `key`.
+/// `tornado-guard audit verify` on files holding `checkpoint` and `key`,
+/// against the database of `db`.
 fn cli_verify(
     db: &TestDb,
     dir: &Path,
     checkpoint: &Checkpoint,
     key: &ed25519_dalek::VerifyingKey,
+) -> (bool, String) {
+    cli_verify_with(dir, checkpoint, key, &["--database-url", db.url()])
+}
+
+/// The same against a running service, through the API (`--server`).
+async fn cli_verify_remote(
+    app: &TestApp,
+    auditor: &str,
+    dir: &Path,
+    checkpoint: &Checkpoint,
+) -> (bool, String) {
+    let (dir, checkpoint, server, auditor) = (
+        dir.to_path_buf(),
+        checkpoint.clone(),
+        app.url(""),
+        auditor.to_string(),
+    );
+    // The command blocks; the server answers it on this test's runtime.
+    tokio::task::spawn_blocking(move || {
+        let args = ["--server", server.as_str(), "--token", auditor.as_str()];
+        cli_verify_with(&dir, &checkpoint, &public_key(), &args)
+    })
+    .await
+    .unwrap()
+}
+
+fn cli_verify_with(
+    dir: &Path,
+    checkpoint: &Checkpoint,
+    key: &ed25519_dalek::VerifyingKey,
+    args: &[&str],
 ) -> (bool, String) {
     let (c, k) = (dir.join("checkpoint.json"), dir.join("service.pub"));
     std::fs::write(&c, serde_json::to_string_pretty(checkpoint).unwrap()).unwrap();
@@ -256,7 +290,7 @@ fn cli_verify(
         .arg(&c)
         .arg("--public-key")
         .arg(&k)
-        .args(["--database-url", db.url()])
+        .args(args)
         .output()
         .unwrap();
     let text = format!(
@@ -283,6 +317,13 @@ async fn truncation_is_detected(db: &TestDb) {
         out.contains("chain: consistent") && out.contains("links: intact (5 verified)"),
         "{out}"
     );
+    append(&app, 1).await;
+    let (ok, out) = cli_verify_remote(&app, &auditor, dir.path(), &kept).await;
+    assert!(ok, "{out}");
+    assert!(
+        out.contains("the server's tree of 6 entries extends the checkpoint's 5"),
+        "{out}"
+    );
     // Another key than the service's: refused before the database is read.
     let other = CheckpointSigner::from_pem("x", &checkpoint::private_key_pem(&[7u8; 32])).unwrap();
     let (ok, out) = cli_verify(db, dir.path(), &kept, &other.verifying_key());
@@ -298,7 +339,7 @@ async fn truncation_is_detected(db: &TestDb) {
         raw_execute(db, "DELETE FROM decisions WHERE seq > 3")
             .await
             .unwrap(),
-        2
+        3
     );
 
     let links = chain_status(&app, &auditor).await;
@@ -308,7 +349,7 @@ async fn truncation_is_detected(db: &TestDb) {
     );
     // The new head is smaller than the kept one, and no proof reaches it.
     let now = take_checkpoint(&app, &auditor).await;
-    assert_eq!(now.verify(&public_key()).unwrap().tree_size, 3);
+    assert_eq!(now.verify(&public_key()).unwrap().tree_size(), 3);
     let (status, _) = get_json(&app, &auditor, "/v1/audit/proof/consistency?from=5&to=5").await;
     assert_eq!(status, 422);
     let (ok, out) = cli_verify(db, dir.path(), &kept, &public_key());
@@ -318,6 +359,12 @@ async fn truncation_is_detected(db: &TestDb) {
         "{out}"
     );
     assert!(out.contains("links: intact (3 verified)"), "{out}");
+    let (ok, out) = cli_verify_remote(&app, &auditor, dir.path(), &kept).await;
+    assert!(!ok, "{out}");
+    assert!(
+        out.contains("truncated: size now 3 < checkpoint's 5"),
+        "{out}"
+    );
 }
 
 /// Rewrite the chain from `seq` on: that entry's verdict becomes CONTINUE,
@@ -377,10 +424,10 @@ async fn rewriting_is_detected(db: &TestDb) {
     // The tree of the kept size no longer has the kept root.
     let (status, c) = get_json(&app, &auditor, "/v1/audit/proof/consistency?from=4&to=5").await;
     assert_eq!(status, 200);
-    assert_ne!(hash(&c["from_root"]), kept_v.root);
+    assert_ne!(hash(&c["from_root"]), *kept_v.root());
     let to_root = hash(&c["to_root"]);
     let proof = hashes(&c["proof"]);
-    assert!(merkle::verify_consistency(4, 5, &kept_v.root, &to_root, &proof).is_err());
+    assert!(merkle::verify_consistency(4, 5, kept_v.root(), &to_root, &proof).is_err());
     // The rewritten entry's proof does not lead to the kept root.
     let path = format!(
         "/v1/audit/proof/inclusion?decision={}&tree_size=4",
@@ -389,7 +436,7 @@ async fn rewriting_is_detected(db: &TestDb) {
     let (status, p) = get_json(&app, &auditor, &path).await;
     assert_eq!(status, 200);
     let leaf = hash(&p["leaf_hash"]);
-    assert!(merkle::verify_inclusion(&leaf, 1, 4, &hashes(&p["proof"]), &kept_v.root).is_err());
+    assert!(merkle::verify_inclusion(&leaf, 1, 4, &hashes(&p["proof"]), kept_v.root()).is_err());
     let original = merkle::leaf_hash(&hex::decode(&target.hash).unwrap());
     assert_ne!(leaf, original);
 
@@ -401,6 +448,12 @@ async fn rewriting_is_detected(db: &TestDb) {
         "{out}"
     );
     assert!(out.contains("links: intact (5 verified)"), "{out}");
+    let (ok, out) = cli_verify_remote(&app, &auditor, dir.path(), &kept).await;
+    assert!(!ok, "{out}");
+    assert!(
+        out.contains("rewritten: the server's root of the first 4 entries is"),
+        "{out}"
+    );
 }
 
 /// `audit keygen` writes a 0600 key file and prints its public key; the
@@ -445,5 +498,5 @@ async fn keygen_writes_a_private_file_the_service_signs_with() {
     append(&app, 2).await;
     let c = take_checkpoint(&app, &auditor).await;
     assert!(printed.contains(&c.key_id));
-    assert_eq!(c.verify(&public).unwrap().tree_size, 2);
+    assert_eq!(c.verify(&public).unwrap().tree_size(), 2);
 }

@@ -82,8 +82,20 @@ pub enum CheckpointError {
 /// way to get one is [`Checkpoint::verify`].
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct VerifiedCheckpoint {
-    pub tree_size: u64,
-    pub root: Hash,
+    tree_size: u64,
+    root: Hash,
+}
+
+impl VerifiedCheckpoint {
+    /// The number of chain entries the signed tree covers.
+    pub fn tree_size(&self) -> u64 {
+        self.tree_size
+    }
+
+    /// The signed Merkle root of those entries.
+    pub fn root(&self) -> &Hash {
+        &self.root
+    }
 }
 
 /// The key id of a public key: SHA-256 of its DER SubjectPublicKeyInfo, hex.

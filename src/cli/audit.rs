@@ -2,7 +2,7 @@
 //! database against a checkpoint kept earlier (`docs/audit.md`).
 
 use crate::access::Role;
-use crate::audit::checkpoint::{self, Checkpoint, CheckpointSigner};
+use crate::audit::checkpoint::{self, Checkpoint, CheckpointSigner, VerifiedCheckpoint};
 use crate::config::{DEFAULT_CHECKPOINT_ORIGIN, DatabaseArgs};
 use crate::ops::config::DecisionConfig;
 use crate::service::actor::Actor;
@@ -12,6 +12,7 @@ use crate::service::decisions::ChainStatus;
 use crate::store;
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
+use ed25519_dalek::VerifyingKey;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -39,7 +40,9 @@ pub enum AuditAction {
     /// Check a database against a checkpoint kept earlier: its signature
     /// with the auditor's public key, that the chain still has at least
     /// `tree_size` entries whose Merkle root is the checkpoint's, and every
-    /// link. Exits non-zero on any mismatch, naming it.
+    /// link. With `--server`, check the running service instead: its new
+    /// signed checkpoint and the consistency proof from the kept one.
+    /// Exits non-zero on any mismatch, naming it.
     Verify {
         /// The checkpoint (JSON, as `GET /v1/audit/checkpoint` returned it).
         #[arg(long)]
@@ -48,10 +51,19 @@ pub enum AuditAction {
         /// one taken from the checkpoint or the database.
         #[arg(long)]
         public_key: PathBuf,
+        /// Base URL of a running service (`http://HOST:PORT`) to check
+        /// through the API instead of opening the database.
+        #[arg(long, requires = "token")]
+        server: Option<String>,
+        /// An auditor's bearer token for `--server`.
+        #[arg(long, env = "TG_TOKEN", hide_env_values = true)]
+        token: Option<String>,
         #[command(flatten)]
         database: DatabaseArgs,
     },
 }
+
+mod remote;
 
 pub fn run(args: AuditArgs) -> anyhow::Result<()> {
     match args.action {
@@ -64,7 +76,18 @@ pub fn run(args: AuditArgs) -> anyhow::Result<()> {
         AuditAction::Verify {
             checkpoint,
             public_key,
+            server: Some(server),
+            token: Some(token),
+            ..
+        } => {
+            let (kept, key, verified) = kept_checkpoint(&checkpoint, &public_key)?;
+            remote::verify(&kept, &key, &verified, &server, &token)
+        }
+        AuditAction::Verify {
+            checkpoint,
+            public_key,
             database,
+            ..
         } => verify(&checkpoint, &public_key, &database.database_url),
     }
 }
@@ -114,8 +137,11 @@ fn keygen(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The auditor's check (see [`AuditAction::Verify`]).
-fn verify(checkpoint: &Path, public_key: &Path, database_url: &str) -> anyhow::Result<()> {
+/// The kept checkpoint and the auditor's key, the signature verified.
+fn kept_checkpoint(
+    checkpoint: &Path,
+    public_key: &Path,
+) -> anyhow::Result<(Checkpoint, VerifyingKey, VerifiedCheckpoint)> {
     let kept: Checkpoint = crate::cli::common::read_json(checkpoint)?;
     let key = checkpoint::public_key_from_pem(&read_text(public_key, "public key")?)
         .with_context(|| format!("the public key {}", public_key.display()))?;
@@ -136,6 +162,12 @@ fn verify(checkpoint: &Path, public_key: &Path, database_url: &str) -> anyhow::R
         "checkpoint: tree_size {}, root {}",
         kept.tree_size, kept.root_hash
     );
+    Ok((kept, key, verified))
+}
+
+/// The auditor's check of a database (see [`AuditAction::Verify`]).
+fn verify(checkpoint: &Path, public_key: &Path, database_url: &str) -> anyhow::Result<()> {
+    let (kept, _, verified) = kept_checkpoint(checkpoint, public_key)?;
     crate::cli::common::runtime()?.block_on(async move {
         let store = store::connect(database_url).await?;
         let service = Service::new(store.clone(), DecisionConfig::default());

@@ -56,8 +56,7 @@ pub struct ConsistencyProofView {
 }
 
 /// How the stored chain compares with a verified checkpoint.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum CheckpointMatch {
     /// The first `tree_size` entries have the checkpoint's root.
     Consistent { chain_size: u64 },
@@ -228,7 +227,7 @@ impl Service {
         actor.require(&CHECKPOINT_READERS)?;
         let leaves = self.chain_leaves(u64::MAX).await?;
         let chain_size = size_of(&leaves);
-        let tree_size = checkpoint.tree_size;
+        let tree_size = checkpoint.tree_size();
         if chain_size < tree_size {
             return Ok(CheckpointMatch::Truncated {
                 chain_size,
@@ -236,7 +235,7 @@ impl Service {
             });
         }
         let root = merkle::root(&leaves[..tree_size as usize]);
-        if root != checkpoint.root {
+        if root != *checkpoint.root() {
             return Ok(CheckpointMatch::Rewritten {
                 tree_size,
                 root_hash: hex::encode(root),
