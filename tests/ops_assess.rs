@@ -6,6 +6,8 @@ use tornado_guard::ops::assess::{
     DataVersion, IndexedNetwork, LineSnapshot, Network, assess, assess_memoised, wind_radius,
 };
 use tornado_guard::ops::config::DecisionConfig;
+use tornado_guard::ops::data_issue::{DataIssueKind, apply_safety_rule};
+use tornado_guard::ops::evaluate::policy::sheltered;
 use tornado_guard::ops::evaluate::{Recommendation, StockRef, evaluate_section, standing_safe};
 use tornado_guard::ops::line::Line;
 use tornado_guard::ops::track::VortexTrack;
@@ -166,19 +168,22 @@ fn missing_affects_nothing() {
     );
 }
 
-/// parallel: about 3 km west of the line, moving north along it at 12 m/s,
-/// with a predicted path. The disc r(τ) = r_wind + 500 + 3τ reaches 3 km
-/// only at τ ≈ (2500 − r_wind)/3 ≈ 12 min, when the vortex is about 9 km
-/// further north: the sections abreast of the start (CL-11, CL-12) are not
-/// reached, the ones near km 25–28 are. The design wind is the track's upper
-/// bound (33 m/s).
+/// parallel: about 3 km west of the line, moving north along it, with a
+/// predicted path of about 6 m/s (1777 m north and 303 m east every 5 min).
+/// Its stated motion, 12 m/s, disagrees with that path (at 5 min it is
+/// 1.8 km from the path point, more than r₀ + σ·τ = 1.4 km), so here the
+/// motion is set to the path's, 6 m/s at 10°, for the path's geometry
+/// (the shipped track is assessed on the union: `parallel_disagrees`). The
+/// disc r(τ) = r_wind + 500 + 3τ reaches 3 km only at τ ≈ (2500 − r_wind)/3
+/// ≈ 12 min, when the vortex is about 4 km further north: the sections
+/// abreast of the start (CL-11, CL-12) are not reached, the ones near km
+/// 25–28 are. The design wind is the track's upper bound (33 m/s).
 #[test]
 fn parallel_reaches_the_sections_alongside() {
-    let a = assess(
-        &track(include_str!("../data/tracks/parallel.json")),
-        &network().into(),
-        &DecisionConfig::default(),
-    );
+    let mut t = track(include_str!("../data/tracks/parallel.json"));
+    t.motion.speed_ms = 6.0;
+    let a = assess(&t, &network().into(), &DecisionConfig::default());
+    assert!(a.data_issues.is_empty(), "{:?}", a.data_issues);
     assert_eq!(a.design_wind_speed_ms, Some(33.0));
     let ids: Vec<&str> = a.sections.iter().map(|s| s.section_id.as_str()).collect();
     assert!(ids.contains(&"CL-14") && ids.contains(&"CL-15"), "{ids:?}");
@@ -290,6 +295,25 @@ fn find_section<'a>(network: &'a Network, id: &str) -> &'a tornado_guard::ops::l
         .expect("section in the network")
 }
 
+/// The shipped parallel track's motion (12 m/s) disagrees with its path
+/// (about 6 m/s, see above): assessed on the union, it has every section
+/// of the path and names the disagreement, a path point unreachable.
+#[test]
+fn parallel_disagrees() {
+    let network: IndexedNetwork = network().into();
+    let shipped = track(include_str!("../data/tracks/parallel.json"));
+    let a = assess(&shipped, &network, &DecisionConfig::default());
+    assert_eq!(a.data_issues[0].kind, DataIssueKind::PathUnreachable);
+    assert_eq!(a.data_issues[0].pointer.as_deref(), Some("/path/0"));
+    let ids: Vec<&str> = a.sections.iter().map(|s| s.section_id.as_str()).collect();
+    assert!(ids.contains(&"CL-14") && ids.contains(&"CL-15"), "{ids:?}");
+    assert!(
+        a.sections
+            .iter()
+            .all(|s| s.evaluation.recommendation != Recommendation::Continue)
+    );
+}
+
 /// Memoised RTRI cases change nothing: every section's evaluation within
 /// one assessment equals, to the bit (compared as JSON text, where −0 and
 /// 0 differ and every digit shows), the evaluation of that section alone;
@@ -311,12 +335,14 @@ fn memoised_evaluations_equal_fresh_ones_bit_for_bit() {
         );
         for s in &a.sections {
             let section = find_section(&network, &s.section_id);
-            let alone = evaluate_section(
+            let mut alone = evaluate_section(
                 &section.properties,
                 &stock_of(&network, section),
                 a.design_wind_speed_ms,
                 &c,
             );
+            // parallel.json's path disagrees with its motion (operations.md §5)
+            apply_safety_rule(&mut alone, &s.data_issues, sheltered(&section.properties));
             assert_eq!(s.evaluation, alone, "{}", s.section_id);
             assert_eq!(
                 serde_json::to_string(&s.evaluation).unwrap(),

@@ -8,12 +8,15 @@
 //! distinct RTRI case once.
 
 use crate::ops::config::DecisionConfig;
-use crate::ops::corridor::{Corridor, Passage, PredictedPath, passage, reach};
+use crate::ops::corridor::{Corridor, Passage, PredictedPath};
+use crate::ops::data_issue::{DataIssue, apply_safety_rule};
+use crate::ops::evaluate::policy::sheltered;
 use crate::ops::evaluate::{EvaluationMemo, Evaluator, SectionEvaluation, StockRef};
-use crate::ops::geo::{Enu, LatLon, LocalFrame, metres_per_degree};
+use crate::ops::geo::{LatLon, LocalFrame, metres_per_degree};
 use crate::ops::line::{Line, Section, SectionProperties};
 use crate::ops::section_index::SectionIndex;
 use crate::ops::track::{TrackStatus, VortexTrack};
+use crate::ops::track_parts::{TrackParts, timed_path};
 use crate::physics::rolling_stock::RollingStock;
 use crate::physics::vortex::VortexModel;
 use rayon::prelude::*;
@@ -148,6 +151,11 @@ pub struct SectionAssessment {
     pub evaluation: SectionEvaluation,
     /// The rolling stock versions the evaluation used.
     pub rolling_stock: Vec<DataVersion>,
+    /// What is wrong with the data the decision rests on (`operations.md`
+    /// §5); named among the reasons too, and the decision is not CONTINUE
+    /// (unless sheltered). Absent when nothing is.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub data_issues: Vec<DataIssue>,
 }
 
 /// A section near the corridor where a standing train would be safe.
@@ -168,6 +176,10 @@ pub struct TrackAssessment {
     pub corridor: CorridorReport,
     pub sections: Vec<SectionAssessment>,
     pub holding_places: Vec<HoldingPlace>,
+    /// What is wrong with the track (its parts disagree, `operations.md`
+    /// §5): every section's decision names it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub data_issues: Vec<DataIssue>,
 }
 
 /// The radius at which V_t(r) + V_m falls below the wind of concern
@@ -229,37 +241,12 @@ pub fn assess_memoised(
     memo: EvaluationMemo,
 ) -> (TrackAssessment, EvaluationMemo) {
     let frame = LocalFrame::new(track.centre.into());
-    let path = predicted_path(track, &frame);
     let design = track.design_wind_speed(config.vmax_uncertainty);
-    let (corridor, report) = corridor_for(track, design, config);
-    let mut report = report;
-    report.path = if track.path.is_empty() {
-        "straight extrapolation of the motion".into()
-    } else {
-        format!("{} predicted points", track.path.len())
-    };
-
-    let search = corridor.max_radius() + config.holding_search_m;
-    let candidates =
-        network
-            .index
-            .within(&search_box(track.centre.into(), &path, &corridor, search));
-
-    let wider = Corridor {
-        position_uncertainty_m: corridor.position_uncertainty_m + config.holding_search_m,
-        ..corridor
-    };
-    let found: Vec<(usize, Found)> = candidates
-        .into_par_iter()
-        .filter_map(|i| {
-            let (_, section) = network.section(i);
-            let polyline = frame.project_lon_lat(&section.geometry.coordinates);
-            match passage(&path, &corridor, &polyline) {
-                Some(p) => Some((i, Found::Affected(p))),
-                None => reach(&path, &wider, &polyline).map(|c| (i, Found::Near(c))),
-            }
-        })
-        .collect();
+    let (corridor, mut report) = corridor_for(track, design, config);
+    let parts = TrackParts::of(track, &frame, &corridor, config.track_parts_rule);
+    report.path = parts.describe(track.path.len());
+    let issues = parts.issues();
+    let found = locate(track, network, &frame, &parts, &corridor, config);
 
     let mut evaluator = Evaluator::resume(design, config, memo);
     let (running, standing): (Vec<_>, Vec<_>) = found
@@ -278,10 +265,12 @@ pub fn assess_memoised(
         match found {
             Found::Affected(p) => {
                 let versions = stock_versions(section, network);
-                let evaluation = evaluator.section(&section.properties, &stock);
-                affected.push(section_assessment(
-                    track, line, section, &p, evaluation, versions, config,
-                ));
+                let mut evaluation = evaluator.section(&section.properties, &stock);
+                apply_safety_rule(&mut evaluation, &issues, sheltered(&section.properties));
+                let mut assessment =
+                    section_assessment(track, line, section, &p, evaluation, versions, config);
+                assessment.data_issues.clone_from(&issues);
+                affected.push(assessment);
             }
             Found::Near(closest_m) => {
                 if design.is_some() && evaluator.standing_safe(&section.properties, &stock) {
@@ -300,6 +289,7 @@ pub fn assess_memoised(
         corridor: report,
         sections: affected,
         holding_places: holding,
+        data_issues: issues,
     };
     (assessment, evaluator.into_memo())
 }
@@ -313,29 +303,47 @@ enum Found {
     Near(f64),
 }
 
-/// The predicted path of the centre in the local plane about the observed centre.
+/// Every candidate section from the spatial index (the boxes about the
+/// timed paths and the discs of `parts`), with what the exact geometry
+/// finds for it: inside the union corridor, or near it for holding places.
+fn locate(
+    track: &VortexTrack,
+    network: &IndexedNetwork,
+    frame: &LocalFrame,
+    parts: &TrackParts,
+    corridor: &Corridor,
+    config: &DecisionConfig,
+) -> Vec<(usize, Found)> {
+    let search = corridor.max_radius() + config.holding_search_m;
+    let mut candidates = network.index.within(&search_box(
+        track.centre.into(),
+        &parts.paths,
+        corridor,
+        search,
+    ));
+    let discs: Vec<LatLon> = parts.discs.iter().map(|d| d.centre).collect();
+    // every disc's radius is at most r(T_h)
+    candidates.extend(network.index.near(&discs, search));
+    candidates.sort_unstable();
+    candidates.dedup();
+    candidates
+        .into_par_iter()
+        .filter_map(|i| {
+            let coordinates = &network.section(i).1.geometry.coordinates;
+            match parts.passage(corridor, frame, coordinates) {
+                Some(p) => Some((i, Found::Affected(p))),
+                None => parts
+                    .reach(corridor, config.holding_search_m, frame, coordinates)
+                    .map(|c| (i, Found::Near(c))),
+            }
+        })
+        .collect()
+}
+
+/// The predicted path of the centre in the local plane about the observed
+/// centre: the track's timed path ([`timed_path`]).
 pub fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath {
-    let start = Enu::default();
-    let speed = track.motion.speed_ms;
-    let heading = track.motion.heading_deg.to_radians();
-    if track.path.is_empty() {
-        return PredictedPath::straight(start, speed, heading);
-    }
-    let mut points = vec![(0.0, start)];
-    points.extend(track.path.iter().map(|p| {
-        let tau = (p.at - track.observed_at).as_seconds_f64();
-        (
-            tau,
-            frame.project(LatLon {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-            }),
-        )
-    }));
-    PredictedPath::through(
-        points,
-        Enu::new(speed * heading.sin(), speed * heading.cos()),
-    )
+    timed_path(track, frame)
 }
 
 fn corridor_for(
@@ -388,7 +396,7 @@ fn corridor_for(
 /// lengths at the box's most poleward latitude, 5 % margin).
 fn search_box(
     centre: LatLon,
-    path: &PredictedPath,
+    paths: &[PredictedPath],
     corridor: &Corridor,
     reach: f64,
 ) -> [[f64; 2]; 2] {
@@ -399,16 +407,20 @@ fn search_box(
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for k in 0..=steps {
-        let tau = corridor.horizon_s * k as f64 / steps as f64;
-        let p = path.at(tau);
-        e0 = e0.min(p.east);
-        e1 = e1.max(p.east);
-        n0 = n0.min(p.north);
-        n1 = n1.max(p.north);
+    let mut max_speed = 0.0_f64;
+    for path in paths {
+        for k in 0..=steps {
+            let tau = corridor.horizon_s * k as f64 / steps as f64;
+            let p = path.at(tau);
+            e0 = e0.min(p.east);
+            e1 = e1.max(p.east);
+            n0 = n0.min(p.north);
+            n1 = n1.max(p.north);
+        }
+        max_speed = max_speed.max(path.max_speed());
     }
     // between samples the centre moves at most max_speed × 100 s / 2
-    let slack = 1.05 * (reach + path.max_speed() * corridor.horizon_s / steps as f64);
+    let slack = 1.05 * (reach + max_speed * corridor.horizon_s / steps as f64);
     let lat_extent = (n0.abs().max(n1.abs()) + slack) / 111_000.0;
     let (m_lat, m_lon) = metres_per_degree(centre.lat_deg.abs() + lat_extent);
     [
@@ -490,6 +502,7 @@ fn section_assessment(
         window,
         evaluation,
         rolling_stock: versions,
+        data_issues: Vec::new(),
     }
 }
 

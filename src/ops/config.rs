@@ -85,6 +85,18 @@ pub struct DecisionConfig {
     #[arg(long, env = "TG_DYNAMIC_QUEUE", default_value_t = 16)]
     #[serde(default = "default_dynamic_queue")]
     pub dynamic_queue: usize,
+    /// A track whose parts disagree is assessed on the union of what each
+    /// part predicts and none of its decisions is CONTINUE (`operations.md`
+    /// §5, `ops::track_parts`). Not a setting: always on in this
+    /// service; false only in a record written before the rule, which then
+    /// replays as it was decided (and is written back without the field).
+    #[arg(skip = true)]
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub track_parts_rule: bool,
+}
+
+fn is_false(v: &bool) -> bool {
+    !v
 }
 
 fn default_dynamic_offsets() -> usize {
@@ -133,6 +145,7 @@ impl Default for DecisionConfig {
             dynamic_budget_s: default_dynamic_budget_s(),
             dynamic_concurrency: default_dynamic_concurrency(),
             dynamic_queue: default_dynamic_queue(),
+            track_parts_rule: true,
         }
     }
 }

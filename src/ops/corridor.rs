@@ -267,6 +267,34 @@ pub fn reach(path: &PredictedPath, corridor: &Corridor, section: &[Enu]) -> Opti
     }
 }
 
+/// A section's passage through a fixed disc of the corridor
+/// (`operations.md` §5): a path point whose time is not usable, where the
+/// vortex may be at any lead time, so the section is inside for the whole
+/// horizon when it comes within `radius_m` of the disc's centre. `section`
+/// is given in the disc's own local plane (its centre at the origin).
+pub fn disc_passage(horizon_s: f64, radius_m: f64, section: &[Enu]) -> Option<Passage> {
+    let closest_m = point_polyline_distance(Enu::default(), section);
+    (closest_m <= radius_m).then_some(Passage {
+        tau_in_s: 0.0,
+        tau_out_s: horizon_s,
+        closest_m,
+    })
+}
+
+/// The passage of a section through the union of two corridor parts: the
+/// earlier entry, the later exit and the lesser distance (one window that
+/// covers both; conservative where they leave a gap between them).
+pub fn union(a: Option<Passage>, b: Option<Passage>) -> Option<Passage> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(Passage {
+            tau_in_s: a.tau_in_s.min(b.tau_in_s),
+            tau_out_s: a.tau_out_s.max(b.tau_out_s),
+            closest_m: a.closest_m.min(b.closest_m),
+        }),
+        (a, b) => a.or(b),
+    }
+}
+
 /// Bisect the boundary between `a` (outside when `entering`) and `b`;
 /// return it rounded outward: the last outside time when entering (so the
 /// window starts no later than the true entry), the first outside time when
@@ -406,6 +434,32 @@ mod tests {
         let graze = PredictedPath::straight(Enu::new(-20_000.0, 999.9), 50.0, east);
         let point = [Enu::new(0.0, 0.0), Enu::new(0.0, 0.0)];
         assert!(reach(&graze, &corridor(1000.0, 0.0), &point).is_some());
+    }
+
+    /// A disc of radius 1000 m about the origin holds a section 999 m
+    /// away for the whole horizon and not one 1001 m away; the union of two
+    /// windows spans both.
+    #[test]
+    fn disc_passage_and_union() {
+        let near = [Enu::new(999.0, -50.0), Enu::new(999.0, 50.0)];
+        let far = [Enu::new(1001.0, -50.0), Enu::new(1001.0, 50.0)];
+        let p = disc_passage(900.0, 1000.0, &near).unwrap();
+        assert_eq!((p.tau_in_s, p.tau_out_s, p.closest_m), (0.0, 900.0, 999.0));
+        assert!(disc_passage(900.0, 1000.0, &far).is_none());
+        let a = Passage {
+            tau_in_s: 100.0,
+            tau_out_s: 200.0,
+            closest_m: 30.0,
+        };
+        let b = Passage {
+            tau_in_s: 500.0,
+            tau_out_s: 700.0,
+            closest_m: 10.0,
+        };
+        let u = union(Some(a), Some(b)).unwrap();
+        assert_eq!((u.tau_in_s, u.tau_out_s, u.closest_m), (100.0, 700.0, 10.0));
+        assert_eq!(union(None, Some(a)), Some(a));
+        assert_eq!(union(None, None), None);
     }
 
     proptest::proptest! {

@@ -7,14 +7,19 @@
 //! - [`evaluate`]: the recommendation for one section (RTRI per rolling stock).
 //! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
 //! - [`corridor`]: predicted path, danger corridor, section windows.
+//! - [`data_issue`]: named problems with the data a decision rests on, and
+//!   the safety rule for them (never CONTINUE).
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`status`]: the most restrictive active decision of a section at a time.
 //! - [`track`]: the vortex track as the dispatch system sends it.
+//! - [`track_parts`]: whether a track's motion and path agree, and the
+//!   parts its corridor is the union of.
 
 pub mod assess;
 pub mod config;
 pub mod corridor;
+pub mod data_issue;
 pub mod dynamic;
 pub mod evaluate;
 pub mod geo;
@@ -22,3 +27,4 @@ pub mod line;
 pub mod section_index;
 pub mod status;
 pub mod track;
+pub mod track_parts;

@@ -99,7 +99,9 @@ pub struct VortexTrack {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<VortexModel>,
     /// Predicted path after the observation; without one the motion is
-    /// extrapolated in a straight line.
+    /// extrapolated in a straight line. Points out of time order, before
+    /// the observation or beyond the horizon are accepted and make the
+    /// track's parts disagree (`operations.md` §5).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub path: Vec<PathPoint>,
     #[serde(default)]
@@ -228,18 +230,14 @@ impl VortexTrack {
         }
     }
 
+    /// Path positions must be valid coordinates. Path times are not
+    /// refused: a point out of time order, before the observation or beyond
+    /// the horizon makes the track's parts disagree, and such a track is
+    /// assessed on the union of its parts (`operations.md` §5,
+    /// `ops::track_parts`) rather than rejected.
     fn validate_path(&self, errors: &mut Vec<FieldError>) {
-        let mut previous = self.observed_at;
         for (i, p) in self.path.iter().enumerate() {
-            let at = format!("/path/{i}");
-            check_position(errors, &at, p.lat_deg, p.lon_deg);
-            if p.at <= previous {
-                errors.push(FieldError::new(
-                    format!("{at}/at"),
-                    "path times must be after observed_at and strictly increasing",
-                ));
-            }
-            previous = p.at;
+            check_position(errors, &format!("/path/{i}"), p.lat_deg, p.lon_deg);
         }
     }
 
@@ -294,6 +292,29 @@ mod tests {
         assert!(t.path.is_empty());
     }
 
+    /// Path times are not refused (`operations.md` §5 assesses such a
+    /// track on the union of its parts); path coordinates are.
+    #[test]
+    fn path_times_are_accepted_coordinates_are_not() {
+        let mut t = track();
+        let point = |s: i64, lon_deg: f64| PathPoint {
+            at: t.observed_at + time::Duration::seconds(s),
+            lat_deg: 38.9,
+            lon_deg,
+        };
+        t.path = vec![
+            point(300, 139.7),
+            point(300, 139.7),
+            point(-60, 139.7),
+            point(3_155_760_000, 139.7),
+        ];
+        t.validate().unwrap();
+        t.path.push(point(600, f64::NAN));
+        let errors = t.validate().unwrap_err();
+        assert_eq!(errors.len(), 1);
+        assert_eq!(errors[0].pointer, "/path/4/lon_deg");
+    }
+
     #[test]
     fn design_wind_speed_of_operations_md_2_4() {
         let mut t = track();
@@ -328,7 +349,6 @@ mod tests {
             "/motion/speed_ms",
             "/v_max_upper_ms",
             "/core_radius_m",
-            "/path/0/at",
             "/path/0/lon_deg",
         ] {
             assert!(

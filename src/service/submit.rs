@@ -13,6 +13,7 @@ use crate::canonical::{canonical_json, sha256_hex};
 use crate::ids::{RadarId, VortexId};
 use crate::ops::assess::{CorridorReport, HoldingPlace, SectionAssessment, TrackAssessment};
 use crate::ops::config::DecisionConfig;
+use crate::ops::data_issue::DataIssue;
 use crate::ops::track::VortexTrack;
 use crate::service::actor::Actor;
 use crate::service::app::Service;
@@ -63,6 +64,11 @@ pub struct TrackResponse {
     pub sections: Vec<SectionRecommendation>,
     /// Sections near the corridor where a standing train would be safe.
     pub holding_places: Vec<HoldingPlace>,
+    /// What is wrong with the track (its parts disagree, `operations.md`
+    /// §5): every section's decision names it and none is CONTINUE unless
+    /// sheltered. Absent when nothing is.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub data_issues: Vec<DataIssue>,
     /// The dynamic check started for this track (when the track asks for
     /// it or the service runs it for every track); it may escalate sections
     /// later, never relax them.
@@ -321,6 +327,7 @@ fn answer(
             })
             .collect(),
         holding_places: assessment.holding_places.clone(),
+        data_issues: assessment.data_issues.clone(),
         dynamic_check: dynamic.map(crate::service::dynamic::reference),
     }
 }

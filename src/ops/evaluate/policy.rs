@@ -65,7 +65,7 @@ fn section_solver(
 }
 
 /// Tunnels are sheltered (`operations.md` §5): nothing is computed for them.
-fn sheltered(section: &SectionProperties) -> bool {
+pub fn sheltered(section: &SectionProperties) -> bool {
     section.structure.kind == Structure::Tunnel
 }
 
