@@ -232,12 +232,24 @@ async fn two_instances_keep_one_chain() {
                 .map(|s| s["decision_id"].as_str().unwrap().to_string())
         })
         .collect();
-    let stored = a.store.decisions_after(0, 10_000).await.unwrap();
+    let entries = a.store.entries_after(0, 10_000).await.unwrap();
+    let chain_length = entries.len();
+    let stored: Vec<_> = entries
+        .into_iter()
+        .filter_map(|e| e.into_decision())
+        .collect();
     let stored_ids: BTreeSet<String> = stored.iter().map(|d| d.index.id.to_string()).collect();
     assert_eq!(stored.len(), stored_ids.len(), "no duplicate decisions");
     assert_eq!(
         returned, stored_ids,
         "every returned decision is stored, nothing else is"
     );
-    assert_eq!(v["verified"].as_u64().unwrap() as usize, stored.len());
+    // Every entry verified: the decisions, one entry per track received
+    // and one per master-data version.
+    assert_eq!(v["verified"].as_u64().unwrap() as usize, chain_length);
+    assert_eq!(
+        v["receipts_checked"].as_u64().unwrap() as usize,
+        answers.len() - 1,
+        "the twins are one track"
+    );
 }

@@ -95,7 +95,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         .unwrap();
     assert_eq!(first.status(), 201);
     let first: Value = first.json().await.unwrap();
-    let stored = app.store.decisions_after(0, 1000).await.unwrap().len();
+    let stored = app.store.entries_after(0, 1000).await.unwrap().len();
     // A retry: the stored answer, nothing written twice.
     let retry = app
         .post("/v1/vortex-tracks")
@@ -109,7 +109,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
     assert_declared("POST", "/v1/vortex-tracks", 200, Some("application/json"));
     assert_eq!(retry.json::<Value>().await.unwrap(), first);
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored
     );
     // Same identity, different body: 409, nothing written.
@@ -125,7 +125,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
     assert_eq!(r.status(), 409);
     assert_declared("POST", "/v1/vortex-tracks", 409, Some(PROBLEM));
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored
     );
     // Clock skew beyond ±10 min: 422 naming observed_at.
@@ -183,7 +183,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         assert_eq!(r.status(), 403, "{role}");
     }
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored,
         "rejections wrote nothing"
     );
@@ -246,7 +246,7 @@ async fn fail_safe_rules(db: &TestDb) {
     };
     common::raw_execute(db, fail).await.unwrap();
     let parallel = track_now(include_str!("../data/tracks/parallel.json"), 0);
-    let before = app.store.decisions_after(0, 1000).await.unwrap().len();
+    let before = app.store.entries_after(0, 1000).await.unwrap().len();
     let r = app
         .post("/v1/vortex-tracks")
         .bearer_auth(&dispatcher)
@@ -263,7 +263,7 @@ async fn fail_safe_rules(db: &TestDb) {
         "no internals: {body}"
     );
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         before
     );
     let t =

@@ -125,9 +125,9 @@ async fn database_refuses_changes(db: &TestDb) {
             .expect_err("the database refuses it");
         assert!(err.to_string().contains("append-only"), "{err}");
     }
-    let d = app.store.decisions_after(0, 10).await.unwrap();
+    let d = app.store.entries_after(0, 10).await.unwrap();
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].index.recommendation, VerdictName::Stop);
+    assert_eq!(d[0].index.recommendation, Some(VerdictName::Stop));
 }
 
 async fn tampering_is_found(db: &TestDb) {
@@ -217,7 +217,7 @@ async fn concurrent_appends_never_fork(db: &TestDb) {
     let (ra, rb) = tokio::join!(task(a.clone(), "A"), task(b.clone(), "B"));
     ra.unwrap();
     rb.unwrap();
-    let all = a.decisions_after(0, 1000).await.unwrap();
+    let all = a.entries_after(0, 1000).await.unwrap();
     assert_eq!(all.len(), 60);
     let mut last = (0, GENESIS_HASH.to_string());
     tornado_guard::audit::verify_links(&mut last, &all).expect("one unbroken chain");

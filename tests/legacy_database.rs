@@ -3,6 +3,8 @@
 //! by this one unchanged: its chain verifies, every recommendation and an
 //! escalation replay identical, a retry of an old track gets its stored
 //! answer, and the status, decision list and dynamic check read from it.
+//! Its receipts and master-data versions, stored before they were chain
+//! entries, are brought under the chain when the service migrates.
 //!
 //! Expected values come from the fixture itself: its chain length and the
 //! answers the old service gave (`make.sh` writes the database only; the
@@ -13,7 +15,7 @@ mod common;
 use common::{TestApp, TestDb};
 use serde_json::Value;
 use tornado_guard::access::Role;
-use tornado_guard::audit::DecisionKind;
+use tornado_guard::audit::{ChainEntry, DecisionKind};
 use tornado_guard::ops::config::DecisionConfig;
 
 fn fixture() -> TestDb {
@@ -23,9 +25,21 @@ fn fixture() -> TestDb {
     )))
 }
 
+/// The decisions of the chain, in chain order.
+async fn decisions(app: &TestApp) -> Vec<tornado_guard::audit::StoredDecision> {
+    let entries = app.store.entries_after(0, 10_000).await.unwrap();
+    entries
+        .into_iter()
+        .filter_map(|e| e.into_decision())
+        .collect()
+}
+
 async fn get(app: &TestApp, token: &str, path: &str) -> Value {
     let r = app.get(path).bearer_auth(token).send().await.unwrap();
-    assert_eq!(r.status(), 200, "{path}");
+    let status = r.status();
+    if status != 200 {
+        panic!("{path}: {status} {}", r.text().await.unwrap());
+    }
     r.json().await.unwrap()
 }
 
@@ -35,9 +49,32 @@ async fn the_chain_of_an_old_database_verifies_and_replays_identical() {
     let app = TestApp::spawn_deciding(&db, DecisionConfig::default()).await;
     let auditor = app.token(Role::Auditor).await;
     let verify = get(&app, &auditor, "/v1/audit/verify").await;
-    let all = app.store.decisions_after(0, 10_000).await.unwrap();
+    let entries = app.store.entries_after(0, 10_000).await.unwrap();
+    let all = decisions(&app).await;
     assert_eq!(verify["status"], "intact", "{verify}");
-    assert_eq!(verify["verified"], all.len() as i64);
+    assert_eq!(verify["verified"], entries.len() as i64);
+    // The old receipts and master-data versions were brought under the
+    // chain when the service migrated: one backfilled entry each, after
+    // the old decisions, and verification checked each against its entry.
+    let backfilled: Vec<_> = entries[all.len()..]
+        .iter()
+        .map(|e| e.read().unwrap())
+        .collect();
+    let tracks = backfilled
+        .iter()
+        .filter(|e| matches!(e, ChainEntry::Track(t) if t.backfilled))
+        .count();
+    let masters = backfilled
+        .iter()
+        .filter(|e| matches!(e, ChainEntry::MasterData(m) if m.backfilled))
+        .count();
+    assert_eq!(tracks + masters, backfilled.len());
+    assert_eq!(verify["receipts_checked"], tracks as u64, "{verify}");
+    assert_eq!(
+        verify["master_versions_checked"], masters as u64,
+        "{verify}"
+    );
+    assert!(tracks > 0 && masters > 0, "{verify}");
     let kinds = |k: DecisionKind| all.iter().filter(|d| d.index.kind == k).count();
     assert!(kinds(DecisionKind::Recommendation) > 10);
     assert_eq!(kinds(DecisionKind::Escalation), 2);
@@ -73,7 +110,7 @@ async fn the_chain_of_an_old_database_verifies_and_replays_identical() {
 async fn old_answers_statuses_and_checks_are_served() {
     let db = fixture();
     let app = TestApp::spawn(&db).await;
-    let all = app.store.decisions_after(0, 10_000).await.unwrap();
+    let all = decisions(&app).await;
     let operator = app.token(Role::Operator).await;
     // Each section's status inside the window of its first decision, as the
     // service knew it right after that decision.
@@ -138,7 +175,7 @@ async fn a_retry_of_an_old_track_gets_the_stored_answer() {
     };
     let app = TestApp::spawn_deciding(&db, config).await;
     let dispatcher = app.token(Role::Dispatcher).await;
-    let all = app.store.decisions_after(0, 10_000).await.unwrap();
+    let all = decisions(&app).await;
     let first = &all[0];
     let record = first.read().unwrap();
     let track = &record.inputs().unwrap().track;

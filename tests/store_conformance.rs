@@ -10,9 +10,10 @@ use std::collections::BTreeSet;
 use std::str::FromStr;
 use tornado_guard::access::{Role, hash_token};
 use tornado_guard::audit::{GENESIS_HASH, link_hash_canonical, verify_links};
+use tornado_guard::canonical::sha256_hex;
 use tornado_guard::store::{
     self, DecisionFilter, DynamicCheckState, MasterKind, MasterVersion, MasterWrite, Store,
-    StoreError, TrackReceipt, new_token, now_utc_millis,
+    StoreError, new_token, now_utc_millis,
 };
 
 on_both_backends!(
@@ -194,19 +195,6 @@ fn at(hms: (u8, u8, u8), ms: u16) -> time::OffsetDateTime {
         .replace_time(time::Time::from_hms_milli(hms.0, hms.1, hms.2, ms).unwrap())
 }
 
-/// A scan's receipt, as the track handler stores it.
-fn receipt(observed_at: time::OffsetDateTime, received_at: time::OffsetDateTime) -> TrackReceipt {
-    TrackReceipt {
-        radar_id: "R1".into(),
-        vortex_id: "V1".into(),
-        observed_at,
-        body_hash: format!("{observed_at}"),
-        body: "{}".into(),
-        response: "{}".into(),
-        received_at,
-    }
-}
-
 /// Every time comparison of the store (covering windows, the newest scan,
 /// the bounds of a decision list, a receipt's identity) is the order of the
 /// instants, on times whose RFC 3339 texts differ in width: a whole second
@@ -260,12 +248,12 @@ async fn times_compare_as_instants(db: &TestDb) {
     assert_eq!(listed(None, Some(at((10, 0, 2), 120))).await, vec![first]);
 
     let scans = [
-        receipt(at((10, 0, 0), 0), at((10, 0, 1), 0)),
-        receipt(at((10, 0, 0), 500), at((10, 0, 1), 120)),
-        receipt(at((10, 0, 0), 120), at((10, 0, 1), 500)),
+        common::receipt_with_entry(at((10, 0, 0), 0), at((10, 0, 1), 0)),
+        common::receipt_with_entry(at((10, 0, 0), 500), at((10, 0, 1), 120)),
+        common::receipt_with_entry(at((10, 0, 0), 120), at((10, 0, 1), 500)),
     ];
-    for r in &scans {
-        s.append_decisions(&[], Some(r)).await.unwrap();
+    for (r, e) in &scans {
+        s.append_decisions(&[], Some((r, e))).await.unwrap();
     }
     let newest = |observed_by, received_by| {
         let s = s.clone();
@@ -288,7 +276,7 @@ async fn times_compare_as_instants(db: &TestDb) {
         newest(None, Some(at((10, 0, 1), 100))).await,
         Some(at((10, 0, 0), 0))
     );
-    for r in &scans {
+    for (r, _) in &scans {
         let found = s
             .track_receipt(&"R1".into(), &"V1".into(), r.observed_at)
             .await
@@ -334,9 +322,11 @@ async fn sqlite_times_written_before_are_rewritten() {
         .unwrap();
         sqlx::query(
             "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) VALUES \
-             ('R1', 'V1', '2026-12-13T10:00:00Z', 'h0', '{}', '{}', '2026-12-13T10:00:01Z'), \
-             ('R1', 'V1', '2026-12-13T10:00:00.5Z', 'h1', '{}', '{}', '2026-12-13T10:00:01.12Z')",
+             ('R1', 'V1', '2026-12-13T10:00:00Z', ?, '{\"n\":0}', '{}', '2026-12-13T10:00:01Z'), \
+             ('R1', 'V1', '2026-12-13T10:00:00.5Z', ?, '{\"n\":1}', '{}', '2026-12-13T10:00:01.12Z')",
         )
+        .bind(sha256_hex("{\"n\":0}"))
+        .bind(sha256_hex("{\"n\":1}"))
         .execute(&pool)
         .await
         .unwrap();
@@ -365,16 +355,27 @@ async fn sqlite_times_written_before_are_rewritten() {
         .track_receipt(&"R1".into(), &"V1".into(), at((10, 0, 0), 0))
         .await
         .unwrap();
-    assert_eq!(receipt.unwrap().body_hash, "h0");
-    let chain = s.decisions_after(0, 10).await.unwrap();
+    assert_eq!(receipt.unwrap().body_hash, sha256_hex("{\"n\":0}"));
+    let chain = s.entries_after(0, 10).await.unwrap();
+    assert_eq!(
+        chain.len(),
+        3,
+        "the decision and the two receipts' backfilled entries"
+    );
     verify_links(&mut (0, GENESIS_HASH.into()), &chain).unwrap();
 
     let texts = "SELECT observed_at FROM decisions UNION ALL SELECT window_start FROM decisions \
                  UNION ALL SELECT window_end FROM decisions UNION ALL SELECT created_at FROM decisions \
                  UNION ALL SELECT observed_at FROM vortex_tracks UNION ALL SELECT received_at FROM vortex_tracks";
+    let texts = format!("SELECT t FROM ({texts}) AS all_times(t) WHERE t IS NOT NULL");
     let mut c = sqlx::SqliteConnection::connect(db.url()).await.unwrap();
-    let texts: Vec<String> = sqlx::query_scalar(texts).fetch_all(&mut c).await.unwrap();
-    assert_eq!(texts.len(), 4 + 2 * 2);
+    let texts: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(texts))
+        .fetch_all(&mut c)
+        .await
+        .unwrap();
+    // The decision's four times, the two backfilled track entries'
+    // observation and creation times, the receipts' two times each.
+    assert_eq!(texts.len(), 4 + 2 * 2 + 2 * 2);
     for t in &texts {
         assert!(t.len() == 30 && t.ends_with('Z'), "not fixed-width: {t}");
     }

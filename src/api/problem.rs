@@ -229,6 +229,12 @@ impl From<crate::store::StoreError> for ApiError {
                 e
             }
             crate::store::StoreError::Internal(cause) => ApiError::internal(&cause),
+            crate::store::StoreError::Integrity(cause) => {
+                tracing::error!(error = %cause, "stored data does not match the audit chain; not served");
+                ApiError::unavailable(
+                    "stored data does not match the audit chain; it is not served (an auditor should run the chain verification)",
+                )
+            }
         }
     }
 }

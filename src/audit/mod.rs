@@ -1,9 +1,11 @@
-//! The audit chain of decisions (`operations.md` §6).
+//! The audit chain (`operations.md` §6): the decisions, and the track
+//! receipts and master-data versions the service answers from
+//! ([`entry`]).
 //!
 //! A decision is one [`DecisionRecord`] (inputs, data versions,
 //! configuration, model and software version, results, actor, request id).
-//! It is stored as RFC 8785 canonical JSON with a sequence number and two
-//! hashes:
+//! Every entry is stored as RFC 8785 canonical JSON with a sequence number
+//! and two hashes ([`link`]):
 //!
 //! hash_n = SHA-256( JCS( {"prev_hash": hash_(n−1), "record": record_n, "seq": n} ) ),
 //! hash_0 = 64 × "0".
@@ -13,94 +15,17 @@
 //! as its type and re-derives them, so a column changed behind the
 //! service's back is found like a changed record.
 
+pub mod entry;
+pub mod link;
 pub mod record;
 
+pub use entry::{ChainEntry, EntryIndex, EntryKind, StoredEntry};
+pub use link::{
+    DecisionIndex, GENESIS_HASH, StoredDecision, link_hash, link_hash_canonical, record_time,
+};
 pub use record::{DecisionKind, DecisionRecord, RecordError, VerdictName};
 
-use crate::canonical::{canonical_json, sha256_hex};
-use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use serde::Serialize;
-use time::OffsetDateTime;
-use time::format_description::well_known::Rfc3339;
-use uuid::Uuid;
-
-/// The `prev_hash` of the first decision.
-pub const GENESIS_HASH: &str = "0000000000000000000000000000000000000000000000000000000000000000";
-
-/// The queryable fields of a decision, all taken from its record.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DecisionIndex {
-    pub id: Uuid,
-    pub kind: DecisionKind,
-    pub section_id: Option<SectionId>,
-    pub line_id: Option<LineId>,
-    pub radar_id: Option<RadarId>,
-    pub vortex_id: Option<VortexId>,
-    pub observed_at: Option<OffsetDateTime>,
-    pub recommendation: VerdictName,
-    pub speed_kmh: Option<f64>,
-    pub window_start: Option<OffsetDateTime>,
-    pub window_end: Option<OffsetDateTime>,
-    /// The decision this one amends or releases.
-    pub amends: Option<Uuid>,
-    pub created_at: OffsetDateTime,
-}
-
-impl From<&DecisionRecord> for DecisionIndex {
-    fn from(r: &DecisionRecord) -> Self {
-        DecisionIndex {
-            id: r.id,
-            kind: r.kind(),
-            section_id: r.subject.section_id.clone(),
-            line_id: r.subject.line_id.clone(),
-            radar_id: r.subject.radar_id.clone(),
-            vortex_id: r.subject.vortex_id.clone(),
-            observed_at: r.subject.observed_at,
-            recommendation: r.verdict.name(),
-            speed_kmh: r.verdict.speed_kmh(),
-            window_start: r.window_start,
-            window_end: r.window_end,
-            amends: r.amends,
-            created_at: r.created_at,
-        }
-    }
-}
-
-/// The hash of link `seq` of the chain over `record`.
-pub fn link_hash(seq: i64, prev_hash: &str, record: &DecisionRecord) -> String {
-    link_hash_canonical(seq, prev_hash, &record.canonical())
-}
-
-/// The hash of link `seq` of the chain over a record in canonical form:
-/// SHA-256 of the canonical JSON of `{"prev_hash", "record", "seq"}`.
-/// Canonical JSON nests: the envelope's form is its three members in key
-/// order, each in its own canonical form, so the record is not serialised
-/// again.
-pub fn link_hash_canonical(seq: i64, prev_hash: &str, canonical_record: &str) -> String {
-    let prev = canonical_json(&prev_hash).expect("strings serialise");
-    let seq = canonical_json(&seq).expect("integers serialise");
-    sha256_hex(format!(
-        "{{\"prev_hash\":{prev},\"record\":{canonical_record},\"seq\":{seq}}}"
-    ))
-}
-
-/// A stored decision as the store returns it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StoredDecision {
-    pub seq: i64,
-    pub index: DecisionIndex,
-    /// Canonical JSON of the record, as stored.
-    pub record: String,
-    pub prev_hash: String,
-    pub hash: String,
-}
-
-impl StoredDecision {
-    /// The typed record (exactly the stored text, or an error).
-    pub fn read(&self) -> Result<DecisionRecord, RecordError> {
-        DecisionRecord::from_stored(&self.record)
-    }
-}
 
 /// The first broken link found by [`verify_links`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -109,11 +34,11 @@ pub struct BrokenLink {
     pub reason: String,
 }
 
-/// Check consecutive stored decisions, continuing from `last`, the
+/// Check consecutive stored chain entries, continuing from `last`, the
 /// `(seq, hash)` of the last verified link (`(0, GENESIS_HASH)` at the
 /// start), which advances over every intact link. Stops at the first broken
 /// one.
-pub fn verify_links(last: &mut (i64, String), links: &[StoredDecision]) -> Result<(), BrokenLink> {
+pub fn verify_links(last: &mut (i64, String), links: &[StoredEntry]) -> Result<(), BrokenLink> {
     for d in links {
         let broken = |reason: String| BrokenLink { seq: d.seq, reason };
         if d.seq != last.0 + 1 {
@@ -131,8 +56,8 @@ pub fn verify_links(last: &mut (i64, String), links: &[StoredDecision]) -> Resul
         if link_hash_canonical(d.seq, &d.prev_hash, &d.record) != d.hash {
             return Err(broken("hash does not match the record".into()));
         }
-        let record = d.read().map_err(|e| broken(e.to_string()))?;
-        if DecisionIndex::from(&record) != d.index {
+        let entry = ChainEntry::from_stored(&d.record).map_err(|e| broken(e.to_string()))?;
+        if EntryIndex::from(&entry) != d.index {
             return Err(broken("indexed columns differ from the record".into()));
         }
         *last = (d.seq, d.hash.clone());
@@ -140,18 +65,14 @@ pub fn verify_links(last: &mut (i64, String), links: &[StoredDecision]) -> Resul
     Ok(())
 }
 
-/// Render a time as the records keep it: RFC 3339, UTC.
-pub fn record_time(t: OffsetDateTime) -> String {
-    t.format(&Rfc3339).expect("UTC times format")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::canonical::canonical_json;
+    use crate::canonical::{canonical_json, sha256_hex};
     use crate::ops::evaluate::Recommendation;
     use record::Verdict;
     use serde_json::{Value, json};
+    use uuid::Uuid;
 
     /// A real recommendation (`tests/golden/records/`) with a new id,
     /// section and verdict.
@@ -164,15 +85,15 @@ mod tests {
         record
     }
 
-    fn chain(n: usize) -> Vec<StoredDecision> {
+    fn chain(n: usize) -> Vec<StoredEntry> {
         let mut prev = GENESIS_HASH.to_string();
         (1..=n as i64)
             .map(|seq| {
                 let r = record(&format!("S{seq}"), Recommendation::Stop);
                 let hash = link_hash(seq, &prev, &r);
-                let d = StoredDecision {
+                let d = StoredEntry {
                     seq,
-                    index: DecisionIndex::from(&r),
+                    index: DecisionIndex::from(&r).into(),
                     record: r.canonical(),
                     prev_hash: prev.clone(),
                     hash: hash.clone(),
@@ -212,7 +133,7 @@ mod tests {
         );
 
         let mut c = chain(4);
-        c[1].index.recommendation = VerdictName::Continue;
+        c[1].index.recommendation = Some(VerdictName::Continue);
         let e = verify_links(&mut (0, GENESIS_HASH.into()), &c).unwrap_err();
         assert_eq!((e.seq, e.reason.contains("columns")), (2, true));
 

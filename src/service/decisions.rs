@@ -9,7 +9,7 @@ use crate::physics::coefficients::FieldError;
 use crate::service::actor::Actor;
 use crate::service::app::Service;
 use crate::service::error::ServiceError;
-use crate::store::DecisionFilter;
+use crate::store::{CoverageCheck, DecisionFilter};
 use serde::Serialize;
 use time::OffsetDateTime;
 use utoipa::ToSchema;
@@ -143,7 +143,18 @@ pub struct ChainVerification {
     pub last_hash: String,
     /// The first broken link, if any.
     pub first_broken: Option<BrokenLinkView>,
+    /// Stored track receipts checked against their chain entries.
+    pub receipts_checked: u64,
+    /// Stored master-data versions checked against their chain entries.
+    pub master_versions_checked: u64,
+    /// Each receipt or master-data version that differs from its chain
+    /// entry (or an entry whose row is gone), named; the status is then
+    /// `broken`. At most [`MAX_FAULTS`] are listed.
+    pub coverage_faults: Vec<String>,
 }
+
+/// The most coverage faults a verification lists.
+pub const MAX_FAULTS: usize = 100;
 
 /// Whether every link of the chain holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
@@ -201,34 +212,68 @@ impl Service {
         })
     }
 
-    /// Walk the hash chain from the first decision and report the first
-    /// broken link (auditors).
+    /// Walk the hash chain from the first entry and report the first
+    /// broken link, then check every stored receipt and master-data
+    /// version against its chain entry (auditors).
     pub async fn verify_chain(&self, actor: &Actor) -> Result<ChainVerification, ServiceError> {
         actor.require(&[Role::Auditor])?;
         let mut last = (0i64, GENESIS_HASH.to_string());
+        let mut first_broken = None;
         loop {
-            let page = self.store.decisions_after(last.0, VERIFY_PAGE).await?;
+            let page = self.store.entries_after(last.0, VERIFY_PAGE).await?;
             if page.is_empty() {
                 break;
             }
             if let Err(broken) = verify_links(&mut last, &page) {
                 tracing::error!(seq = broken.seq, reason = %broken.reason, "audit chain broken");
-                return Ok(ChainVerification {
-                    status: ChainStatus::Broken,
-                    verified: last.0,
-                    last_hash: last.1,
-                    first_broken: Some(BrokenLinkView {
-                        seq: broken.seq,
-                        reason: broken.reason,
-                    }),
+                first_broken = Some(BrokenLinkView {
+                    seq: broken.seq,
+                    reason: broken.reason,
                 });
+                break;
             }
         }
+        let (receipts, masters) = self.check_coverage().await?;
+        let mut coverage_faults = masters.faults;
+        coverage_faults.extend(receipts.faults);
+        coverage_faults.truncate(MAX_FAULTS);
+        for fault in &coverage_faults {
+            tracing::error!(fault = %fault, "stored data differs from the audit chain");
+        }
+        let intact = first_broken.is_none() && coverage_faults.is_empty();
         Ok(ChainVerification {
-            status: ChainStatus::Intact,
+            status: if intact {
+                ChainStatus::Intact
+            } else {
+                ChainStatus::Broken
+            },
             verified: last.0,
             last_hash: last.1,
-            first_broken: None,
+            first_broken,
+            receipts_checked: receipts.checked,
+            master_versions_checked: masters.checked,
+            coverage_faults,
         })
+    }
+
+    /// Check every receipt (page by page) and every master-data version
+    /// against its chain entry.
+    async fn check_coverage(&self) -> Result<(CoverageCheck, CoverageCheck), ServiceError> {
+        let masters = self.store.check_master_versions().await?;
+        let mut receipts = CoverageCheck::default();
+        let mut after = None;
+        loop {
+            let page = self
+                .store
+                .check_receipts(after.as_ref(), VERIFY_PAGE)
+                .await?;
+            receipts.checked += page.checked;
+            receipts.faults.extend(page.faults);
+            if page.last.is_none() || receipts.faults.len() >= MAX_FAULTS {
+                break;
+            }
+            after = page.last;
+        }
+        Ok((receipts, masters))
     }
 }

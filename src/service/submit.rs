@@ -4,9 +4,12 @@
 //!
 //! A retry of the same track returns the stored answer; the same identity
 //! with another body is a conflict; a failed write is an error with no
-//! recommendation.
+//! recommendation. The stored answer (the receipt) is covered by the
+//! track's chain entry, which the store checks whenever it reads it: a
+//! receipt changed in storage is never served (`audit::entry`).
 
 use crate::access::Role;
+use crate::audit::entry::TrackEntry;
 use crate::audit::record::{DecisionRecord, TrackContext};
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
@@ -119,7 +122,10 @@ impl Service {
         if let Some(row) = &dynamic {
             self.store.put_dynamic_check(row).await?;
         }
-        let hashes = match self.store_decisions(&received, &records, &response).await {
+        let hashes = match self
+            .store_decisions(actor, &received, &records, &response)
+            .await
+        {
             Ok(hashes) => hashes,
             Err(e) => return self.not_stored(&received, dynamic, e).await,
         };
@@ -188,26 +194,44 @@ impl Service {
         })
     }
 
-    /// Append the decisions and the receipt in one transaction; their
-    /// chain hashes.
+    /// Append the decisions, the receipt and the track's chain entry in
+    /// one transaction; the decisions' chain hashes.
     async fn store_decisions(
         &self,
+        actor: &Actor,
         received: &Received,
         records: &[DecisionRecord],
         response: &TrackResponse,
     ) -> Result<Vec<String>, StoreError> {
         let track = &received.track;
+        let response =
+            serde_json::to_string(response).map_err(|e| StoreError::Internal(e.to_string()))?;
+        let entry = TrackEntry {
+            id: Uuid::new_v4(),
+            created_at: received.at,
+            radar_id: track.radar_id.clone(),
+            vortex_id: track.vortex_id.clone(),
+            observed_at: track.observed_at,
+            track_hash: received.hash.clone(),
+            response_hash: sha256_hex(&response),
+            decisions: records.iter().map(|r| r.id).collect(),
+            actor: Some(actor.author()),
+            request_id: actor.request_id.clone(),
+            backfilled: false,
+        };
         let receipt = TrackReceipt {
             radar_id: track.radar_id.clone(),
             vortex_id: track.vortex_id.clone(),
             observed_at: track.observed_at,
             body_hash: received.hash.clone(),
             body: received.body.clone(),
-            response: serde_json::to_string(response)
-                .map_err(|e| StoreError::Internal(e.to_string()))?,
+            response,
             received_at: received.at,
         };
-        let stored = self.store.append_decisions(records, Some(&receipt)).await?;
+        let stored = self
+            .store
+            .append_decisions(records, Some((&receipt, &entry)))
+            .await?;
         Ok(stored.into_iter().map(|d| d.hash).collect())
     }
 

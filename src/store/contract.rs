@@ -1,6 +1,7 @@
 //! The [`Store`] trait: everything the service keeps, whatever the backend.
 
-use crate::audit::DecisionRecord;
+use crate::audit::entry::TrackEntry;
+use crate::audit::{DecisionRecord, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::model::*;
 use async_trait::async_trait;
@@ -16,7 +17,9 @@ pub trait Store: Send + Sync + 'static {
     /// A round trip to the database.
     async fn ping(&self) -> Result<(), StoreError>;
 
-    /// Apply the shipped migrations that are not yet applied.
+    /// Apply the shipped migrations that are not yet applied, then bring
+    /// receipts and master-data versions stored before they were chain
+    /// entries under the chain.
     async fn migrate(&self) -> Result<(), StoreError>;
 
     /// Which migrations are shipped and which applied.
@@ -35,10 +38,13 @@ pub trait Store: Send + Sync + 'static {
     async fn revoke_token(&self, id: Uuid, at: OffsetDateTime) -> Result<bool, StoreError>;
 
     /// Store a new version of a master-data document, atomically with its
-    /// precondition check and (for a line) its section ownership.
+    /// precondition check, its chain entry and (for a line) its section
+    /// ownership.
     async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError>;
 
-    /// The current version of a document.
+    /// The current version of a document. Every read of a master-data
+    /// body checks it against its chain entry ([`StoreError::Integrity`]
+    /// when it differs or has none).
     async fn current_master(
         &self,
         kind: MasterKind,
@@ -65,15 +71,17 @@ pub trait Store: Send + Sync + 'static {
     async fn section_line(&self, section_id: &SectionId) -> Result<Option<LineId>, StoreError>;
 
     /// Append decision records to the audit chain, in order, and (for a
-    /// track) its receipt, in one transaction serialised against every
-    /// other append. All or nothing.
+    /// track) its receipt and its track entry after them, in one
+    /// transaction serialised against every other append. All or nothing.
+    /// The stored decisions (not the track entry).
     async fn append_decisions(
         &self,
         records: &[DecisionRecord],
-        receipt: Option<&TrackReceipt>,
+        track: Option<(&TrackReceipt, &TrackEntry)>,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
-    /// The stored receipt of a track identity.
+    /// The stored receipt of a track identity, checked against its chain
+    /// entry ([`StoreError::Integrity`] when it differs or has none).
     async fn track_receipt(
         &self,
         radar_id: &RadarId,
@@ -81,17 +89,26 @@ pub trait Store: Send + Sync + 'static {
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError>;
 
-    /// A decision by id.
+    /// Check up to `limit` stored receipts after `after` (in identity
+    /// order) against their track entries.
+    async fn check_receipts(
+        &self,
+        after: Option<&ReceiptKey>,
+        limit: i64,
+    ) -> Result<CoverageCheck, StoreError>;
+
+    /// Check every stored master-data version against its chain entry, and
+    /// every master-data entry against its stored version.
+    async fn check_master_versions(&self) -> Result<CoverageCheck, StoreError>;
+
+    /// A decision by id (None for an id of another kind of entry).
     async fn decision(&self, id: Uuid) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
 
-    /// Up to `limit` decisions with seq > `after`, in chain order.
-    async fn decisions_after(
-        &self,
-        after: i64,
-        limit: i64,
-    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+    /// Up to `limit` chain entries of every kind with seq > `after`, in
+    /// chain order.
+    async fn entries_after(&self, after: i64, limit: i64) -> Result<Vec<StoredEntry>, StoreError>;
 
-    /// The newest observation time stored for a vortex, observed at or
+    /// The newest observation time among a vortex's track entries, observed at or
     /// before `observed_by` and received at or before `received_by` (None:
     /// no bound).
     async fn newest_scan(

@@ -26,6 +26,11 @@ pub enum StoreError {
     /// Anything else: a bug or corrupt data.
     #[error("storage error: {0}")]
     Internal(String),
+    /// Stored data differs from what the audit chain covers (a receipt or a
+    /// master-data version changed, or an entry that does not hash to its
+    /// link): it is not served.
+    #[error("stored data does not match the audit chain: {0}")]
+    Integrity(String),
 }
 
 impl From<sqlx::Error> for StoreError {
@@ -192,6 +197,26 @@ pub struct TrackReceipt {
 }
 
 /// Where a dynamic check is (`dynamic_checks.state`).
+/// The identity of a stored receipt: where a page of receipts ends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReceiptKey {
+    pub radar_id: RadarId,
+    pub vortex_id: VortexId,
+    pub observed_at: OffsetDateTime,
+}
+
+/// What checking stored receipts or master-data versions against their
+/// chain entries found.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CoverageCheck {
+    /// How many stored rows were checked.
+    pub checked: u64,
+    /// The last receipt checked (None: no more, or master data).
+    pub last: Option<ReceiptKey>,
+    /// Each row that differs from its entry, or entry without its row, named.
+    pub faults: Vec<String>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DynamicCheckState {

@@ -1,9 +1,15 @@
 //! What both dialects compute the same way: the chain links of appended
-//! decisions, the `If-Match` precondition, and the names they store.
+//! entries, the check of receipts and master data against their entries,
+//! the entries that bring older ones under the chain, the `If-Match`
+//! precondition, and the names they store.
 
 use crate::access::Role;
-use crate::audit::DecisionRecord;
-use crate::store::model::{MasterRecord, MasterVersion, MasterWrite, StoreError};
+use crate::audit::entry::{MasterEntry, MasterFields, ReceiptFields, TrackEntry, document_key};
+use crate::audit::{ChainEntry, DecisionRecord, EntryIndex, StoredDecision, StoredEntry};
+use crate::store::model::{
+    CoverageCheck, MasterKind, MasterRecord, MasterVersion, MasterWrite, ReceiptKey, StoreError,
+    TrackReceipt,
+};
 
 /// Sort versions by kind, then id (bytewise), then version: the order
 /// [`Store::current_master_versions`] promises, whatever the database's
@@ -42,43 +48,51 @@ pub(super) fn check_precondition(
     }
 }
 
-/// A decision ready to append: its index and the canonical form of its record.
-pub(super) struct PreparedDecision {
-    index: crate::audit::DecisionIndex,
+/// A chain entry ready to append: its index and its canonical form.
+pub(super) struct PreparedEntry {
+    index: EntryIndex,
     canonical: String,
 }
 
 /// Index and canonical JSON of each record, in parallel (rayon): the
 /// records of one track are hundreds of kilobytes of JSON.
-pub(super) fn prepare_decisions(records: &[DecisionRecord]) -> Vec<PreparedDecision> {
+pub(super) fn prepare_decisions(records: &[DecisionRecord]) -> Vec<PreparedEntry> {
     use rayon::prelude::*;
     records
         .par_iter()
-        .map(|record| PreparedDecision {
-            index: crate::audit::DecisionIndex::from(record),
+        .map(|record| PreparedEntry {
+            index: crate::audit::DecisionIndex::from(record).into(),
             canonical: record.canonical(),
         })
         .collect()
 }
 
-/// Rows per INSERT statement when appending decisions (17 parameters a
+/// Index and canonical JSON of one entry.
+pub(super) fn prepare_entry(entry: &ChainEntry) -> PreparedEntry {
+    PreparedEntry {
+        index: EntryIndex::from(entry),
+        canonical: entry.canonical(),
+    }
+}
+
+/// Rows per INSERT statement when appending entries (18 parameters a
 /// row, well inside both databases' limits on bound parameters).
 pub(super) const APPEND_BATCH: usize = 100;
 
 /// Link `prepared` onto the chain after its last link `last` (seq, hash;
-/// None for an empty chain): each decision gets the next seq and the hash
+/// None for an empty chain): each entry gets the next seq and the hash
 /// of its link over the previous one.
-pub(super) fn link_decisions(
-    prepared: Vec<PreparedDecision>,
+pub(super) fn link_entries(
+    prepared: Vec<PreparedEntry>,
     last: Option<(i64, String)>,
-) -> Vec<crate::audit::StoredDecision> {
+) -> Vec<StoredEntry> {
     let (mut seq, mut prev) = last.unwrap_or((0, crate::audit::GENESIS_HASH.to_string()));
     prepared
         .into_iter()
         .map(|d| {
             seq += 1;
             let hash = crate::audit::link_hash_canonical(seq, &prev, &d.canonical);
-            crate::audit::StoredDecision {
+            StoredEntry {
                 seq,
                 index: d.index,
                 record: d.canonical,
@@ -89,6 +103,188 @@ pub(super) fn link_decisions(
         .collect()
 }
 
+/// The first `n` linked entries as the decisions they are.
+pub(super) fn decisions_of(
+    linked: Vec<StoredEntry>,
+    n: usize,
+) -> Result<Vec<StoredDecision>, StoreError> {
+    linked.into_iter().take(n).map(decision_of).collect()
+}
+
+/// A stored entry that must be a decision (a query that selects decision
+/// kinds only).
+pub(super) fn decision_of(entry: StoredEntry) -> Result<StoredDecision, StoreError> {
+    let seq = entry.seq;
+    entry
+        .into_decision()
+        .ok_or_else(|| StoreError::Internal(format!("chain entry {seq} is not a decision")))
+}
+
+/// The SQL list of the decision kinds, for `kind IN (...)`.
+pub(super) const DECISION_KINDS: &str = "('recommendation', 'escalation', 'release')";
+
+/// The entry of a master-data version just written.
+pub(super) fn master_entry(write: &MasterWrite<'_>, version: i64) -> ChainEntry {
+    ChainEntry::MasterData(MasterEntry {
+        id: uuid::Uuid::new_v4(),
+        created_at: write.created_at,
+        document_kind: write.kind.as_str().to_string(),
+        document_id: write.id.to_string(),
+        version,
+        content_hash: write.content_hash.to_string(),
+        created_by: write.created_by,
+        backfilled: false,
+    })
+}
+
+/// A receipt as read, after checking it against its chain entry; an
+/// integrity error (logged by whoever answers) when it has none or differs.
+pub(super) fn verified_receipt(
+    receipt: TrackReceipt,
+    entry: Option<StoredEntry>,
+) -> Result<TrackReceipt, StoreError> {
+    let identity = || {
+        format!(
+            "track receipt ({}, {}, {})",
+            receipt.radar_id,
+            receipt.vortex_id,
+            crate::audit::record_time(receipt.observed_at)
+        )
+    };
+    let entry =
+        entry.ok_or_else(|| StoreError::Integrity(format!("{} has no chain entry", identity())))?;
+    let ChainEntry::Track(t) = entry
+        .read()
+        .map_err(|e| StoreError::Integrity(format!("{}: {e}", identity())))?
+    else {
+        return Err(StoreError::Integrity(format!(
+            "{}: its entry is not a track",
+            identity()
+        )));
+    };
+    t.check(&ReceiptFields {
+        radar_id: &receipt.radar_id,
+        vortex_id: &receipt.vortex_id,
+        observed_at: receipt.observed_at,
+        received_at: receipt.received_at,
+        body_hash: &receipt.body_hash,
+        body: &receipt.body,
+        response: &receipt.response,
+    })
+    .map_err(|e| StoreError::Integrity(format!("{}: {e}", identity())))?;
+    Ok(receipt)
+}
+
+/// A master-data version as read, after checking it against its chain
+/// entry (see [`verified_receipt`]).
+pub(super) fn verified_master(
+    kind: MasterKind,
+    record: MasterRecord,
+    entry: Option<&StoredEntry>,
+) -> Result<MasterRecord, StoreError> {
+    let key = document_key(kind.as_str(), &record.id, record.version);
+    let fault = |what: String| StoreError::Integrity(format!("master data {key}: {what}"));
+    let entry = entry.ok_or_else(|| fault("no chain entry".into()))?;
+    let ChainEntry::MasterData(m) = entry.read().map_err(|e| fault(e.to_string()))? else {
+        return Err(fault("its entry is not a master-data entry".into()));
+    };
+    m.check(&MasterFields {
+        document_kind: kind.as_str(),
+        document_id: &record.id,
+        version: record.version,
+        content_hash: &record.content_hash,
+        body: &record.body,
+        created_at: record.created_at,
+        created_by: record.created_by,
+    })
+    .map_err(fault)?;
+    Ok(record)
+}
+
+/// Pair each master-data version with its entry (by document key) and
+/// verify it.
+pub(super) fn verified_masters(
+    kind: MasterKind,
+    records: Vec<MasterRecord>,
+    entries: Vec<StoredEntry>,
+) -> Result<Vec<MasterRecord>, StoreError> {
+    let by_key: std::collections::HashMap<String, StoredEntry> = entries
+        .into_iter()
+        .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
+        .collect();
+    records
+        .into_iter()
+        .map(|r| {
+            let key = document_key(kind.as_str(), &r.id, r.version);
+            verified_master(kind, r, by_key.get(&key))
+        })
+        .collect()
+}
+
+/// An entry for a receipt stored before receipts were chain entries: it
+/// attests the receipt as found now. The decisions it lists are those its
+/// stored answer names.
+pub(super) fn backfilled_track_entry(receipt: &TrackReceipt) -> ChainEntry {
+    let decisions = serde_json::from_str::<serde_json::Value>(&receipt.response)
+        .ok()
+        .and_then(|v| {
+            v.get("sections")?.as_array().map(|sections| {
+                sections
+                    .iter()
+                    .filter_map(|s| s.get("decision_id")?.as_str()?.parse().ok())
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    ChainEntry::Track(TrackEntry {
+        id: uuid::Uuid::new_v4(),
+        created_at: receipt.received_at,
+        radar_id: receipt.radar_id.clone(),
+        vortex_id: receipt.vortex_id.clone(),
+        observed_at: receipt.observed_at,
+        track_hash: receipt.body_hash.clone(),
+        response_hash: crate::canonical::sha256_hex(&receipt.response),
+        decisions,
+        actor: None,
+        request_id: None,
+        backfilled: true,
+    })
+}
+
+/// An entry for a master-data version stored before versions were chain
+/// entries (see [`backfilled_track_entry`]).
+pub(super) fn backfilled_master_entry(kind: MasterKind, record: &MasterRecord) -> ChainEntry {
+    ChainEntry::MasterData(MasterEntry {
+        id: uuid::Uuid::new_v4(),
+        created_at: record.created_at,
+        document_kind: kind.as_str().to_string(),
+        document_id: record.id.clone(),
+        version: record.version,
+        content_hash: record.content_hash.clone(),
+        created_by: record.created_by,
+        backfilled: true,
+    })
+}
+
+/// The unchained receipts and master-data versions as entries, oldest
+/// first, so the backfill appends them in the order they were stored.
+pub(super) fn backfill_entries(
+    receipts: &[TrackReceipt],
+    masters: &[(MasterKind, MasterRecord)],
+) -> Vec<ChainEntry> {
+    let mut timed: Vec<(time::OffsetDateTime, ChainEntry)> = receipts
+        .iter()
+        .map(|r| (r.received_at, backfilled_track_entry(r)))
+        .chain(
+            masters
+                .iter()
+                .map(|(k, m)| (m.created_at, backfilled_master_entry(*k, m))),
+        )
+        .collect();
+    timed.sort_by_key(|(t, _)| *t);
+    timed.into_iter().map(|(_, e)| e).collect()
+}
+
 pub(super) fn parse_verdict(stored: &str) -> Result<crate::audit::VerdictName, StoreError> {
     crate::audit::VerdictName::parse(stored)
         .ok_or_else(|| StoreError::Internal(format!("unknown stored recommendation `{stored}`")))
@@ -97,4 +293,56 @@ pub(super) fn parse_verdict(stored: &str) -> Result<crate::audit::VerdictName, S
 pub(super) fn parse_role(stored: &str) -> Result<Role, StoreError> {
     Role::parse(stored)
         .ok_or_else(|| StoreError::Internal(format!("unknown stored role `{stored}`")))
+}
+
+/// Check every master-data version against its entry and every entry
+/// against its version (a version deleted, or an entry with no version).
+pub(super) fn check_masters(
+    versions: Vec<(MasterKind, MasterRecord)>,
+    entries: Vec<StoredEntry>,
+) -> CoverageCheck {
+    let mut by_key: std::collections::HashMap<String, StoredEntry> = entries
+        .into_iter()
+        .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
+        .collect();
+    let mut check = CoverageCheck::default();
+    for (kind, record) in versions {
+        check.checked += 1;
+        let key = document_key(kind.as_str(), &record.id, record.version);
+        let entry = by_key.remove(&key);
+        if let Err(e) = verified_master(kind, record, entry.as_ref()) {
+            check.faults.push(e.to_string());
+        }
+    }
+    let mut orphans: Vec<String> = by_key.into_keys().collect();
+    orphans.sort();
+    check.faults.extend(
+        orphans
+            .into_iter()
+            .map(|k| format!("master data {k}: its chain entry has no stored version")),
+    );
+    check
+}
+
+/// Check a page of receipts, each with its entry; `limit` tells whether
+/// the page was full (so there may be more).
+pub(super) fn check_receipt_page(
+    page: Vec<(TrackReceipt, Option<StoredEntry>)>,
+    limit: i64,
+) -> CoverageCheck {
+    let full = page.len() as i64 >= limit;
+    let mut check = CoverageCheck::default();
+    for (receipt, entry) in page {
+        check.checked += 1;
+        let key = ReceiptKey {
+            radar_id: receipt.radar_id.clone(),
+            vortex_id: receipt.vortex_id.clone(),
+            observed_at: receipt.observed_at,
+        };
+        if let Err(e) = verified_receipt(receipt, entry) {
+            check.faults.push(e.to_string());
+        }
+        check.last = full.then_some(key);
+    }
+    check
 }

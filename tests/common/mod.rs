@@ -402,3 +402,41 @@ pub fn track_now(text: &str, ago_s: i64) -> serde_json::Value {
     }
     t
 }
+
+/// A receipt for a scan of radar `R1`, vortex `V1` as the track use case
+/// stores one (a body whose hash is its `body_hash`), with the chain entry
+/// that covers it (no decisions).
+pub fn receipt_with_entry(
+    observed_at: time::OffsetDateTime,
+    received_at: time::OffsetDateTime,
+) -> (
+    tornado_guard::store::TrackReceipt,
+    tornado_guard::audit::entry::TrackEntry,
+) {
+    use tornado_guard::canonical::sha256_hex;
+    let body = format!("{{\"observed_at\":\"{observed_at}\"}}");
+    let response = format!("{{\"sections\":[],\"received_at\":\"{received_at}\"}}");
+    let entry = tornado_guard::audit::entry::TrackEntry {
+        id: uuid::Uuid::new_v4(),
+        created_at: received_at,
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at,
+        track_hash: sha256_hex(&body),
+        response_hash: sha256_hex(&response),
+        decisions: Vec::new(),
+        actor: None,
+        request_id: None,
+        backfilled: false,
+    };
+    let receipt = tornado_guard::store::TrackReceipt {
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at,
+        body_hash: sha256_hex(&body),
+        body,
+        response,
+        received_at,
+    };
+    (receipt, entry)
+}

@@ -11,16 +11,18 @@
 //! are about a megabyte of WAL, so the automatic checkpoint stalled every
 //! few tracks' answers by hundreds of milliseconds.
 
-use crate::audit::StoredDecision;
+use crate::audit::entry::TrackEntry;
+use crate::audit::{ChainEntry, StoredDecision, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
-    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt,
+    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
+    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
+    TokenRecord, TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, prepare_decisions, sorted,
+    DECISION_KINDS, check_precondition, decisions_of, master_entry, prepare_decisions,
+    prepare_entry, sorted, verified_master, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -31,11 +33,12 @@ use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
+mod chain;
 mod rows;
 
 use rows::{
-    CURRENT_MASTER, DECISION_COLUMNS, SortableTime, decision_from_row, master_from_row, sortable,
-    token_from_row,
+    CURRENT_MASTER, DECISION_COLUMNS, SortableTime, decision_from_row, entry_from_row,
+    master_from_row, receipt_from_row, sortable, token_from_row,
 };
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
@@ -99,6 +102,26 @@ impl SqliteStore {
     }
 }
 
+/// The current version of a document, checked against its chain entry.
+async fn current_master_on(
+    conn: &mut sqlx::SqliteConnection,
+    kind: MasterKind,
+    id: &str,
+) -> Result<Option<MasterRecord>, StoreError> {
+    let Some(record) = sqlx::query(CURRENT_MASTER)
+        .bind(kind.as_str())
+        .bind(id)
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|row| master_from_row(&row))
+        .transpose()?
+    else {
+        return Ok(None);
+    };
+    let entries = chain::master_entries(conn, kind, std::iter::once((id, record.version))).await?;
+    verified_master(kind, record, entries.first()).map(Some)
+}
+
 #[async_trait]
 impl Store for SqliteStore {
     fn backend(&self) -> Backend {
@@ -112,6 +135,15 @@ impl Store for SqliteStore {
 
     async fn migrate(&self) -> Result<(), StoreError> {
         MIGRATOR.run(&self.pool).await?;
+        let mut tx = self.write_tx().await?;
+        let attested = chain::backfill(&mut tx).await?;
+        tx.commit().await?;
+        if attested > 0 {
+            tracing::warn!(
+                entries = attested,
+                "brought receipts and master-data versions stored before they were chain entries under the audit chain, as found now"
+            );
+        }
         Ok(())
     }
 
@@ -185,13 +217,7 @@ impl Store for SqliteStore {
 
     async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError> {
         let mut tx = self.write_tx().await?;
-        let current = sqlx::query(CURRENT_MASTER)
-            .bind(write.kind.as_str())
-            .bind(write.id)
-            .fetch_optional(&mut *tx)
-            .await?
-            .map(|row| master_from_row(&row))
-            .transpose()?;
+        let current = current_master_on(&mut tx, write.kind, write.id).await?;
         check_precondition(current.as_ref(), write)?;
         if let Some(c) = current
             .as_ref()
@@ -234,6 +260,11 @@ impl Store for SqliteStore {
         .bind(record.created_by.to_string())
         .execute(&mut *tx)
         .await?;
+        chain::append_entries(
+            &mut tx,
+            vec![prepare_entry(&master_entry(write, record.version))],
+        )
+        .await?;
         if write.kind == MasterKind::Line {
             sqlx::query("DELETE FROM section_owner WHERE line_id = ?")
                 .bind(write.id)
@@ -259,13 +290,8 @@ impl Store for SqliteStore {
         kind: MasterKind,
         id: &str,
     ) -> Result<Option<MasterRecord>, StoreError> {
-        sqlx::query(CURRENT_MASTER)
-            .bind(kind.as_str())
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?
-            .map(|row| master_from_row(&row))
-            .transpose()
+        let mut conn = self.pool.acquire().await?;
+        current_master_on(&mut conn, kind, id).await
     }
 
     async fn master_by_hash(
@@ -274,21 +300,29 @@ impl Store for SqliteStore {
         id: &str,
         content_hash: &str,
     ) -> Result<Option<MasterRecord>, StoreError> {
-        sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let Some(record) = sqlx::query(
             "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
              WHERE kind = ? AND id = ? AND content_hash = ? ORDER BY version DESC LIMIT 1",
         )
         .bind(kind.as_str())
         .bind(id)
         .bind(content_hash)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&mut *conn)
         .await?
         .map(|row| master_from_row(&row))
-        .transpose()
+        .transpose()?
+        else {
+            return Ok(None);
+        };
+        let entries =
+            chain::master_entries(&mut conn, kind, std::iter::once((id, record.version))).await?;
+        verified_master(kind, record, entries.first()).map(Some)
     }
 
     async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {
-        sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let records = sqlx::query(
             "SELECT m.id, m.version, m.content_hash, m.body, m.created_at, m.created_by \
              FROM master_data m \
              JOIN (SELECT id, MAX(version) AS version FROM master_data WHERE kind = ? GROUP BY id) latest \
@@ -297,11 +331,18 @@ impl Store for SqliteStore {
         )
         .bind(kind.as_str())
         .bind(kind.as_str())
-        .fetch_all(&self.pool)
+        .fetch_all(&mut *conn)
         .await?
         .iter()
         .map(master_from_row)
-        .collect()
+        .collect::<Result<Vec<_>, _>>()?;
+        let entries = chain::master_entries(
+            &mut conn,
+            kind,
+            records.iter().map(|r| (r.id.as_str(), r.version)),
+        )
+        .await?;
+        verified_masters(kind, records, entries)
     }
 
     async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError> {
@@ -338,12 +379,15 @@ impl Store for SqliteStore {
     async fn append_decisions(
         &self,
         records: &[crate::audit::DecisionRecord],
-        receipt: Option<&TrackReceipt>,
+        track: Option<(&TrackReceipt, &TrackEntry)>,
     ) -> Result<Vec<StoredDecision>, StoreError> {
-        let prepared = prepare_decisions(records);
+        let mut prepared = prepare_decisions(records);
+        if let Some((_, entry)) = track {
+            prepared.push(prepare_entry(&ChainEntry::Track(entry.clone())));
+        }
         // BEGIN IMMEDIATE: the write lock serialises appends.
         let mut tx = self.write_tx().await?;
-        if let Some(r) = receipt {
+        if let Some((r, _)) = track {
             sqlx::query(
                 "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
                  VALUES (?, ?, ?, ?, ?, ?, ?)",
@@ -358,40 +402,9 @@ impl Store for SqliteStore {
             .execute(&mut *tx)
             .await?;
         }
-        let last: Option<(i64, String)> =
-            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
-                .fetch_optional(&mut *tx)
-                .await?;
-        let stored = link_decisions(prepared, last);
-        for batch in stored.chunks(APPEND_BATCH) {
-            let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
-                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
-            );
-            q.push_values(batch, |mut row, d| {
-                let i = &d.index;
-                row.push_bind(d.seq)
-                    .push_bind(i.id.to_string())
-                    .push_bind(i.kind.as_str())
-                    .push_bind(&i.section_id)
-                    .push_bind(&i.line_id)
-                    .push_bind(&i.radar_id)
-                    .push_bind(&i.vortex_id)
-                    .push_bind(sortable(i.observed_at))
-                    .push_bind(i.recommendation.as_str())
-                    .push_bind(i.speed_kmh)
-                    .push_bind(sortable(i.window_start))
-                    .push_bind(sortable(i.window_end))
-                    .push_bind(i.amends.map(|u| u.to_string()))
-                    .push_bind(SortableTime(i.created_at))
-                    .push_bind(&d.record)
-                    .push_bind(&d.prev_hash)
-                    .push_bind(&d.hash);
-            });
-            q.build().execute(&mut *tx).await?;
-        }
+        let stored = chain::append_entries(&mut tx, prepared).await?;
         tx.commit().await?;
-        Ok(stored)
+        decisions_of(stored, records.len())
     }
 
     async fn track_receipt(
@@ -400,31 +413,41 @@ impl Store for SqliteStore {
         vortex_id: &VortexId,
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError> {
-        let row = sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let Some(receipt) = sqlx::query(
             "SELECT * FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? AND observed_at = ?",
         )
         .bind(radar_id)
         .bind(vortex_id)
         .bind(SortableTime(observed_at))
-        .fetch_optional(&self.pool)
-        .await?;
-        row.map(|row| {
-            Ok(TrackReceipt {
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                body_hash: row.try_get("body_hash")?,
-                body: row.try_get("body")?,
-                response: row.try_get("response")?,
-                received_at: row.try_get("received_at")?,
-            })
-        })
-        .transpose()
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|row| receipt_from_row(&row))
+        .transpose()?
+        else {
+            return Ok(None);
+        };
+        let entry = chain::track_entry(&mut conn, &receipt).await?;
+        verified_receipt(receipt, entry).map(Some)
+    }
+
+    async fn check_receipts(
+        &self,
+        after: Option<&ReceiptKey>,
+        limit: i64,
+    ) -> Result<CoverageCheck, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        chain::check_receipts(&mut conn, after, limit).await
+    }
+
+    async fn check_master_versions(&self) -> Result<CoverageCheck, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        chain::check_master_versions(&mut conn).await
     }
 
     async fn decision(&self, id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
-            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = ?"
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = ? AND kind IN {DECISION_KINDS}"
         )))
         .bind(id.to_string())
         .fetch_optional(&self.pool)
@@ -433,11 +456,7 @@ impl Store for SqliteStore {
         .transpose()
     }
 
-    async fn decisions_after(
-        &self,
-        after: i64,
-        limit: i64,
-    ) -> Result<Vec<StoredDecision>, StoreError> {
+    async fn entries_after(&self, after: i64, limit: i64) -> Result<Vec<StoredEntry>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > ? ORDER BY seq LIMIT ?"
         )))
@@ -446,7 +465,7 @@ impl Store for SqliteStore {
         .fetch_all(&self.pool)
         .await?
         .iter()
-        .map(decision_from_row)
+        .map(entry_from_row)
         .collect()
     }
 
@@ -457,16 +476,8 @@ impl Store for SqliteStore {
         observed_by: Option<OffsetDateTime>,
         received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError> {
-        Ok(sqlx::query_scalar(
-            "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = ? AND vortex_id = ? \
-             AND observed_at <= COALESCE(?, observed_at) AND received_at <= COALESCE(?, received_at)",
-        )
-        .bind(radar_id)
-        .bind(vortex_id)
-        .bind(sortable(observed_by))
-        .bind(sortable(received_by))
-        .fetch_one(&self.pool)
-        .await?)
+        let mut conn = self.pool.acquire().await?;
+        chain::newest_scan(&mut conn, radar_id, vortex_id, observed_by, received_by).await
     }
 
     async fn section_decisions_covering(
@@ -526,7 +537,7 @@ impl Store for SqliteStore {
         limit: i64,
     ) -> Result<Vec<StoredDecision>, StoreError> {
         let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(format!(
-            "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > "
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind IN {DECISION_KINDS} AND seq > "
         ));
         q.push_bind(after);
         for (column, value) in [

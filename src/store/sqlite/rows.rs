@@ -1,10 +1,10 @@
 //! How the SQLite store writes times and reads rows: the fixed-width time
 //! text that makes text order time order, and the decoding of token,
-//! master-data and decision rows.
+//! master-data, receipt and chain-entry rows.
 
-use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
-use crate::store::model::{MasterRecord, StoreError, TokenRecord};
-use crate::store::shared::{parse_role, parse_verdict};
+use crate::audit::{EntryIndex, EntryKind, StoredDecision, StoredEntry};
+use crate::store::model::{MasterRecord, StoreError, TokenRecord, TrackReceipt};
+use crate::store::shared::{decision_of, parse_role, parse_verdict};
 use sqlx::Row;
 use time::{OffsetDateTime, UtcOffset};
 use uuid::Uuid;
@@ -72,24 +72,26 @@ pub(super) fn master_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<MasterRec
     })
 }
 
-pub(super) fn decision_from_row(
-    row: &sqlx::sqlite::SqliteRow,
-) -> Result<StoredDecision, StoreError> {
+pub(super) fn entry_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<StoredEntry, StoreError> {
     let parse_uuid =
         |s: String| Uuid::parse_str(&s).map_err(|e| StoreError::Internal(e.to_string()));
     let kind: String = row.try_get("kind")?;
-    Ok(StoredDecision {
+    Ok(StoredEntry {
         seq: row.try_get("seq")?,
-        index: DecisionIndex {
+        index: EntryIndex {
             id: parse_uuid(row.try_get("id")?)?,
-            kind: DecisionKind::parse(&kind)
-                .ok_or_else(|| StoreError::Internal(format!("unknown decision kind `{kind}`")))?,
+            kind: EntryKind::parse(&kind)
+                .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
             section_id: row.try_get("section_id")?,
             line_id: row.try_get("line_id")?,
             radar_id: row.try_get("radar_id")?,
             vortex_id: row.try_get("vortex_id")?,
             observed_at: row.try_get("observed_at")?,
-            recommendation: parse_verdict(&row.try_get::<String, _>("recommendation")?)?,
+            recommendation: row
+                .try_get::<Option<String>, _>("recommendation")?
+                .as_deref()
+                .map(parse_verdict)
+                .transpose()?,
             speed_kmh: row.try_get("speed_kmh")?,
             window_start: row.try_get("window_start")?,
             window_end: row.try_get("window_end")?,
@@ -98,6 +100,7 @@ pub(super) fn decision_from_row(
                 .map(parse_uuid)
                 .transpose()?,
             created_at: row.try_get("created_at")?,
+            document: row.try_get("document")?,
         },
         record: row.try_get("record")?,
         prev_hash: row.try_get("prev_hash")?,
@@ -105,8 +108,26 @@ pub(super) fn decision_from_row(
     })
 }
 
+pub(super) fn decision_from_row(
+    row: &sqlx::sqlite::SqliteRow,
+) -> Result<StoredDecision, StoreError> {
+    decision_of(entry_from_row(row)?)
+}
+
+pub(super) fn receipt_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TrackReceipt, StoreError> {
+    Ok(TrackReceipt {
+        radar_id: row.try_get("radar_id")?,
+        vortex_id: row.try_get("vortex_id")?,
+        observed_at: row.try_get("observed_at")?,
+        body_hash: row.try_get("body_hash")?,
+        body: row.try_get("body")?,
+        response: row.try_get("response")?,
+        received_at: row.try_get("received_at")?,
+    })
+}
+
 pub(super) const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
+     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash, document";
 
 pub(super) const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
      WHERE kind = ? AND id = ? ORDER BY version DESC LIMIT 1";

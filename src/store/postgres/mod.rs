@@ -1,17 +1,18 @@
 //! The PostgreSQL store: the production database, shared by several service
 //! instances behind a load balancer.
 
-use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
+use crate::audit::entry::TrackEntry;
+use crate::audit::{ChainEntry, StoredDecision, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
-    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt,
+    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
+    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
+    TokenRecord, TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
-    sorted,
+    DECISION_KINDS, check_precondition, decisions_of, master_entry, parse_role, prepare_decisions,
+    prepare_entry, sorted, verified_master, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -21,6 +22,13 @@ use std::str::FromStr;
 use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
+
+mod chain;
+
+use chain::{
+    DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
+    receipt_from_row,
+};
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
 
@@ -52,51 +60,28 @@ fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError
     })
 }
 
-fn master_from_row(row: &sqlx::postgres::PgRow) -> Result<MasterRecord, StoreError> {
-    Ok(MasterRecord {
-        id: row.try_get("id")?,
-        version: row.try_get::<i32, _>("version")?.into(),
-        content_hash: row.try_get("content_hash")?,
-        body: row.try_get("body")?,
-        created_at: row.try_get("created_at")?,
-        created_by: row.try_get("created_by")?,
-    })
-}
-
-fn decision_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredDecision, StoreError> {
-    let kind: String = row.try_get("kind")?;
-    Ok(StoredDecision {
-        seq: row.try_get("seq")?,
-        index: DecisionIndex {
-            id: row.try_get("id")?,
-            kind: DecisionKind::parse(&kind)
-                .ok_or_else(|| StoreError::Internal(format!("unknown decision kind `{kind}`")))?,
-            section_id: row.try_get("section_id")?,
-            line_id: row.try_get("line_id")?,
-            radar_id: row.try_get("radar_id")?,
-            vortex_id: row.try_get("vortex_id")?,
-            observed_at: row.try_get("observed_at")?,
-            recommendation: parse_verdict(&row.try_get::<String, _>("recommendation")?)?,
-            speed_kmh: row.try_get("speed_kmh")?,
-            window_start: row.try_get("window_start")?,
-            window_end: row.try_get("window_end")?,
-            amends: row.try_get("amends")?,
-            created_at: row.try_get("created_at")?,
-        },
-        record: row.try_get("record")?,
-        prev_hash: row.try_get("prev_hash")?,
-        hash: row.try_get("hash")?,
-    })
-}
-
-const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
-
-/// Advisory lock key that serialises appends to the decision chain.
-const CHAIN_LOCK: i64 = 0x0074_6763_6861_696e; // "tgchain"
-
 const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
      WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
+
+/// The current version of a document, checked against its chain entry.
+async fn current_master_on(
+    conn: &mut sqlx::PgConnection,
+    kind: MasterKind,
+    id: &str,
+) -> Result<Option<MasterRecord>, StoreError> {
+    let Some(record) = sqlx::query(CURRENT_MASTER)
+        .bind(kind.as_str())
+        .bind(id)
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|row| master_from_row(&row))
+        .transpose()?
+    else {
+        return Ok(None);
+    };
+    let entries = chain::master_entries(conn, kind, std::iter::once((id, record.version))).await?;
+    verified_master(kind, record, entries.first()).map(Some)
+}
 
 #[async_trait]
 impl Store for PostgresStore {
@@ -112,6 +97,15 @@ impl Store for PostgresStore {
     async fn migrate(&self) -> Result<(), StoreError> {
         // sqlx takes an advisory lock, so instances starting together migrate once.
         MIGRATOR.run(&self.pool).await?;
+        let mut tx = self.pool.begin().await?;
+        let attested = chain::backfill(&mut tx).await?;
+        tx.commit().await?;
+        if attested > 0 {
+            tracing::warn!(
+                entries = attested,
+                "brought receipts and master-data versions stored before they were chain entries under the audit chain, as found now"
+            );
+        }
         Ok(())
     }
 
@@ -186,13 +180,7 @@ impl Store for PostgresStore {
             .bind(format!("master:{}:{}", write.kind.as_str(), write.id))
             .execute(&mut *tx)
             .await?;
-        let current = sqlx::query(CURRENT_MASTER)
-            .bind(write.kind.as_str())
-            .bind(write.id)
-            .fetch_optional(&mut *tx)
-            .await?
-            .map(|row| master_from_row(&row))
-            .transpose()?;
+        let current = current_master_on(&mut tx, write.kind, write.id).await?;
         check_precondition(current.as_ref(), write)?;
         if let Some(c) = current
             .as_ref()
@@ -233,6 +221,12 @@ impl Store for PostgresStore {
         .bind(record.created_by)
         .execute(&mut *tx)
         .await?;
+        lock_chain(&mut tx).await?;
+        chain::append_entries(
+            &mut tx,
+            vec![prepare_entry(&master_entry(write, record.version))],
+        )
+        .await?;
         if write.kind == MasterKind::Line {
             sqlx::query("DELETE FROM section_owner WHERE line_id = $1")
                 .bind(write.id)
@@ -258,13 +252,8 @@ impl Store for PostgresStore {
         kind: MasterKind,
         id: &str,
     ) -> Result<Option<MasterRecord>, StoreError> {
-        sqlx::query(CURRENT_MASTER)
-            .bind(kind.as_str())
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?
-            .map(|row| master_from_row(&row))
-            .transpose()
+        let mut conn = self.pool.acquire().await?;
+        current_master_on(&mut conn, kind, id).await
     }
 
     async fn master_by_hash(
@@ -273,30 +262,45 @@ impl Store for PostgresStore {
         id: &str,
         content_hash: &str,
     ) -> Result<Option<MasterRecord>, StoreError> {
-        sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let Some(record) = sqlx::query(
             "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
              WHERE kind = $1 AND id = $2 AND content_hash = $3 ORDER BY version DESC LIMIT 1",
         )
         .bind(kind.as_str())
         .bind(id)
         .bind(content_hash)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&mut *conn)
         .await?
         .map(|row| master_from_row(&row))
-        .transpose()
+        .transpose()?
+        else {
+            return Ok(None);
+        };
+        let entries =
+            chain::master_entries(&mut conn, kind, std::iter::once((id, record.version))).await?;
+        verified_master(kind, record, entries.first()).map(Some)
     }
 
     async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {
-        sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let records = sqlx::query(
             "SELECT DISTINCT ON (id) id, version, content_hash, body, created_at, created_by \
              FROM master_data WHERE kind = $1 ORDER BY id, version DESC",
         )
         .bind(kind.as_str())
-        .fetch_all(&self.pool)
+        .fetch_all(&mut *conn)
         .await?
         .iter()
         .map(master_from_row)
-        .collect()
+        .collect::<Result<Vec<_>, _>>()?;
+        let entries = chain::master_entries(
+            &mut conn,
+            kind,
+            records.iter().map(|r| (r.id.as_str(), r.version)),
+        )
+        .await?;
+        verified_masters(kind, records, entries)
     }
 
     async fn current_master_versions(&self) -> Result<Vec<MasterVersion>, StoreError> {
@@ -332,15 +336,15 @@ impl Store for PostgresStore {
     async fn append_decisions(
         &self,
         records: &[crate::audit::DecisionRecord],
-        receipt: Option<&TrackReceipt>,
+        track: Option<(&TrackReceipt, &TrackEntry)>,
     ) -> Result<Vec<StoredDecision>, StoreError> {
-        let prepared = prepare_decisions(records);
+        let mut prepared = prepare_decisions(records);
+        if let Some((_, entry)) = track {
+            prepared.push(prepare_entry(&ChainEntry::Track(entry.clone())));
+        }
         let mut tx = self.pool.begin().await?;
-        sqlx::query("SELECT pg_advisory_xact_lock($1)")
-            .bind(CHAIN_LOCK)
-            .execute(&mut *tx)
-            .await?;
-        if let Some(r) = receipt {
+        lock_chain(&mut tx).await?;
+        if let Some((r, _)) = track {
             sqlx::query(
                 "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
                  VALUES ($1, $2, $3, $4, $5, $6, $7)",
@@ -355,40 +359,9 @@ impl Store for PostgresStore {
             .execute(&mut *tx)
             .await?;
         }
-        let last: Option<(i64, String)> =
-            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
-                .fetch_optional(&mut *tx)
-                .await?;
-        let stored = link_decisions(prepared, last);
-        for batch in stored.chunks(APPEND_BATCH) {
-            let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(
-                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
-            );
-            q.push_values(batch, |mut row, d| {
-                let i = &d.index;
-                row.push_bind(d.seq)
-                    .push_bind(i.id)
-                    .push_bind(i.kind.as_str())
-                    .push_bind(&i.section_id)
-                    .push_bind(&i.line_id)
-                    .push_bind(&i.radar_id)
-                    .push_bind(&i.vortex_id)
-                    .push_bind(i.observed_at)
-                    .push_bind(i.recommendation.as_str())
-                    .push_bind(i.speed_kmh)
-                    .push_bind(i.window_start)
-                    .push_bind(i.window_end)
-                    .push_bind(i.amends)
-                    .push_bind(i.created_at)
-                    .push_bind(&d.record)
-                    .push_bind(&d.prev_hash)
-                    .push_bind(&d.hash);
-            });
-            q.build().execute(&mut *tx).await?;
-        }
+        let stored = chain::append_entries(&mut tx, prepared).await?;
         tx.commit().await?;
-        Ok(stored)
+        decisions_of(stored, records.len())
     }
 
     async fn track_receipt(
@@ -397,31 +370,41 @@ impl Store for PostgresStore {
         vortex_id: &VortexId,
         observed_at: OffsetDateTime,
     ) -> Result<Option<TrackReceipt>, StoreError> {
-        let row = sqlx::query(
+        let mut conn = self.pool.acquire().await?;
+        let Some(receipt) = sqlx::query(
             "SELECT * FROM vortex_tracks WHERE radar_id = $1 AND vortex_id = $2 AND observed_at = $3",
         )
         .bind(radar_id)
         .bind(vortex_id)
         .bind(observed_at)
-        .fetch_optional(&self.pool)
-        .await?;
-        row.map(|row| {
-            Ok(TrackReceipt {
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                body_hash: row.try_get("body_hash")?,
-                body: row.try_get("body")?,
-                response: row.try_get("response")?,
-                received_at: row.try_get("received_at")?,
-            })
-        })
-        .transpose()
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|row| receipt_from_row(&row))
+        .transpose()?
+        else {
+            return Ok(None);
+        };
+        let entry = chain::track_entry(&mut conn, &receipt).await?;
+        verified_receipt(receipt, entry).map(Some)
+    }
+
+    async fn check_receipts(
+        &self,
+        after: Option<&ReceiptKey>,
+        limit: i64,
+    ) -> Result<CoverageCheck, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        chain::check_receipts(&mut conn, after, limit).await
+    }
+
+    async fn check_master_versions(&self) -> Result<CoverageCheck, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        chain::check_master_versions(&mut conn).await
     }
 
     async fn decision(&self, id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
-            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = $1"
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE id = $1 AND kind IN {DECISION_KINDS}"
         )))
         .bind(id)
         .fetch_optional(&self.pool)
@@ -430,11 +413,7 @@ impl Store for PostgresStore {
         .transpose()
     }
 
-    async fn decisions_after(
-        &self,
-        after: i64,
-        limit: i64,
-    ) -> Result<Vec<StoredDecision>, StoreError> {
+    async fn entries_after(&self, after: i64, limit: i64) -> Result<Vec<StoredEntry>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > $1 ORDER BY seq LIMIT $2"
         )))
@@ -443,7 +422,7 @@ impl Store for PostgresStore {
         .fetch_all(&self.pool)
         .await?
         .iter()
-        .map(decision_from_row)
+        .map(entry_from_row)
         .collect()
     }
 
@@ -454,16 +433,8 @@ impl Store for PostgresStore {
         observed_by: Option<OffsetDateTime>,
         received_by: Option<OffsetDateTime>,
     ) -> Result<Option<OffsetDateTime>, StoreError> {
-        Ok(sqlx::query_scalar(
-            "SELECT MAX(observed_at) FROM vortex_tracks WHERE radar_id = $1 AND vortex_id = $2 \
-             AND observed_at <= COALESCE($3, observed_at) AND received_at <= COALESCE($4, received_at)",
-        )
-        .bind(radar_id)
-        .bind(vortex_id)
-        .bind(observed_by)
-        .bind(received_by)
-        .fetch_one(&self.pool)
-        .await?)
+        let mut conn = self.pool.acquire().await?;
+        chain::newest_scan(&mut conn, radar_id, vortex_id, observed_by, received_by).await
     }
 
     async fn section_decisions_covering(
@@ -514,7 +485,7 @@ impl Store for PostgresStore {
         limit: i64,
     ) -> Result<Vec<StoredDecision>, StoreError> {
         let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(format!(
-            "SELECT {DECISION_COLUMNS} FROM decisions WHERE seq > "
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind IN {DECISION_KINDS} AND seq > "
         ));
         q.push_bind(after);
         for (column, value) in [

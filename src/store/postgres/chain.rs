@@ -1,0 +1,311 @@
+//! The PostgreSQL side of the audit chain: appending entries under the
+//! chain's advisory lock, decoding entry rows, finding the entry that
+//! covers a receipt or a master-data version, and bringing receipts and
+//! versions stored before they were entries under the chain
+//! (`audit::entry`).
+
+use crate::audit::entry::document_key;
+use crate::audit::{EntryIndex, EntryKind, StoredDecision, StoredEntry};
+use crate::store::model::{
+    CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
+};
+use crate::store::shared::{
+    APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decision_of,
+    link_entries, parse_verdict, prepare_entry,
+};
+use sqlx::{PgConnection, Row};
+use time::OffsetDateTime;
+
+pub(super) const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+     recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash, document";
+
+/// Advisory lock key that serialises appends to the chain.
+const CHAIN_LOCK: i64 = 0x0074_6763_6861_696e; // "tgchain"
+
+pub(super) fn entry_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredEntry, StoreError> {
+    let kind: String = row.try_get("kind")?;
+    Ok(StoredEntry {
+        seq: row.try_get("seq")?,
+        index: EntryIndex {
+            id: row.try_get("id")?,
+            kind: EntryKind::parse(&kind)
+                .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
+            section_id: row.try_get("section_id")?,
+            line_id: row.try_get("line_id")?,
+            radar_id: row.try_get("radar_id")?,
+            vortex_id: row.try_get("vortex_id")?,
+            observed_at: row.try_get("observed_at")?,
+            recommendation: row
+                .try_get::<Option<String>, _>("recommendation")?
+                .as_deref()
+                .map(parse_verdict)
+                .transpose()?,
+            speed_kmh: row.try_get("speed_kmh")?,
+            window_start: row.try_get("window_start")?,
+            window_end: row.try_get("window_end")?,
+            amends: row.try_get("amends")?,
+            created_at: row.try_get("created_at")?,
+            document: row.try_get("document")?,
+        },
+        record: row.try_get("record")?,
+        prev_hash: row.try_get("prev_hash")?,
+        hash: row.try_get("hash")?,
+    })
+}
+
+pub(super) fn decision_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredDecision, StoreError> {
+    decision_of(entry_from_row(row)?)
+}
+
+pub(super) fn receipt_from_row(row: &sqlx::postgres::PgRow) -> Result<TrackReceipt, StoreError> {
+    Ok(TrackReceipt {
+        radar_id: row.try_get("radar_id")?,
+        vortex_id: row.try_get("vortex_id")?,
+        observed_at: row.try_get("observed_at")?,
+        body_hash: row.try_get("body_hash")?,
+        body: row.try_get("body")?,
+        response: row.try_get("response")?,
+        received_at: row.try_get("received_at")?,
+    })
+}
+
+pub(super) fn master_from_row(row: &sqlx::postgres::PgRow) -> Result<MasterRecord, StoreError> {
+    Ok(MasterRecord {
+        id: row.try_get("id")?,
+        version: row.try_get::<i32, _>("version")?.into(),
+        content_hash: row.try_get("content_hash")?,
+        body: row.try_get("body")?,
+        created_at: row.try_get("created_at")?,
+        created_by: row.try_get("created_by")?,
+    })
+}
+
+/// Take the chain's lock for the rest of the transaction on `conn`.
+pub(super) async fn lock_chain(conn: &mut PgConnection) -> Result<(), StoreError> {
+    sqlx::query("SELECT pg_advisory_xact_lock($1)")
+        .bind(CHAIN_LOCK)
+        .execute(&mut *conn)
+        .await?;
+    Ok(())
+}
+
+/// Append `prepared` after the chain's last link on `conn`, inside a
+/// transaction that holds the chain's lock ([`lock_chain`]).
+pub(super) async fn append_entries(
+    conn: &mut PgConnection,
+    prepared: Vec<PreparedEntry>,
+) -> Result<Vec<StoredEntry>, StoreError> {
+    let last: Option<(i64, String)> =
+        sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
+            .fetch_optional(&mut *conn)
+            .await?;
+    let stored = link_entries(prepared, last);
+    for batch in stored.chunks(APPEND_BATCH) {
+        let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(
+            "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
+             recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash, document) ",
+        );
+        q.push_values(batch, |mut row, d| {
+            let i = &d.index;
+            row.push_bind(d.seq)
+                .push_bind(i.id)
+                .push_bind(i.kind.as_str())
+                .push_bind(&i.section_id)
+                .push_bind(&i.line_id)
+                .push_bind(&i.radar_id)
+                .push_bind(&i.vortex_id)
+                .push_bind(i.observed_at)
+                .push_bind(i.recommendation.map(|r| r.as_str()))
+                .push_bind(i.speed_kmh)
+                .push_bind(i.window_start)
+                .push_bind(i.window_end)
+                .push_bind(i.amends)
+                .push_bind(i.created_at)
+                .push_bind(&d.record)
+                .push_bind(&d.prev_hash)
+                .push_bind(&d.hash)
+                .push_bind(&i.document);
+        });
+        q.build().execute(&mut *conn).await?;
+    }
+    Ok(stored)
+}
+
+/// The track entry of a receipt's identity.
+pub(super) async fn track_entry(
+    conn: &mut PgConnection,
+    receipt: &TrackReceipt,
+) -> Result<Option<StoredEntry>, StoreError> {
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'track' \
+         AND radar_id = $1 AND vortex_id = $2 AND observed_at = $3"
+    )))
+    .bind(&receipt.radar_id)
+    .bind(&receipt.vortex_id)
+    .bind(receipt.observed_at)
+    .fetch_optional(&mut *conn)
+    .await?
+    .map(|row| entry_from_row(&row))
+    .transpose()
+}
+
+/// The master-data entries of the given versions of documents of `kind`.
+pub(super) async fn master_entries(
+    conn: &mut PgConnection,
+    kind: MasterKind,
+    versions: impl Iterator<Item = (&str, i64)>,
+) -> Result<Vec<StoredEntry>, StoreError> {
+    let keys: Vec<String> = versions
+        .map(|(id, v)| document_key(kind.as_str(), id, v))
+        .collect();
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'master_data' AND document = ANY($1)"
+    )))
+    .bind(&keys)
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(entry_from_row)
+    .collect()
+}
+
+/// Append an entry for every receipt and master-data version that has
+/// none (stored before they were entries), oldest first, in one
+/// transaction holding the chain's lock; how many. Run when the service
+/// migrates (instances starting together each look; the lock makes the
+/// second find nothing left).
+pub(super) async fn backfill(conn: &mut PgConnection) -> Result<usize, StoreError> {
+    lock_chain(conn).await?;
+    let receipts = sqlx::query(
+        "SELECT t.* FROM vortex_tracks t WHERE NOT EXISTS (SELECT 1 FROM decisions d \
+         WHERE d.kind = 'track' AND d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
+         AND d.observed_at = t.observed_at) ORDER BY t.received_at",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(receipt_from_row)
+    .collect::<Result<Vec<_>, _>>()?;
+    let mut masters = Vec::new();
+    for row in sqlx::query(
+        "SELECT m.kind, m.id, m.version, m.content_hash, m.body, m.created_at, m.created_by \
+         FROM master_data m WHERE NOT EXISTS (SELECT 1 FROM decisions d WHERE d.kind = 'master_data' \
+         AND d.document = m.kind || '/' || m.id || '/' || m.version) ORDER BY m.created_at",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    {
+        masters.push((
+            MasterKind::parse(&row.try_get::<String, _>("kind")?)?,
+            master_from_row(&row)?,
+        ));
+    }
+    let entries = backfill_entries(&receipts, &masters);
+    let n = entries.len();
+    if n > 0 {
+        append_entries(conn, entries.iter().map(prepare_entry).collect()).await?;
+    }
+    Ok(n)
+}
+
+/// The newest observation time of a vortex among its track entries (see
+/// `Store::newest_scan`).
+pub(super) async fn newest_scan(
+    conn: &mut PgConnection,
+    radar_id: &str,
+    vortex_id: &str,
+    observed_by: Option<OffsetDateTime>,
+    received_by: Option<OffsetDateTime>,
+) -> Result<Option<OffsetDateTime>, StoreError> {
+    Ok(sqlx::query_scalar(
+        "SELECT MAX(observed_at) FROM decisions WHERE kind = 'track' AND radar_id = $1 AND vortex_id = $2 \
+         AND observed_at <= COALESCE($3, observed_at) AND created_at <= COALESCE($4, created_at)",
+    )
+    .bind(radar_id)
+    .bind(vortex_id)
+    .bind(observed_by)
+    .bind(received_by)
+    .fetch_one(&mut *conn)
+    .await?)
+}
+
+/// Up to `limit` receipts after `after` in identity order, each with its
+/// track entry, checked (see `Store::check_receipts`).
+pub(super) async fn check_receipts(
+    conn: &mut PgConnection,
+    after: Option<&ReceiptKey>,
+    limit: i64,
+) -> Result<CoverageCheck, StoreError> {
+    let rows = sqlx::query(
+        "SELECT * FROM vortex_tracks WHERE $1::boolean OR (radar_id, vortex_id, observed_at) > ($2, $3, $4) \
+         ORDER BY radar_id, vortex_id, observed_at LIMIT $5",
+    )
+    .bind(after.is_none())
+    .bind(after.map(|k| k.radar_id.as_str()))
+    .bind(after.map(|k| k.vortex_id.as_str()))
+    .bind(after.map(|k| k.observed_at))
+    .bind(limit)
+    .fetch_all(&mut *conn)
+    .await?;
+    let mut page = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let receipt = receipt_from_row(row)?;
+        let entry = track_entry(conn, &receipt).await?;
+        page.push((receipt, entry));
+    }
+    let mut check = check_receipt_page(page, limit);
+    if after.is_none() {
+        check.faults.extend(receipts_missing(conn).await?);
+    }
+    Ok(check)
+}
+
+/// Track entries whose receipt is no longer stored, named.
+async fn receipts_missing(conn: &mut PgConnection) -> Result<Vec<String>, StoreError> {
+    let missing: Vec<(String, String, OffsetDateTime)> = sqlx::query_as(
+        "SELECT d.radar_id, d.vortex_id, d.observed_at FROM decisions d WHERE d.kind = 'track' \
+         AND NOT EXISTS (SELECT 1 FROM vortex_tracks t WHERE t.radar_id = d.radar_id \
+         AND t.vortex_id = d.vortex_id AND t.observed_at = d.observed_at) ORDER BY d.seq LIMIT $1",
+    )
+    .bind(100i64)
+    .fetch_all(&mut *conn)
+    .await?;
+    Ok(missing
+        .into_iter()
+        .map(|(radar, vortex, observed)| {
+            format!(
+                "track receipt ({radar}, {vortex}, {}): its chain entry has no stored receipt",
+                crate::audit::record_time(observed)
+            )
+        })
+        .collect())
+}
+
+/// Every master-data version and every master-data entry, checked against
+/// each other (see `Store::check_master_versions`).
+pub(super) async fn check_master_versions(
+    conn: &mut PgConnection,
+) -> Result<CoverageCheck, StoreError> {
+    let mut versions = Vec::new();
+    for row in sqlx::query(
+        "SELECT kind, id, version, content_hash, body, created_at, created_by FROM master_data \
+         ORDER BY kind, id, version",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    {
+        versions.push((
+            MasterKind::parse(&row.try_get::<String, _>("kind")?)?,
+            master_from_row(&row)?,
+        ));
+    }
+    let entries = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'master_data'"
+    )))
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(entry_from_row)
+    .collect::<Result<Vec<_>, _>>()?;
+    Ok(check_masters(versions, entries))
+}
