@@ -78,7 +78,14 @@ async fn crossing_track_is_assessed_stored_and_answered(db: &TestDb) {
         .await
         .unwrap();
     assert_eq!(v["status"], "intact");
-    assert_eq!(v["verified"].as_u64().unwrap() as usize, sections.len());
+    // The chain: the three master-data versions loaded, the track's
+    // decisions, its track entry.
+    assert_eq!(
+        v["verified"].as_u64().unwrap() as usize,
+        3 + sections.len() + 1
+    );
+    assert_eq!(v["receipts_checked"], 1);
+    assert_eq!(v["master_versions_checked"], 3);
 }
 
 async fn retries_conflicts_and_rejections(db: &TestDb) {
@@ -95,7 +102,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         .unwrap();
     assert_eq!(first.status(), 201);
     let first: Value = first.json().await.unwrap();
-    let stored = app.store.decisions_after(0, 1000).await.unwrap().len();
+    let stored = app.store.entries_after(0, 1000).await.unwrap().len();
     // A retry: the stored answer, nothing written twice.
     let retry = app
         .post("/v1/vortex-tracks")
@@ -109,7 +116,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
     assert_declared("POST", "/v1/vortex-tracks", 200, Some("application/json"));
     assert_eq!(retry.json::<Value>().await.unwrap(), first);
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored
     );
     // Same identity, different body: 409, nothing written.
@@ -125,7 +132,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
     assert_eq!(r.status(), 409);
     assert_declared("POST", "/v1/vortex-tracks", 409, Some(PROBLEM));
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored
     );
     // Clock skew beyond ±10 min: 422 naming observed_at.
@@ -183,7 +190,7 @@ async fn retries_conflicts_and_rejections(db: &TestDb) {
         assert_eq!(r.status(), 403, "{role}");
     }
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         stored,
         "rejections wrote nothing"
     );
@@ -246,7 +253,7 @@ async fn fail_safe_rules(db: &TestDb) {
     };
     common::raw_execute(db, fail).await.unwrap();
     let parallel = track_now(include_str!("../data/tracks/parallel.json"), 0);
-    let before = app.store.decisions_after(0, 1000).await.unwrap().len();
+    let before = app.store.entries_after(0, 1000).await.unwrap().len();
     let r = app
         .post("/v1/vortex-tracks")
         .bearer_auth(&dispatcher)
@@ -263,7 +270,7 @@ async fn fail_safe_rules(db: &TestDb) {
         "no internals: {body}"
     );
     assert_eq!(
-        app.store.decisions_after(0, 1000).await.unwrap().len(),
+        app.store.entries_after(0, 1000).await.unwrap().len(),
         before
     );
     let t =

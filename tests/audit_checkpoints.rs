@@ -75,10 +75,24 @@ fn hashes(list: &Value) -> Vec<Hash> {
     list.as_array().unwrap().iter().map(hash).collect()
 }
 
+/// Up to `n` chain entries after `after`, as the decisions they are (these
+/// tests append decisions only).
+async fn decisions_after(
+    app: &TestApp,
+    after: i64,
+    n: i64,
+) -> Vec<tornado_guard::audit::StoredDecision> {
+    let entries = app.store.entries_after(after, n).await.unwrap();
+    entries
+        .into_iter()
+        .map(|e| e.into_decision().expect("a decision"))
+        .collect()
+}
+
 /// The Merkle root of the stored chain's first `n` entries, computed here
 /// from the rows the store returns (independently of the service).
 async fn stored_root(app: &TestApp, n: usize) -> Hash {
-    let rows = app.store.decisions_after(0, n as i64).await.unwrap();
+    let rows = decisions_after(app, 0, n as i64).await;
     let leaves: Vec<Hash> = rows
         .iter()
         .map(|d| merkle::leaf_hash(&hex::decode(&d.hash).unwrap()))
@@ -115,7 +129,7 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
         .unwrap();
 
     // Inclusion of the second decision in both trees.
-    let d = &app.store.decisions_after(1, 1).await.unwrap()[0];
+    let d = &decisions_after(&app, 1, 1).await[0];
     let leaf = merkle::leaf_hash(&hex::decode(&d.hash).unwrap());
     for v in [&first_v, &second_v] {
         let path = format!(
@@ -183,7 +197,7 @@ async fn bad_proof_queries_name_the_parameter(db: &TestDb) {
     let app = spawn_signing(db).await;
     let auditor = app.token(Role::Auditor).await;
     append(&app, 3).await;
-    let id = app.store.decisions_after(2, 1).await.unwrap()[0].index.id;
+    let id = decisions_after(&app, 2, 1).await[0].index.id;
     let cases = [
         ("consistency?from=0&to=2".to_string(), vec!["/query/from"]),
         (
@@ -371,7 +385,7 @@ async fn truncation_is_detected(db: &TestDb) {
 /// and every hash and prev_hash from there on is recomputed with the
 /// crate's own `link_hash`, so that every link holds again.
 async fn rewrite_from(app: &TestApp, db: &TestDb, seq: i64) {
-    let rows = app.store.decisions_after(seq - 1, 1000).await.unwrap();
+    let rows = decisions_after(app, seq - 1, 1000).await;
     let mut prev = rows[0].prev_hash.clone();
     for (i, d) in rows.iter().enumerate() {
         let (text, hash, recommendation) = if i == 0 {
@@ -402,7 +416,7 @@ async fn rewriting_is_detected(db: &TestDb) {
     append(&app, 4).await;
     let kept = take_checkpoint(&app, &auditor).await;
     let kept_v: VerifiedCheckpoint = kept.verify(&public_key()).unwrap();
-    let target = app.store.decisions_after(1, 1).await.unwrap()[0].clone();
+    let target = decisions_after(&app, 1, 1).await[0].clone();
 
     let lift = match db {
         TestDb::Sqlite { .. } => "DROP TRIGGER decisions_no_update",
@@ -418,7 +432,7 @@ async fn rewriting_is_detected(db: &TestDb) {
         (links["status"].as_str(), links["verified"].as_i64()),
         (Some("intact"), Some(5))
     );
-    let d = &app.store.decisions_after(1, 1).await.unwrap()[0];
+    let d = &decisions_after(&app, 1, 1).await[0];
     assert_eq!(d.index.recommendation, VerdictName::Continue);
 
     // The tree of the kept size no longer has the kept root.

@@ -115,5 +115,12 @@ async fn the_use_cases_run_without_http(db: &TestDb) {
     let auditor = actor(Role::Auditor);
     let chain = service.verify_chain(&auditor).await.unwrap();
     assert_eq!(chain.status, ChainStatus::Intact);
-    assert_eq!(chain.verified, answer.sections.len() as i64 + 1);
+    // The decisions and the release, the track's entry, and one entry per
+    // master-data version the demo loaded.
+    assert_eq!(chain.receipts_checked, 1);
+    assert!(chain.master_versions_checked > 0);
+    assert_eq!(
+        chain.verified,
+        answer.sections.len() as i64 + 1 + 1 + chain.master_versions_checked as i64
+    );
 }

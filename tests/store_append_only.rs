@@ -11,6 +11,8 @@
 
 mod common;
 
+use tornado_guard::audit::entry::TrackEntry;
+
 use common::{TestDb, decision_record, raw_execute};
 use tornado_guard::audit::StoredDecision;
 use tornado_guard::store::{
@@ -148,7 +150,7 @@ struct Stored {
 
 async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stored {
     Stored {
-        decisions: s.decisions_after(0, 1000).await.unwrap(),
+        decisions: decisions_after(s, 0).await,
         receipt: s
             .track_receipt(&receipt.radar_id, &receipt.vortex_id, receipt.observed_at)
             .await
@@ -161,16 +163,20 @@ async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stor
     }
 }
 
-fn receipt() -> TrackReceipt {
-    TrackReceipt {
-        radar_id: "R1".into(),
-        vortex_id: "V1".into(),
-        observed_at: time::macros::datetime!(2026-12-13 10:00 UTC),
-        body_hash: "0".repeat(64),
-        body: "{}".into(),
-        response: "{\"recommendation\":\"STOP\"}".into(),
-        received_at: now_utc_millis(),
-    }
+fn receipt() -> (TrackReceipt, TrackEntry) {
+    common::receipt_with_entry(
+        time::macros::datetime!(2026-12-13 10:00 UTC),
+        now_utc_millis(),
+    )
+}
+
+/// The decisions of the chain, in chain order.
+async fn decisions_after(s: &dyn Store, after: i64) -> Vec<StoredDecision> {
+    let entries = s.entries_after(after, 1000).await.unwrap();
+    entries
+        .into_iter()
+        .filter_map(|e| e.into_decision())
+        .collect()
 }
 
 /// Store two versions of line `L` (bodies `{"n":1}`, `{"n":2}`); the first's hash.
@@ -206,12 +212,14 @@ on_both_backends!(
 async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
     let s = store::connect(db.url()).await.unwrap();
     s.migrate().await.unwrap();
-    let r = receipt();
+    let (r, entry) = receipt();
     let records = [
         decision_record("S1", "STOP"),
         decision_record("S2", "CONTINUE"),
     ];
-    s.append_decisions(&records, Some(&r)).await.unwrap();
+    s.append_decisions(&records, Some((&r, &entry)))
+        .await
+        .unwrap();
     let first_hash = two_versions(s.as_ref()).await;
     let now = now_utc_millis();
     s.put_dynamic_check(&store::DynamicCheckRow {
@@ -259,22 +267,25 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
 async fn a_stored_key_is_a_conflict_not_a_replacement(db: &TestDb) {
     let s = store::connect(db.url()).await.unwrap();
     s.migrate().await.unwrap();
-    let r = receipt();
-    s.append_decisions(&[decision_record("S1", "STOP")], Some(&r))
+    let (r, entry) = receipt();
+    s.append_decisions(&[decision_record("S1", "STOP")], Some((&r, &entry)))
         .await
         .unwrap();
     let again = s
-        .append_decisions(&[decision_record("S1", "CONTINUE")], Some(&r))
+        .append_decisions(&[decision_record("S1", "CONTINUE")], Some((&r, &entry)))
         .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
-    let d = s.decisions_after(0, 10).await.unwrap();
+    let d = decisions_after(s.as_ref(), 0).await;
     assert_eq!(d.len(), 1);
     // The same decision id again (a new receipt): a conflict too.
-    let mut other = r.clone();
+    let (mut other, mut other_entry) = receipt();
     other.vortex_id = "V2".into();
+    other_entry.vortex_id = "V2".into();
     let mut dup = decision_record("S1", "CONTINUE");
     dup.id = d[0].index.id;
-    let again = s.append_decisions(&[dup], Some(&other)).await;
+    let again = s
+        .append_decisions(&[dup], Some((&other, &other_entry)))
+        .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
-    assert_eq!(s.decisions_after(0, 10).await.unwrap(), d);
+    assert_eq!(decisions_after(s.as_ref(), 0).await, d);
 }

@@ -206,7 +206,11 @@ async fn a_write_that_fails_is_a_503_and_stores_nothing(db: &TestDb) {
     }
     repair(db).await;
     assert_eq!(settled_readiness(&app, 200).await, 200);
-    let stored = app.store.decisions_after(0, 10).await.unwrap();
+    let entries = app.store.entries_after(0, 100).await.unwrap();
+    let stored: Vec<_> = entries
+        .into_iter()
+        .filter_map(|e| e.into_decision())
+        .collect();
     assert!(stored.is_empty(), "{stored:?}");
     let r = app
         .post("/v1/vortex-tracks")
