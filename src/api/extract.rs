@@ -1,6 +1,7 @@
 //! Request extractors whose failures are problem+json with the offending
 //! field's JSON pointer, instead of axum's plain-text rejections.
 
+use crate::api::json_pointer::{self, Track};
 use crate::api::problem::{ApiError, FieldProblem};
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
@@ -73,41 +74,42 @@ fn body_rejection(rejection: BytesRejection) -> ApiError {
     }
 }
 
-/// Parse JSON bytes into `T`, tracking the path of the first failure.
+/// Parse JSON bytes into `T` through [`json_pointer::deserialize`]: every
+/// struct from an object only, the failure named by its JSON pointer. A
+/// missing or duplicate field is pointed at as the field itself (serde
+/// reports both from the struct that lacks or repeats it, in the words of
+/// its default `de::Error::missing_field` / `duplicate_field`).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let track = Track::default();
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    match serde_path_to_error::deserialize::<_, T>(de) {
-        Ok(v) => Ok(v),
-        Err(err) => {
-            let pointer = json_pointer(err.path());
-            let inner = err.into_inner();
-            match inner.classify() {
-                serde_json::error::Category::Data => {
-                    Err(ApiError::validation(vec![FieldProblem {
-                        pointer,
-                        detail: strip_position(&inner.to_string()),
-                    }]))
-                }
-                _ => Err(ApiError::bad_request(format!("malformed JSON: {inner}"))),
+    let result = json_pointer::deserialize::<_, T>(&mut *de, &track).and_then(|v| {
+        de.end()?;
+        Ok(v)
+    });
+    let inner = match result {
+        Ok(v) => return Ok(v),
+        Err(inner) => inner,
+    };
+    match inner.classify() {
+        serde_json::error::Category::Data => {
+            let detail = strip_position(&inner.to_string());
+            let mut pointer = track.pointer();
+            if let Some(field) = named_field(&detail) {
+                pointer.push('/');
+                pointer.push_str(&field.replace('~', "~0").replace('/', "~1"));
             }
+            Err(ApiError::validation(vec![FieldProblem { pointer, detail }]))
         }
+        _ => Err(ApiError::bad_request(format!("malformed JSON: {inner}"))),
     }
 }
 
-/// The JSON pointer (RFC 6901) of a serde path.
-fn json_pointer(path: &serde_path_to_error::Path) -> String {
-    use serde_path_to_error::Segment;
-    let mut out = String::new();
-    for segment in path.iter() {
-        out.push('/');
-        match segment {
-            Segment::Seq { index } => out.push_str(&index.to_string()),
-            Segment::Map { key } => out.push_str(&key.replace('~', "~0").replace('/', "~1")),
-            Segment::Enum { variant } => out.push_str(variant),
-            Segment::Unknown => out.push('?'),
-        }
-    }
-    out
+/// The field a "missing field `x`" or "duplicate field `x`" message names.
+fn named_field(detail: &str) -> Option<&str> {
+    ["missing field `", "duplicate field `"]
+        .iter()
+        .find_map(|prefix| detail.strip_prefix(prefix))
+        .and_then(|rest| rest.strip_suffix('`'))
 }
 
 /// serde_json appends " at line L column C"; the pointer says where already.
@@ -171,12 +173,135 @@ mod tests {
     fn unknown_field_is_named() {
         let e = parse_json::<Outer>(br#"{"items":[{"speed_kmh":1,"sped":2}]}"#).unwrap_err();
         assert_eq!(e.status, StatusCode::UNPROCESSABLE_ENTITY);
-        assert!(
-            e.errors[0].pointer.starts_with("/items/0"),
-            "{:?}",
-            e.errors
-        );
+        assert_eq!(e.errors[0].pointer, "/items/0/sped");
         assert!(e.errors[0].detail.contains("sped"));
+    }
+
+    /// `serde(deny_unknown_fields)` structs of the shapes the request
+    /// bodies have: a nested object, an enum-keyed map, a tagged enum.
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Point {
+        lat_deg: f64,
+        lon_deg: f64,
+    }
+
+    #[derive(Debug, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+    #[serde(rename_all = "snake_case")]
+    enum Kind {
+        Flat,
+        Bridge,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    #[allow(dead_code)]
+    enum Shape {
+        Circle { radius_m: f64 },
+        Dot,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Doc {
+        centre: Point,
+        #[serde(default)]
+        sets: std::collections::BTreeMap<Kind, Vec<f64>>,
+        #[serde(default)]
+        shape: Option<Shape>,
+        #[serde(default)]
+        points: Vec<Point>,
+    }
+
+    fn problem(body: &str) -> (StatusCode, String, String) {
+        let e = parse_json::<Doc>(body.as_bytes()).unwrap_err();
+        let p = e.errors.first().cloned().unwrap_or(FieldProblem {
+            pointer: "(none)".into(),
+            detail: e.detail.clone().unwrap_or_default(),
+        });
+        (e.status, p.pointer, p.detail)
+    }
+
+    /// A struct given as an array (serde's derive would read it by field
+    /// order) is refused at the value, however deep it sits.
+    #[test]
+    fn a_struct_must_be_an_object() {
+        let ok = r#"{"centre":{"lat_deg":1,"lon_deg":2}}"#;
+        parse_json::<Doc>(ok.as_bytes()).unwrap();
+        for (body, pointer) in [
+            (r#"{"centre":[38.95,139.7]}"#, "/centre"),
+            (r#"[{"lat_deg":1,"lon_deg":2}]"#, ""),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"points":[{"lat_deg":1,"lon_deg":2},[1,2]]}"#,
+                "/points/1",
+            ),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"shape":{"circle":[5]}}"#,
+                "/shape/circle",
+            ),
+        ] {
+            let (status, p, detail) = problem(body);
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+            assert_eq!(p, pointer, "{body}: {detail}");
+        }
+    }
+
+    /// Missing and duplicate fields are named as the field; an unknown
+    /// field as its key.
+    #[test]
+    fn missing_duplicate_and_unknown_fields_point_at_the_field() {
+        for (body, pointer) in [
+            (r#"{"centre":{"lat_deg":1}}"#, "/centre/lon_deg"),
+            (r#"{}"#, "/centre"),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2,"lat_deg":3}}"#,
+                "/centre/lat_deg",
+            ),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"points":[{"lat_deg":1,"lon_deg":2,"alt":3}]}"#,
+                "/points/0/alt",
+            ),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"shape":{"circle":{}}}"#,
+                "/shape/circle/radius_m",
+            ),
+        ] {
+            let (status, p, detail) = problem(body);
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+            assert_eq!(p, pointer, "{body}: {detail}");
+        }
+    }
+
+    /// A map keyed by an enum names its key, never `?`.
+    #[test]
+    fn enum_keys_are_named() {
+        for (body, pointer) in [
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"sets":{"flat":[1],"bridge":[1,"x"]}}"#,
+                "/sets/bridge/1",
+            ),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"sets":{"tunnel":[1]}}"#,
+                "/sets/tunnel",
+            ),
+            (
+                r#"{"centre":{"lat_deg":1,"lon_deg":2},"shape":"square"}"#,
+                "/shape",
+            ),
+        ] {
+            let (status, p, detail) = problem(body);
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+            assert_eq!(p, pointer, "{body}: {detail}");
+            assert!(!p.contains('?'));
+        }
+    }
+
+    #[test]
+    fn trailing_content_is_malformed() {
+        let e = parse_json::<Doc>(br#"{"centre":{"lat_deg":1,"lon_deg":2}} x"#).unwrap_err();
+        assert_eq!(e.status, StatusCode::BAD_REQUEST);
     }
 
     #[test]

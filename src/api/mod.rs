@@ -11,6 +11,7 @@ pub mod auth;
 pub mod dynamic;
 pub mod extract;
 pub mod health;
+pub mod json_pointer;
 pub mod lines;
 pub mod master;
 pub mod metrics;
