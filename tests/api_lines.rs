@@ -10,11 +10,15 @@ use tornado_guard::store::MasterKind;
 
 const PROBLEM: &str = "application/problem+json";
 
+/// A section running north from (lon0, 38.90) for as long as its km range
+/// (111.02 km per degree of latitude there), so that its chainage agrees
+/// with its geometry.
 fn section(id: &str, km: (f64, f64), lon0: f64) -> Value {
+    let lat1 = 38.90 + (km.1 - km.0) / 111.02;
     json!({
         "type": "Feature",
         "id": id,
-        "geometry": {"type": "LineString", "coordinates": [[lon0, 38.90], [lon0 + 0.01, 38.905]]},
+        "geometry": {"type": "LineString", "coordinates": [[lon0, 38.90], [lon0, lat1]]},
         "properties": {
             "name": format!("section {id}"),
             "km_start": km.0, "km_end": km.1,

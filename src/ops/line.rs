@@ -15,12 +15,13 @@
 //! Validation looks at the document as a whole and reports every problem
 //! with its JSON pointer.
 
+pub use crate::ops::line_geometry::{LineString, LineStringTag};
 use crate::physics::coefficients::{FieldError, Structure};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use utoipa::ToSchema;
 
-/// `"FeatureCollection"` / `"Feature"` / `"LineString"`: GeoJSON type tags.
+/// `"FeatureCollection"` / `"Feature"`: GeoJSON type tags.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 pub enum FeatureCollectionTag {
     FeatureCollection,
@@ -29,11 +30,6 @@ pub enum FeatureCollectionTag {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 pub enum FeatureTag {
     Feature,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-pub enum LineStringTag {
-    LineString,
 }
 
 /// A line: its name and its sections in km order.
@@ -59,15 +55,6 @@ pub struct Section {
     pub id: String,
     pub geometry: LineString,
     pub properties: SectionProperties,
-}
-
-/// A GeoJSON LineString in WGS84, positions as [lon, lat] degrees.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LineString {
-    #[serde(rename = "type")]
-    pub kind: LineStringTag,
-    pub coordinates: Vec<[f64; 2]>,
 }
 
 /// The attributes of a section.
@@ -190,9 +177,58 @@ impl Section {
                 .into_iter()
                 .map(|e| e.under("/properties")),
         );
+        if errors.is_empty() {
+            errors.extend(self.km_length_error());
+        }
         errors
     }
+
+    /// The km range must agree with the geometry's length within
+    /// [`KM_LENGTH_TOLERANCE`] (checked once both are otherwise valid).
+    fn km_length_error(&self) -> Option<FieldError> {
+        let p = &self.properties;
+        let km_span = (p.km_end - p.km_start).abs();
+        let length_km = self.geometry.length_m() / 1000.0;
+        let allowed = KM_LENGTH_TOLERANCE.allowed_km(km_span);
+        ((km_span - length_km).abs() > allowed).then(|| {
+            FieldError::new(
+                "/properties/km_end",
+                format!(
+                    "the km range ({km_span:.3} km) contradicts the geometry, which is {length_km:.3} km long (allowed difference {allowed:.3} km: {} % of the range + {} km)",
+                    KM_LENGTH_TOLERANCE.relative * 100.0,
+                    KM_LENGTH_TOLERANCE.absolute_km
+                ),
+            )
+        })
+    }
 }
+
+/// How far a section's chainage (km_end − km_start) may differ from the
+/// length of its geometry.
+pub struct KmLengthTolerance {
+    /// Share of the km range.
+    pub relative: f64,
+    /// Plus this much, km.
+    pub absolute_km: f64,
+}
+
+impl KmLengthTolerance {
+    /// The difference allowed for a km range of `km_span`.
+    pub fn allowed_km(&self, km_span: f64) -> f64 {
+        self.relative * km_span + self.absolute_km
+    }
+}
+
+/// 10 % + 0.2 km. Chainage is not the true length: re-alignments leave
+/// "long" or "short" km posts (a few hundred metres are common), the km is
+/// measured along the track while the geometry is a polyline that cuts
+/// curves, and km posts are set to whole metres from an old survey. A tenth
+/// of the range plus 0.2 km admits all that, and still refuses the unit
+/// errors it is here for (0.87 km given for an 87 km section, metres as km).
+pub const KM_LENGTH_TOLERANCE: KmLengthTolerance = KmLengthTolerance {
+    relative: 0.10,
+    absolute_km: 0.2,
+};
 
 /// What [`valid_id`] admits, as an error message says it.
 pub const ID_RULE: &str =
@@ -206,44 +242,6 @@ pub fn valid_id(id: &str) -> bool {
         && id
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
-}
-
-impl LineString {
-    fn validate(&self) -> Vec<FieldError> {
-        let mut errors = Vec::new();
-        if self.coordinates.len() < 2 {
-            errors.push(FieldError::new(
-                "/coordinates",
-                "a LineString needs at least two positions",
-            ));
-        }
-        for (i, [lon, lat]) in self.coordinates.iter().enumerate() {
-            if !(lon.is_finite() && (-180.0..=180.0).contains(lon)) {
-                errors.push(FieldError::new(
-                    format!("/coordinates/{i}/0"),
-                    "longitude must be in [-180, 180]",
-                ));
-            }
-            if !(lat.is_finite() && (-90.0..=90.0).contains(lat)) {
-                errors.push(FieldError::new(
-                    format!("/coordinates/{i}/1"),
-                    "latitude must be in [-90, 90]",
-                ));
-            }
-        }
-        let distinct: BTreeSet<_> = self
-            .coordinates
-            .iter()
-            .map(|[a, b]| (a.to_bits(), b.to_bits()))
-            .collect();
-        if self.coordinates.len() >= 2 && distinct.len() < 2 {
-            errors.push(FieldError::new(
-                "/coordinates",
-                "the positions must not all be the same",
-            ));
-        }
-        errors
-    }
 }
 
 impl SectionProperties {
@@ -434,7 +432,13 @@ mod tests {
             id: id.into(),
             geometry: LineString {
                 kind: LineStringTag::LineString,
-                coordinates: vec![[139.80, 38.90], [139.81, 38.91]],
+                // Northwards, as long as the km range (111.02 km per
+                // degree of latitude at 38.9° N).
+                coordinates: vec![
+                    [139.80, 38.90 + km.0 / 111.02],
+                    [139.80, 38.90 + km.1 / 111.02],
+                ],
+                altitudes_m: vec![],
             },
             properties: SectionProperties {
                 name: format!("section {id}"),
@@ -516,6 +520,24 @@ mod tests {
                 p.contains(&expected.to_string()),
                 "{expected} missing from {p:?}"
             );
+        }
+    }
+
+    /// A km range that contradicts the geometry's length beyond
+    /// [`KM_LENGTH_TOLERANCE`] is refused at km_end; within it, accepted.
+    #[test]
+    fn km_range_must_agree_with_the_geometry() {
+        let mut s = section("A", (0.0, 87.0));
+        line(vec![s.clone()]).validate().unwrap();
+        s.properties.km_end = 0.87;
+        assert_eq!(
+            pointers(&line(vec![s.clone()])),
+            ["/features/0/properties/km_end"]
+        );
+        // 87 km of geometry: 10 % + 0.2 km allows 78.9 km … 96.9 km of range.
+        for (km_end, ok) in [(79.0, true), (95.5, true), (77.0, false), (97.0, false)] {
+            s.properties.km_end = km_end;
+            assert_eq!(line(vec![s.clone()]).validate().is_ok(), ok, "{km_end}");
         }
     }
 

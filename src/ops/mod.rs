@@ -19,6 +19,7 @@ pub mod dynamic;
 pub mod evaluate;
 pub mod geo;
 pub mod line;
+pub mod line_geometry;
 pub mod section_index;
 pub mod status;
 pub mod track;
