@@ -17,6 +17,7 @@
 
 pub use crate::ops::line_geometry::{LineString, LineStringTag};
 use crate::physics::coefficients::{FieldError, Structure};
+use crate::physics::plausible::{CANT_M, CURVE_RADIUS_M, KM, LINE_SPEED_KMH, STRUCTURE_HEIGHT_M};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use utoipa::ToSchema;
@@ -103,11 +104,6 @@ pub struct CurvePiece {
     /// Cant (superelevation of the outer rail).
     pub cant_m: f64,
 }
-
-/// Smallest curve radius accepted (tighter curves are not main-line track).
-const MIN_RADIUS_M: f64 = 50.0;
-/// Largest cant accepted (Japanese practice stays under 0.2 m).
-const MAX_CANT_M: f64 = 0.25;
 
 impl Line {
     /// Validate the whole line; every problem is reported with its pointer.
@@ -250,20 +246,16 @@ impl SectionProperties {
         if self.name.trim().is_empty() {
             errors.push(FieldError::new("/name", "must not be empty"));
         }
-        if !(self.km_start.is_finite() && self.km_start >= 0.0) {
-            errors.push(FieldError::new("/km_start", "must be a finite number >= 0"));
+        if !KM.contains(self.km_start) {
+            errors.push(FieldError::new("/km_start", KM.message()));
         }
-        if !(self.km_end.is_finite() && self.km_end > self.km_start) {
-            errors.push(FieldError::new(
-                "/km_end",
-                "must be finite and greater than km_start",
-            ));
+        if !KM.contains(self.km_end) {
+            errors.push(FieldError::new("/km_end", KM.message()));
+        } else if self.km_end <= self.km_start {
+            errors.push(FieldError::new("/km_end", "must be greater than km_start"));
         }
-        if !(self.line_speed_kmh.is_finite()
-            && self.line_speed_kmh > 0.0
-            && self.line_speed_kmh <= 400.0)
-        {
-            errors.push(FieldError::new("/line_speed_kmh", "must be in (0, 400]"));
+        if !LINE_SPEED_KMH.contains(self.line_speed_kmh) {
+            errors.push(FieldError::new("/line_speed_kmh", LINE_SPEED_KMH.message()));
         }
         errors.extend(
             self.structure
@@ -335,8 +327,8 @@ impl SectionProperties {
 impl StructureSpec {
     fn validate(&self) -> Vec<FieldError> {
         match (self.kind, self.height_m) {
-            (_, Some(h)) if !(h.is_finite() && h >= 0.0) => {
-                vec![FieldError::new("/height_m", "must be a finite number >= 0")]
+            (_, Some(h)) if !STRUCTURE_HEIGHT_M.contains(h) => {
+                vec![FieldError::new("/height_m", STRUCTURE_HEIGHT_M.message())]
             }
             (Structure::Embankment | Structure::Bridge, None) => {
                 vec![FieldError::new(
@@ -352,17 +344,17 @@ impl StructureSpec {
 impl CurvePiece {
     fn validate(&self, km_start: f64, km_end: f64) -> Vec<FieldError> {
         let mut errors = Vec::new();
-        if !(self.radius_m.is_finite() && self.radius_m.abs() >= MIN_RADIUS_M) {
+        if !CURVE_RADIUS_M.contains(self.radius_m.abs()) {
             errors.push(FieldError::new(
                 "/radius_m",
-                format!("must be finite with |R| >= {MIN_RADIUS_M} m (sign gives the direction; omit the piece for straight track)"),
+                format!(
+                    "|R| {} (the sign gives the direction; omit the piece for straight track)",
+                    CURVE_RADIUS_M.message()
+                ),
             ));
         }
-        if !(self.cant_m.is_finite() && (0.0..=MAX_CANT_M).contains(&self.cant_m)) {
-            errors.push(FieldError::new(
-                "/cant_m",
-                format!("must be in [0, {MAX_CANT_M}] m"),
-            ));
+        if !CANT_M.contains(self.cant_m) {
+            errors.push(FieldError::new("/cant_m", CANT_M.message()));
         }
         let (a, b) = (
             self.km_start.unwrap_or(km_start),

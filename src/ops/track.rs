@@ -17,6 +17,7 @@
 use crate::ids::{RadarId, VortexId};
 use crate::ops::geo::LatLon;
 use crate::physics::coefficients::FieldError;
+use crate::physics::plausible::{CORE_RADIUS_M, MOTION_SPEED_MS, V_MAX_MS};
 use crate::physics::vortex::VortexModel;
 use serde::{Deserialize, Serialize};
 use time::OffsetDateTime;
@@ -146,10 +147,6 @@ pub fn valid_label(v: &str) -> bool {
     !v.trim().is_empty() && v.len() <= 128 && !v.chars().any(char::is_control)
 }
 
-/// Highest wind speed the service accepts as a radar estimate (above the
-/// JEF5 threshold of 95 m/s with margin); larger values are input errors.
-pub const MAX_PLAUSIBLE_WIND_MS: f64 = 150.0;
-
 impl VortexTrack {
     /// Check every field; all problems are returned with their pointers.
     /// (Clock skew against the server is checked by the decision layer.)
@@ -169,10 +166,10 @@ impl VortexTrack {
             self.centre.lat_deg,
             self.centre.lon_deg,
         );
-        if !finite_in(self.motion.speed_ms, 0.0, 100.0) {
+        if !MOTION_SPEED_MS.contains(self.motion.speed_ms) {
             errors.push(FieldError::new(
                 "/motion/speed_ms",
-                "must be in [0, 100] m/s",
+                MOTION_SPEED_MS.message(),
             ));
         }
         if !finite_in(self.motion.heading_deg, 0.0, 360.0) {
@@ -191,21 +188,14 @@ impl VortexTrack {
     }
 
     fn validate_wind(&self, errors: &mut Vec<FieldError>) {
-        let plausible = |v: f64| finite_in(v, f64::MIN_POSITIVE, MAX_PLAUSIBLE_WIND_MS);
         if let Some(v) = self.v_max_ms
-            && !plausible(v)
+            && !V_MAX_MS.contains(v)
         {
-            errors.push(FieldError::new(
-                "/v_max_ms",
-                format!("must be in (0, {MAX_PLAUSIBLE_WIND_MS}] m/s"),
-            ));
+            errors.push(FieldError::new("/v_max_ms", V_MAX_MS.message()));
         }
         if let Some(u) = self.v_max_upper_ms {
-            if !plausible(u) {
-                errors.push(FieldError::new(
-                    "/v_max_upper_ms",
-                    format!("must be in (0, {MAX_PLAUSIBLE_WIND_MS}] m/s"),
-                ));
+            if !V_MAX_MS.contains(u) {
+                errors.push(FieldError::new("/v_max_upper_ms", V_MAX_MS.message()));
             } else if self.v_max_ms.is_some_and(|v| u < v) {
                 errors.push(FieldError::new(
                     "/v_max_upper_ms",
@@ -214,9 +204,9 @@ impl VortexTrack {
             }
         }
         if let Some(r) = self.core_radius_m
-            && !finite_in(r, 1.0, 5000.0)
+            && !CORE_RADIUS_M.contains(r)
         {
-            errors.push(FieldError::new("/core_radius_m", "must be in [1, 5000] m"));
+            errors.push(FieldError::new("/core_radius_m", CORE_RADIUS_M.message()));
         }
         if let Some(v) = self.v_max_ms
             && self.motion.speed_ms > v

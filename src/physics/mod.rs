@@ -11,6 +11,7 @@ pub mod data_quality;
 pub mod encounter;
 pub mod input;
 pub mod load_series;
+pub mod plausible;
 pub mod quasi_static;
 pub mod response;
 pub mod rolling_stock;

@@ -12,6 +12,7 @@
 
 use crate::physics::coefficients::{CoefficientSet, FieldError, Structure};
 use crate::physics::data_quality::DataQuality;
+use crate::physics::plausible::{self, Plausible};
 use crate::physics::vehicle::dynamics::DynamicParameters;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -129,23 +130,10 @@ impl Checker<'_> {
             .push(FieldError::new(format!("{}/{field}", self.prefix), message));
     }
 
-    /// A finite value strictly greater than zero.
-    fn positive(&mut self, field: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            self.push(field, "must be a finite number > 0");
-        }
-    }
-
-    /// A finite value greater than or equal to zero.
-    fn non_negative(&mut self, field: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            self.push(field, "must be a finite number >= 0");
-        }
-    }
-
-    fn at_least_one(&mut self, field: &str, n: u32) {
-        if n == 0 {
-            self.push(field, "must be at least 1");
+    /// A finite value within its plausible range ([`crate::physics::plausible`]).
+    fn within(&mut self, field: &str, range: &Plausible, v: f64) {
+        if !range.contains(v) {
+            self.push(field, range.message());
         }
     }
 }
@@ -154,34 +142,58 @@ impl Checker<'_> {
 /// declare them alike): its count, the lateral and vertical stiffness of
 /// one spring, its half spacing and height, in that order.
 macro_rules! check_springs {
-    ($c:expr, $set:expr) => {{
+    ($c:expr, $set:expr, $stiffness:expr) => {{
         let (c, set) = ($c, $set);
-        c.at_least_one("count", set.count);
-        c.positive("lateral_stiffness_n_per_m", set.lateral_stiffness_n_per_m);
-        c.positive("vertical_stiffness_n_per_m", set.vertical_stiffness_n_per_m);
-        c.positive("half_spacing_m", set.half_spacing_m);
-        c.non_negative("height_m", set.height_m);
+        c.within("count", &plausible::SPRING_COUNT, f64::from(set.count));
+        c.within(
+            "lateral_stiffness_n_per_m",
+            $stiffness,
+            set.lateral_stiffness_n_per_m,
+        );
+        c.within(
+            "vertical_stiffness_n_per_m",
+            $stiffness,
+            set.vertical_stiffness_n_per_m,
+        );
+        c.within(
+            "half_spacing_m",
+            &plausible::HALF_SPACING_M,
+            set.half_spacing_m,
+        );
+        c.within("height_m", &plausible::SPRING_HEIGHT_M, set.height_m);
     }};
 }
 
 impl SecondarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        check_springs!(&mut *c, self);
-        c.non_negative("stopper_clearance_m", self.stopper_clearance_m);
-        c.positive("stopper_stiffness_n_per_m", self.stopper_stiffness_n_per_m);
+        check_springs!(&mut *c, self, &plausible::SECONDARY_STIFFNESS_N_PER_M);
+        c.within(
+            "stopper_clearance_m",
+            &plausible::STOPPER_CLEARANCE_M,
+            self.stopper_clearance_m,
+        );
+        c.within(
+            "stopper_stiffness_n_per_m",
+            &plausible::STOPPER_STIFFNESS_N_PER_M,
+            self.stopper_stiffness_n_per_m,
+        );
     }
 }
 
 impl PrimarySuspension {
     fn check(&self, c: &mut Checker<'_>) {
-        check_springs!(&mut *c, self);
+        check_springs!(&mut *c, self, &plausible::PRIMARY_STIFFNESS_N_PER_M);
     }
 }
 
 impl Vibration {
     fn check(&self, c: &mut Checker<'_>) {
-        c.non_negative("alpha0", self.alpha0);
-        c.non_negative("alpha1_per_kmh", self.alpha1_per_kmh);
+        c.within("alpha0", &plausible::ALPHA0, self.alpha0);
+        c.within(
+            "alpha1_per_kmh",
+            &plausible::ALPHA1_PER_KMH,
+            self.alpha1_per_kmh,
+        );
     }
 }
 
@@ -226,9 +238,17 @@ impl RollingStock {
     }
 
     fn check_masses(&self, c: &mut Checker<'_>) {
-        c.positive("body_mass_kg", self.body_mass_kg);
-        c.positive("bogie_mass_kg", self.bogie_mass_kg);
-        c.positive("wheelset_mass_kg", self.wheelset_mass_kg);
+        c.within("body_mass_kg", &plausible::BODY_MASS_KG, self.body_mass_kg);
+        c.within(
+            "bogie_mass_kg",
+            &plausible::BOGIE_MASS_KG,
+            self.bogie_mass_kg,
+        );
+        c.within(
+            "wheelset_mass_kg",
+            &plausible::WHEELSET_MASS_KG,
+            self.wheelset_mass_kg,
+        );
         if 2.0 * self.wheelset_mass_kg >= self.bogie_mass_kg {
             c.push(
                 "wheelset_mass_kg",
@@ -238,16 +258,48 @@ impl RollingStock {
     }
 
     fn check_geometry(&self, c: &mut Checker<'_>) {
-        c.positive("body_cg_height_m", self.body_cg_height_m);
-        c.positive("bogie_cg_height_m", self.bogie_cg_height_m);
-        c.positive("contact_half_distance_m", self.contact_half_distance_m);
-        c.positive("wheel_radius_m", self.wheel_radius_m);
-        c.positive("bogie_centre_distance_m", self.bogie_centre_distance_m);
-        c.positive("wheelbase_m", self.wheelbase_m);
-        c.positive("body_length_m", self.body_length_m);
-        c.positive("body_width_m", self.body_width_m);
-        c.positive("body_height_m", self.body_height_m);
-        c.positive("max_speed_kmh", self.max_speed_kmh);
+        c.within(
+            "body_cg_height_m",
+            &plausible::BODY_CG_HEIGHT_M,
+            self.body_cg_height_m,
+        );
+        c.within(
+            "bogie_cg_height_m",
+            &plausible::BOGIE_CG_HEIGHT_M,
+            self.bogie_cg_height_m,
+        );
+        c.within(
+            "contact_half_distance_m",
+            &plausible::CONTACT_HALF_DISTANCE_M,
+            self.contact_half_distance_m,
+        );
+        c.within(
+            "wheel_radius_m",
+            &plausible::WHEEL_RADIUS_M,
+            self.wheel_radius_m,
+        );
+        c.within(
+            "bogie_centre_distance_m",
+            &plausible::BOGIE_CENTRE_DISTANCE_M,
+            self.bogie_centre_distance_m,
+        );
+        c.within("wheelbase_m", &plausible::WHEELBASE_M, self.wheelbase_m);
+        c.within(
+            "body_length_m",
+            &plausible::BODY_LENGTH_M,
+            self.body_length_m,
+        );
+        c.within("body_width_m", &plausible::BODY_WIDTH_M, self.body_width_m);
+        c.within(
+            "body_height_m",
+            &plausible::BODY_HEIGHT_M,
+            self.body_height_m,
+        );
+        c.within(
+            "max_speed_kmh",
+            &plausible::MAX_SPEED_KMH,
+            self.max_speed_kmh,
+        );
         if self.bogie_centre_distance_m >= self.body_length_m {
             c.push("bogie_centre_distance_m", "must be shorter than the body");
         }
