@@ -36,12 +36,31 @@ pub fn state_for(
     config: ServiceConfig,
     decisions: DecisionConfig,
 ) -> AppState {
+    let service = Service::new(store.clone(), decisions);
     AppState {
-        service: Service::new(store.clone(), decisions),
+        metrics: Arc::new(HttpMetrics::default().with_watch(&service.watch)),
+        service,
         store,
-        metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
     }
+}
+
+/// Start the stale-track alarm and lost-vortex watch of `service`
+/// (`operations.md` §4): one pass every `lost_watch_period_s`, on every
+/// instance (the store writes each loss once). Abort the handle to stop it.
+pub fn spawn_vortex_watch(service: Service) -> tokio::task::JoinHandle<()> {
+    let period = std::time::Duration::from_secs_f64(service.config.lost_watch_period_s);
+    tokio::spawn(async move {
+        tracing::info!(watch = %service.watch.id, period_s = period.as_secs_f64(), "vortex watch started");
+        let mut ticks = tokio::time::interval(period);
+        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        loop {
+            ticks.tick().await;
+            if let Err(e) = service.watch_vortices(store::now_utc_millis()).await {
+                tracing::error!(error = %e, "vortex watch pass failed; retrying next period");
+            }
+        }
+    })
 }
 
 /// Serve `state` on `listener` until `shutdown` resolves; then stop accepting

@@ -1,8 +1,10 @@
-//! Prometheus metrics: request count and latency by route, method and status.
+//! Prometheus metrics: request count and latency by route, method and
+//! status, and the vortex watch's alarm and decision counters.
 //!
 //! Served in the Prometheus text format at `/metrics`, behind a bearer token
 //! (any role): it tells no operational data, but it is not public either.
 
+use crate::service::vortex_watch::VortexWatch;
 use axum::extract::{MatchedPath, Request, State};
 use axum::middleware::Next;
 use axum::response::Response;
@@ -62,6 +64,23 @@ impl Default for HttpMetrics {
 }
 
 impl HttpMetrics {
+    /// These metrics and the counters of the service's vortex watch:
+    /// `stale_track_alarms_total` (once per vortex per staleness, on this
+    /// instance) and `lost_vortex_decisions_total` (stored by this instance).
+    pub fn with_watch(mut self, watch: &VortexWatch) -> Self {
+        self.registry.register(
+            "stale_track_alarms",
+            "Stale-track alarms raised by this instance (once per vortex per staleness)",
+            watch.stale_alarms.clone(),
+        );
+        self.registry.register(
+            "lost_vortex_decisions",
+            "Lost-vortex decisions stored by this instance",
+            watch.lost_decisions.clone(),
+        );
+        self
+    }
+
     /// Count one finished request.
     pub fn observe(&self, labels: RequestLabels, seconds: f64) {
         self.requests.get_or_create(&labels).inc();
@@ -100,4 +119,28 @@ pub async fn track(
         started.elapsed().as_secs_f64(),
     );
     response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The watch's counters are served under the registry's prefix, with
+    /// the `_total` suffix of the Prometheus text format for counters.
+    #[test]
+    fn the_watch_counters_are_served() {
+        let watch = VortexWatch::default();
+        let metrics = HttpMetrics::default().with_watch(&watch);
+        watch.stale_alarms.inc();
+        watch.lost_decisions.inc_by(3);
+        let text = metrics.render();
+        assert!(
+            text.contains("tornado_guard_stale_track_alarms_total 1"),
+            "{text}"
+        );
+        assert!(
+            text.contains("tornado_guard_lost_vortex_decisions_total 3"),
+            "{text}"
+        );
+    }
 }

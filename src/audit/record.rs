@@ -4,8 +4,16 @@
 //! A record is a shared envelope (identity, subject, verdict, window,
 //! amended decision, model versions, author, request id) and a body per
 //! kind: a quasi-static **recommendation** with its inputs and assessment,
-//! an **escalation** of the dynamic check amending a recommendation, or a
-//! dispatcher's **release** of a decision. The constructors here are the
+//! an **escalation** of the dynamic check amending a recommendation, a
+//! **lost-vortex** decision of the service's watch (`operations.md` §4),
+//! or a dispatcher's **release** of a decision.
+//!
+//! A lost-vortex decision is indexed as a recommendation
+//! ([`DecisionKind::Recommendation`]: status, supersession and release
+//! treat it as one) while its body says `lost_vortex`. Its window starts
+//! when the loss was found and has no end (`window_end` null): it lasts
+//! until a newer scan of the vortex supersedes it or a dispatcher releases
+//! it. The constructors here are the
 //! only place records are built; serde writes and reads them, and the chain
 //! hashes their RFC 8785 canonical JSON ([`DecisionRecord::canonical`]).
 //!
@@ -20,6 +28,7 @@ use crate::ops::assess::{CorridorReport, DataVersion, SectionAssessment};
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::SectionCheck;
 use crate::ops::evaluate::Recommendation;
+use crate::ops::lost::LostSection;
 pub use crate::ops::status::DecisionKind;
 use crate::ops::track::VortexTrack;
 use serde::{Deserialize, Serialize};
@@ -187,8 +196,9 @@ impl ModelVersions {
     }
 }
 
-/// Who made a decision: a token's holder, or the dynamic check acting on
-/// behalf of the author of the decision it amends.
+/// Who made a decision: a token's holder, the dynamic check acting on
+/// behalf of the author of the decision it amends, or the lost-vortex
+/// watch of a service instance (the id it logs when it starts).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Author {
@@ -199,6 +209,9 @@ pub enum Author {
     DynamicCheck {
         dynamic_check: Uuid,
         on_behalf_of: Box<Author>,
+    },
+    LostVortexWatch {
+        lost_vortex_watch: Uuid,
     },
 }
 
@@ -220,6 +233,13 @@ pub enum RecordBody {
         inputs: DecisionInputs,
         assessment: DynamicAssessment,
     },
+    /// The least restriction a lost vortex leaves on a section (§4).
+    LostVortex {
+        /// The last scan's track, hash and configuration; the section's line.
+        inputs: DecisionInputs,
+        lost: LostInputs,
+        assessment: LostSection,
+    },
     /// A dispatcher's manual release of a decision.
     Release {
         reason: String,
@@ -238,6 +258,37 @@ pub struct DecisionInputs {
     pub line: DataVersion,
     pub rolling_stock: Vec<DataVersion>,
     pub config: DecisionConfig,
+}
+
+/// What a lost-vortex decision was computed from beyond its track.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LostInputs {
+    /// The time the corridor was grown to (found + one watch period).
+    #[serde(with = "time::serde::rfc3339")]
+    pub grown_to: OffsetDateTime,
+    /// The last scan's decision for the section whose restriction stands
+    /// (None: that scan had no decision there).
+    pub kept: Option<KeptDecision>,
+}
+
+/// The decision of the last scan a lost-vortex decision keeps in force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeptDecision {
+    pub decision_id: Uuid,
+    /// Its chain hash.
+    pub decision_hash: String,
+    pub recommendation: Recommendation,
+}
+
+/// What every lost-vortex decision of one loss shares.
+pub struct LostContext<'a> {
+    pub track: &'a VortexTrack,
+    pub track_hash: &'a str,
+    pub config: &'a DecisionConfig,
+    /// The watch that found the loss.
+    pub watch: Uuid,
+    /// When it found it: the decision's creation and window start.
+    pub at: OffsetDateTime,
 }
 
 /// A recommendation's results.
@@ -353,6 +404,51 @@ impl DecisionRecord {
         })
     }
 
+    /// The lost-vortex decision for one section (of line version `line`)
+    /// of the loss `ctx`: verdict and reasons from `assessment`, window
+    /// open from `ctx.at`.
+    pub fn lost_vortex(
+        id: Uuid,
+        line: &DataVersion,
+        rolling_stock: Vec<DataVersion>,
+        lost: LostInputs,
+        assessment: LostSection,
+        ctx: &LostContext<'_>,
+    ) -> Self {
+        let track = ctx.track;
+        DecisionRecord {
+            id,
+            created_at: ctx.at,
+            subject: Subject {
+                section_id: Some(SectionId::from(assessment.section_id.as_str())),
+                line_id: Some(LineId::from(line.id.as_str())),
+                radar_id: Some(track.radar_id.clone()),
+                vortex_id: Some(track.vortex_id.clone()),
+                observed_at: Some(track.observed_at),
+            },
+            verdict: Verdict::Recommends(assessment.recommendation),
+            window_start: Some(ctx.at),
+            window_end: None,
+            amends: None,
+            model: ModelVersions::current(),
+            actor: Author::LostVortexWatch {
+                lost_vortex_watch: ctx.watch,
+            },
+            request_id: None,
+            body: RecordBody::LostVortex {
+                inputs: DecisionInputs {
+                    track: track.clone(),
+                    track_hash: ctx.track_hash.to_string(),
+                    line: line.clone(),
+                    rolling_stock,
+                    config: ctx.config.clone(),
+                },
+                lost,
+                assessment,
+            },
+        }
+    }
+
     /// The release of `released` (stored with chain hash `released_hash`).
     pub fn release(
         id: Uuid,
@@ -383,18 +479,20 @@ impl DecisionRecord {
 
     pub fn kind(&self) -> DecisionKind {
         match self.body {
-            RecordBody::Recommendation { .. } => DecisionKind::Recommendation,
+            RecordBody::Recommendation { .. } | RecordBody::LostVortex { .. } => {
+                DecisionKind::Recommendation
+            }
             RecordBody::Escalation { .. } => DecisionKind::Escalation,
             RecordBody::Release { .. } => DecisionKind::Release,
         }
     }
 
-    /// The inputs of a recommendation or an escalation.
+    /// The inputs of a recommendation, an escalation or a lost-vortex decision.
     pub fn inputs(&self) -> Option<&DecisionInputs> {
         match &self.body {
-            RecordBody::Recommendation { inputs, .. } | RecordBody::Escalation { inputs, .. } => {
-                Some(inputs)
-            }
+            RecordBody::Recommendation { inputs, .. }
+            | RecordBody::Escalation { inputs, .. }
+            | RecordBody::LostVortex { inputs, .. } => Some(inputs),
             RecordBody::Release { .. } => None,
         }
     }
@@ -404,16 +502,18 @@ impl DecisionRecord {
         match &self.body {
             RecordBody::Recommendation { assessment, .. } => Some(&assessment.section),
             RecordBody::Escalation { assessment, .. } => Some(&assessment.section),
-            RecordBody::Release { .. } => None,
+            RecordBody::LostVortex { .. } | RecordBody::Release { .. } => None,
         }
     }
 
     /// The reasons of the recommendation in force: the dynamic check's for
-    /// an escalation, the evaluation's for a recommendation.
+    /// an escalation, the watch's for a lost vortex, the evaluation's for a
+    /// recommendation.
     pub fn reasons(&self) -> &[String] {
         match &self.body {
             RecordBody::Recommendation { assessment, .. } => &assessment.section.evaluation.reasons,
             RecordBody::Escalation { assessment, .. } => &assessment.dynamic.reasons,
+            RecordBody::LostVortex { assessment, .. } => &assessment.reasons,
             RecordBody::Release { .. } => &[],
         }
     }
@@ -423,6 +523,7 @@ impl DecisionRecord {
         match &self.body {
             RecordBody::Recommendation { assessment, .. } => to_value(assessment),
             RecordBody::Escalation { assessment, .. } => to_value(assessment),
+            RecordBody::LostVortex { assessment, .. } => to_value(assessment),
             RecordBody::Release { .. } => Value::Null,
         }
     }

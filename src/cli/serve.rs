@@ -36,6 +36,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         }
         tracing::info!(address = %address, "listening");
         let store = state.store.clone();
+        let watch = crate::server::spawn_vortex_watch(state.service.clone());
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -43,6 +44,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             crate::server::shutdown_signal(),
         )
         .await?;
+        watch.abort();
         store.close().await;
         Ok(())
     })

@@ -76,6 +76,18 @@ impl IndexedNetwork {
         }
     }
 
+    /// The sections whose bounding boxes meet a [lon, lat] box, with
+    /// their lines (candidates: the caller tests the geometry).
+    pub fn sections_within(
+        &self,
+        bounds: &[[f64; 2]; 2],
+    ) -> impl Iterator<Item = (&LineSnapshot, &Section)> + '_ {
+        self.index
+            .within(bounds)
+            .into_iter()
+            .map(|i| self.section(i))
+    }
+
     /// The `i`-th section in index order, with its line.
     fn section(&self, i: usize) -> (&LineSnapshot, &Section) {
         let (l, s) = self.sections[i];
@@ -338,7 +350,8 @@ pub fn predicted_path(track: &VortexTrack, frame: &LocalFrame) -> PredictedPath 
     )
 }
 
-fn corridor_for(
+/// The corridor of `track` at design wind speed `design` (§2.2), and its report.
+pub fn corridor_for(
     track: &VortexTrack,
     design: Option<f64>,
     config: &DecisionConfig,
@@ -386,7 +399,7 @@ fn corridor_for(
 /// A [lon, lat] box that holds every disc of the corridor widened by
 /// `reach`, from path samples every 100 s or less (conservative: degree
 /// lengths at the box's most poleward latitude, 5 % margin).
-fn search_box(
+pub fn search_box(
     centre: LatLon,
     path: &PredictedPath,
     corridor: &Corridor,

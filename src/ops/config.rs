@@ -42,6 +42,19 @@ pub struct DecisionConfig {
     /// A vortex whose newest scan is older than this is shown as stale, s (§4).
     #[arg(long, env = "TG_STALE_AFTER_S", default_value_t = 180.0)]
     pub stale_after_s: f64,
+    /// A vortex unseen for longer than this is lost, s (§4); absent: 2 × `stale_after_s`.
+    #[arg(long, env = "TG_LOST_AFTER_S")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lost_after_s: Option<f64>,
+    /// Period of the lost-vortex watch, s; the corridor is grown one
+    /// period ahead so a section is covered before the disc reaches it
+    /// (§4). Absent from a record: the default, 10 s.
+    #[arg(long, env = "TG_LOST_WATCH_PERIOD_S", default_value_t = 10.0)]
+    #[serde(
+        default = "default_lost_watch_period_s",
+        skip_serializing_if = "is_default_lost_watch_period"
+    )]
+    pub lost_watch_period_s: f64,
     /// Tracks further than this from the server clock are rejected, s (§5).
     #[arg(long, env = "TG_MAX_CLOCK_SKEW_S", default_value_t = 600.0)]
     pub max_clock_skew_s: f64,
@@ -87,6 +100,15 @@ pub struct DecisionConfig {
     pub dynamic_queue: usize,
 }
 
+fn default_lost_watch_period_s() -> f64 {
+    10.0
+}
+
+/// Records written before the watch existed have no period: the default.
+fn is_default_lost_watch_period(v: &f64) -> bool {
+    *v == default_lost_watch_period_s()
+}
+
 fn default_dynamic_offsets() -> usize {
     5
 }
@@ -122,6 +144,8 @@ impl Default for DecisionConfig {
             restrict_min_kmh: 25.0,
             speed_step_kmh: 5.0,
             stale_after_s: 180.0,
+            lost_after_s: None,
+            lost_watch_period_s: default_lost_watch_period_s(),
             max_clock_skew_s: 600.0,
             default_model: VortexModel::BurgersRott,
             default_core_radius_m: 30.0,
@@ -138,9 +162,14 @@ impl Default for DecisionConfig {
 }
 
 impl DecisionConfig {
+    /// `lost_after` (§4): as configured, else 2 × `stale_after`.
+    pub fn lost_after_s(&self) -> f64 {
+        self.lost_after_s.unwrap_or(2.0 * self.stale_after_s)
+    }
+
     /// Every value must be usable; the service refuses to start otherwise.
     pub fn validate(&self) -> Result<(), String> {
-        let checks: [(&str, f64, f64, f64); 19] = [
+        let checks: [(&str, f64, f64, f64); 21] = [
             ("--horizon-s", self.horizon_s, 60.0, 7200.0),
             (
                 "--position-uncertainty-m",
@@ -162,6 +191,18 @@ impl DecisionConfig {
             ("--restrict-min-kmh", self.restrict_min_kmh, 0.0, 200.0),
             ("--speed-step-kmh", self.speed_step_kmh, 1.0, 50.0),
             ("--stale-after-s", self.stale_after_s, 10.0, 3600.0),
+            (
+                "--lost-after-s",
+                self.lost_after_s(),
+                self.stale_after_s,
+                86_400.0,
+            ),
+            (
+                "--lost-watch-period-s",
+                self.lost_watch_period_s,
+                1.0,
+                600.0,
+            ),
             ("--max-clock-skew-s", self.max_clock_skew_s, 1.0, 86_400.0),
             (
                 "--default-core-radius-m",
@@ -229,6 +270,7 @@ mod tests {
             (0.8, 25.0, 0.10)
         );
         assert_eq!((c.stale_after_s, c.max_clock_skew_s), (180.0, 600.0));
+        assert_eq!(c.lost_after_s(), 360.0, "§4: lost_after = 2 × stale_after");
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! - [`geo`]: WGS84 positions and the local metric plane about the vortex.
 //! - [`corridor`]: predicted path, danger corridor, section windows.
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
+//! - [`lost`]: stale and lost vortices, the corridor grown to now, the least restriction.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`status`]: the most restrictive active decision of a section at a time.
 //! - [`track`]: the vortex track as the dispatch system sends it.
@@ -19,6 +20,7 @@ pub mod dynamic;
 pub mod evaluate;
 pub mod geo;
 pub mod line;
+pub mod lost;
 pub mod section_index;
 pub mod status;
 pub mod track;

@@ -17,7 +17,9 @@ use uuid::Uuid;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DecisionKind {
-    /// The quasi-static recommendation for a section from a vortex track.
+    /// The quasi-static recommendation for a section from a vortex track,
+    /// or the lost-vortex watch's (`operations.md` §4; its record's body
+    /// says `lost_vortex`).
     Recommendation,
     /// A more restrictive amendment from the dynamic check.
     Escalation,
@@ -49,7 +51,8 @@ impl DecisionKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CoveringDecision {
     pub decision_id: Uuid,
-    /// `recommendation` (quasi-static) or `escalation` (from the dynamic check).
+    /// `recommendation` (quasi-static, or a lost vortex's) or `escalation`
+    /// (from the dynamic check).
     pub kind: DecisionKind,
     /// For an escalation, the decision it amends.
     pub amends: Option<Uuid>,
@@ -65,9 +68,11 @@ pub struct CoveringDecision {
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub window_start: OffsetDateTime,
-    #[serde(with = "time::serde::rfc3339")]
-    #[schema(value_type = String, format = DateTime)]
-    pub window_end: OffsetDateTime,
+    /// Null for a lost vortex's decision: it lasts until a newer scan of
+    /// the vortex supersedes it or a dispatcher releases it.
+    #[serde(with = "time::serde::rfc3339::option")]
+    #[schema(value_type = Option<String>, format = DateTime)]
+    pub window_end: Option<OffsetDateTime>,
     #[schema(value_type = Option<String>)]
     pub governing_rolling_stock: Option<RollingStockId>,
     pub reasons: Vec<String>,
@@ -152,7 +157,7 @@ mod tests {
             vortex_id: "V".into(),
             observed_at: t,
             window_start: t,
-            window_end: t,
+            window_end: Some(t),
             governing_rolling_stock: None,
             reasons: vec![],
             superseded,

@@ -3,6 +3,7 @@
 use crate::ops::config::DecisionConfig;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
+use crate::service::vortex_watch::VortexWatch;
 use crate::store::Store;
 use std::sync::Arc;
 
@@ -16,6 +17,8 @@ pub struct Service {
     pub(super) networks: Arc<NetworkCache>,
     /// Bounds the background dynamic checks of this instance.
     pub(super) dynamic: Arc<DynamicRunner>,
+    /// The stale-track alarm and lost-vortex watch of this instance.
+    pub watch: Arc<VortexWatch>,
 }
 
 impl Service {
@@ -28,6 +31,7 @@ impl Service {
             )),
             config: Arc::new(config),
             networks: Arc::default(),
+            watch: Arc::default(),
         }
     }
 }

@@ -9,6 +9,8 @@
 //! - [`submit`]: a vortex track in, one stored decision per affected section out.
 //! - [`status`]: a section's and a line's status at a time, as known at a time.
 //! - [`release`]: a dispatcher ends a decision early.
+//! - [`lost`]: the stale-track alarm and the lost-vortex watch (one pass);
+//!   [`vortex_watch`]: its per-instance state.
 //! - [`decisions`]: read and list stored decisions; verify the chain.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
@@ -27,6 +29,7 @@ pub mod app;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;
+pub mod lost;
 pub mod master;
 pub mod network;
 pub mod pool;
@@ -34,6 +37,7 @@ pub mod release;
 pub mod replay;
 pub mod status;
 pub mod submit;
+pub mod vortex_watch;
 
 pub use actor::Actor;
 pub use app::Service;

@@ -62,6 +62,11 @@ impl CachedNetwork {
         }
     }
 
+    /// The indexed network.
+    pub fn indexed(&self) -> &IndexedNetwork {
+        &self.network
+    }
+
     /// Assess `track` with the results of earlier tracks at the same V_d
     /// under the same configuration; the same answer as
     /// [`crate::ops::assess::assess`].

@@ -3,10 +3,11 @@
 //! content hash), the same configuration, through the current code.
 
 use crate::access::Role;
-use crate::audit::record::{DecisionInputs, DecisionRecord, ModelVersions, RecordBody};
+use crate::audit::record::{DecisionInputs, DecisionRecord, LostInputs, ModelVersions, RecordBody};
 use crate::ops::assess::{DataVersion, IndexedNetwork, LineSnapshot, Network, assess};
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::{SectionCheck, Simulator, check_section, section_inputs, vortex_of};
+use crate::ops::lost::assess_lost_section;
 use crate::ops::track::VortexTrack;
 use crate::service::actor::Actor;
 use crate::service::app::Service;
@@ -42,8 +43,9 @@ pub struct Difference {
 }
 
 impl Service {
-    /// Re-evaluate a recommendation or an escalation from its stored inputs
-    /// and report whether the result is identical (auditors).
+    /// Re-evaluate a recommendation, an escalation or a lost-vortex
+    /// decision from its stored inputs and report whether the result is
+    /// identical (auditors).
     pub async fn replay(&self, actor: &Actor, id: Uuid) -> Result<ReplayReport, ServiceError> {
         actor.require(&[Role::Auditor])?;
         let d = self
@@ -96,6 +98,9 @@ fn reassess(record: &DecisionRecord, network: Network) -> Result<Value, ServiceE
             ServiceError::Internal(format!("decision {} has no section", record.id))
         })?;
     let (track, config) = (&inputs.track, &inputs.config);
+    if let RecordBody::LostVortex { lost, .. } = &record.body {
+        return replay_lost(record, &network, lost, section_id);
+    }
     let network: IndexedNetwork = network.into();
     let assessment = assess(track, &network, config);
     let section = assessment
@@ -113,6 +118,40 @@ fn reassess(record: &DecisionRecord, network: Network) -> Result<Value, ServiceE
             "section": section,
         }),
     })
+}
+
+/// A lost-vortex decision computed again: the section's geometry from the
+/// stored line version, the last track, the time grown to and the kept
+/// restriction from the stored inputs.
+fn replay_lost(
+    record: &DecisionRecord,
+    network: &Network,
+    lost: &LostInputs,
+    section_id: &str,
+) -> Result<Value, ServiceError> {
+    let inputs = record
+        .inputs()
+        .ok_or_else(|| ServiceError::Internal("a lost-vortex decision has inputs".into()))?;
+    let section = network
+        .lines
+        .iter()
+        .flat_map(|l| &l.line.features)
+        .find(|s| s.id == section_id)
+        .ok_or_else(|| {
+            ServiceError::Internal(format!(
+                "decision {}: section `{section_id}` is not in its stored line version",
+                record.id
+            ))
+        })?;
+    let assessment = assess_lost_section(
+        &inputs.track,
+        section_id,
+        &section.geometry.coordinates,
+        &inputs.config,
+        lost.grown_to,
+        lost.kept.as_ref().map(|k| k.recommendation),
+    );
+    serde_json::to_value(assessment).map_err(ServiceError::internal)
 }
 
 /// The master data a decision's inputs name, loaded by content hash.

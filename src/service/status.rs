@@ -252,7 +252,7 @@ fn covering_decision(d: &StoredDecision) -> Result<CoveringDecision, ServiceErro
         vortex_id: subject.vortex_id.clone().ok_or_else(missing)?,
         observed_at: subject.observed_at.ok_or_else(missing)?,
         window_start: record.window_start.ok_or_else(missing)?,
-        window_end: record.window_end.ok_or_else(missing)?,
+        window_end: record.window_end,
         governing_rolling_stock: record
             .section_assessment()
             .and_then(|s| s.evaluation.governing_rolling_stock.as_deref())

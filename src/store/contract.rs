@@ -73,6 +73,34 @@ pub trait Store: Send + Sync + 'static {
         receipt: Option<&TrackReceipt>,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
+    /// Append lost-vortex decisions, each keyed by its subject's (radar,
+    /// vortex, observation time, section): in one transaction serialised
+    /// against every other append, the records whose key is stored already
+    /// are skipped and the others appended with their keys (idempotent
+    /// across instances). The appended ones, in order.
+    async fn append_lost_decisions(
+        &self,
+        records: &[DecisionRecord],
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// Vortices whose newest scan was observed before `seen_before` and
+    /// that have a recommendation or escalation of that scan, not
+    /// released, whose window ends after `at` or never; by radar, vortex.
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError>;
+
+    /// Every decision about one scan (its recommendations, escalations,
+    /// lost-vortex decisions and their releases), in chain order.
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
     /// The stored receipt of a track identity.
     async fn track_receipt(
         &self,
@@ -103,7 +131,8 @@ pub trait Store: Send + Sync + 'static {
     ) -> Result<Option<OffsetDateTime>, StoreError>;
 
     /// Recommendations and escalations for a section whose window covers `at`
-    /// (window_start ≤ at < window_end), in chain order.
+    /// (window_start ≤ at < window_end, or no window_end: a lost vortex's),
+    /// in chain order.
     async fn section_decisions_covering(
         &self,
         section_id: &SectionId,

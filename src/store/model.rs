@@ -191,6 +191,16 @@ pub struct TrackReceipt {
     pub received_at: OffsetDateTime,
 }
 
+/// A vortex unseen since its newest scan whose decisions are still in
+/// force ([`crate::store::Store::unseen_vortices`]).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct UnseenVortex {
+    pub radar_id: RadarId,
+    pub vortex_id: VortexId,
+    /// The observation time of its newest scan.
+    pub newest_scan: OffsetDateTime,
+}
+
 /// Where a dynamic check is (`dynamic_checks.state`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]

@@ -3,7 +3,9 @@
 
 use crate::access::Role;
 use crate::audit::DecisionRecord;
+use crate::ids::{RadarId, SectionId, VortexId};
 use crate::store::model::{MasterRecord, MasterVersion, MasterWrite, StoreError};
+use time::OffsetDateTime;
 
 /// Sort versions by kind, then id (bytewise), then version: the order
 /// [`Store::current_master_versions`] promises, whatever the database's
@@ -87,6 +89,33 @@ pub(super) fn link_decisions(
             }
         })
         .collect()
+}
+
+/// The key of a lost-vortex decision: its subject's radar, vortex,
+/// observation time and section.
+pub(super) fn lost_key(
+    record: &DecisionRecord,
+) -> Result<(RadarId, VortexId, OffsetDateTime, SectionId), StoreError> {
+    let s = &record.subject;
+    match (&s.radar_id, &s.vortex_id, s.observed_at, &s.section_id) {
+        (Some(r), Some(v), Some(t), Some(section)) => {
+            Ok((r.clone(), v.clone(), t, section.clone()))
+        }
+        _ => Err(StoreError::Internal(format!(
+            "lost-vortex decision {} lacks its radar, vortex, observation time or section",
+            record.id
+        ))),
+    }
+}
+
+/// The SQL condition (over `decisions d`) of a recommendation or
+/// escalation of a scan still in force at the bound time `{at}`: its window
+/// ends after it or never, and no release ends it.
+pub(super) fn in_force_sql(at: &str) -> String {
+    format!(
+        "d.kind IN ('recommendation', 'escalation') AND (d.window_end IS NULL OR d.window_end > {at}) \
+         AND NOT EXISTS (SELECT 1 FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id)"
+    )
 }
 
 pub(super) fn parse_verdict(stored: &str) -> Result<crate::audit::VerdictName, StoreError> {

@@ -17,11 +17,9 @@ use crate::store::contract::Store;
 use crate::store::model::{
     Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
     MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt,
+    TrackReceipt, UnseenVortex,
 };
-use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, prepare_decisions, sorted,
-};
+use crate::store::shared::{check_precondition, in_force_sql, prepare_decisions, sorted};
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -31,6 +29,7 @@ use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
+mod chain;
 mod rows;
 
 use rows::{
@@ -358,40 +357,70 @@ impl Store for SqliteStore {
             .execute(&mut *tx)
             .await?;
         }
-        let last: Option<(i64, String)> =
-            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
-                .fetch_optional(&mut *tx)
-                .await?;
-        let stored = link_decisions(prepared, last);
-        for batch in stored.chunks(APPEND_BATCH) {
-            let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
-                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
-            );
-            q.push_values(batch, |mut row, d| {
-                let i = &d.index;
-                row.push_bind(d.seq)
-                    .push_bind(i.id.to_string())
-                    .push_bind(i.kind.as_str())
-                    .push_bind(&i.section_id)
-                    .push_bind(&i.line_id)
-                    .push_bind(&i.radar_id)
-                    .push_bind(&i.vortex_id)
-                    .push_bind(sortable(i.observed_at))
-                    .push_bind(i.recommendation.as_str())
-                    .push_bind(i.speed_kmh)
-                    .push_bind(sortable(i.window_start))
-                    .push_bind(sortable(i.window_end))
-                    .push_bind(i.amends.map(|u| u.to_string()))
-                    .push_bind(SortableTime(i.created_at))
-                    .push_bind(&d.record)
-                    .push_bind(&d.prev_hash)
-                    .push_bind(&d.hash);
-            });
-            q.build().execute(&mut *tx).await?;
-        }
+        let stored = chain::insert_chained(&mut tx, prepared).await?;
         tx.commit().await?;
         Ok(stored)
+    }
+
+    async fn append_lost_decisions(
+        &self,
+        records: &[crate::audit::DecisionRecord],
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records);
+        let mut tx = self.write_tx().await?;
+        let stored = chain::append_lost(&mut tx, records, prepared).await?;
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError> {
+        let rows: Vec<(RadarId, VortexId, OffsetDateTime)> =
+            sqlx::query_as(sqlx::AssertSqlSafe(format!(
+                "SELECT t.radar_id, t.vortex_id, t.observed_at FROM \
+                 (SELECT radar_id, vortex_id, MAX(observed_at) AS observed_at FROM vortex_tracks \
+                  GROUP BY radar_id, vortex_id) t \
+                 WHERE t.observed_at < ?1 AND EXISTS (SELECT 1 FROM decisions d \
+                   WHERE d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
+                   AND d.observed_at = t.observed_at AND {}) \
+                 ORDER BY t.radar_id, t.vortex_id",
+                in_force_sql("?2")
+            )))
+            .bind(SortableTime(seen_before))
+            .bind(SortableTime(at))
+            .fetch_all(&self.pool)
+            .await?;
+        Ok(rows
+            .into_iter()
+            .map(|(radar_id, vortex_id, newest_scan)| UnseenVortex {
+                radar_id,
+                vortex_id,
+                newest_scan,
+            })
+            .collect())
+    }
+
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE radar_id = ? AND vortex_id = ? \
+             AND observed_at = ? ORDER BY seq"
+        )))
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(SortableTime(observed_at))
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
     }
 
     async fn track_receipt(
@@ -476,7 +505,8 @@ impl Store for SqliteStore {
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE section_id = ? \
-             AND kind IN ('recommendation', 'escalation') AND window_start <= ? AND window_end > ? ORDER BY seq"
+             AND kind IN ('recommendation', 'escalation') AND window_start <= ? \
+             AND (window_end IS NULL OR window_end > ?) ORDER BY seq"
         )))
         .bind(section_id)
         .bind(SortableTime(at))

@@ -7,11 +7,10 @@ use crate::store::contract::Store;
 use crate::store::model::{
     Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
     MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt,
+    TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
-    APPEND_BATCH, check_precondition, link_decisions, parse_role, parse_verdict, prepare_decisions,
-    sorted,
+    check_precondition, in_force_sql, parse_role, parse_verdict, prepare_decisions, sorted,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -21,6 +20,8 @@ use std::str::FromStr;
 use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
+
+mod chain;
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
 
@@ -91,9 +92,6 @@ fn decision_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredDecision, Stor
 
 const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
      recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash";
-
-/// Advisory lock key that serialises appends to the decision chain.
-const CHAIN_LOCK: i64 = 0x0074_6763_6861_696e; // "tgchain"
 
 const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
      WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
@@ -336,10 +334,7 @@ impl Store for PostgresStore {
     ) -> Result<Vec<StoredDecision>, StoreError> {
         let prepared = prepare_decisions(records);
         let mut tx = self.pool.begin().await?;
-        sqlx::query("SELECT pg_advisory_xact_lock($1)")
-            .bind(CHAIN_LOCK)
-            .execute(&mut *tx)
-            .await?;
+        chain::lock_chain(&mut tx).await?;
         if let Some(r) = receipt {
             sqlx::query(
                 "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
@@ -355,40 +350,71 @@ impl Store for PostgresStore {
             .execute(&mut *tx)
             .await?;
         }
-        let last: Option<(i64, String)> =
-            sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
-                .fetch_optional(&mut *tx)
-                .await?;
-        let stored = link_decisions(prepared, last);
-        for batch in stored.chunks(APPEND_BATCH) {
-            let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(
-                "INSERT INTO decisions (seq, id, kind, section_id, line_id, radar_id, vortex_id, observed_at, \
-                 recommendation, speed_kmh, window_start, window_end, amends, created_at, record, prev_hash, hash) ",
-            );
-            q.push_values(batch, |mut row, d| {
-                let i = &d.index;
-                row.push_bind(d.seq)
-                    .push_bind(i.id)
-                    .push_bind(i.kind.as_str())
-                    .push_bind(&i.section_id)
-                    .push_bind(&i.line_id)
-                    .push_bind(&i.radar_id)
-                    .push_bind(&i.vortex_id)
-                    .push_bind(i.observed_at)
-                    .push_bind(i.recommendation.as_str())
-                    .push_bind(i.speed_kmh)
-                    .push_bind(i.window_start)
-                    .push_bind(i.window_end)
-                    .push_bind(i.amends)
-                    .push_bind(i.created_at)
-                    .push_bind(&d.record)
-                    .push_bind(&d.prev_hash)
-                    .push_bind(&d.hash);
-            });
-            q.build().execute(&mut *tx).await?;
-        }
+        let stored = chain::insert_chained(&mut tx, prepared).await?;
         tx.commit().await?;
         Ok(stored)
+    }
+
+    async fn append_lost_decisions(
+        &self,
+        records: &[crate::audit::DecisionRecord],
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records);
+        let mut tx = self.pool.begin().await?;
+        chain::lock_chain(&mut tx).await?;
+        let stored = chain::append_lost(&mut tx, records, prepared).await?;
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError> {
+        let rows: Vec<(RadarId, VortexId, OffsetDateTime)> =
+            sqlx::query_as(sqlx::AssertSqlSafe(format!(
+                "SELECT t.radar_id, t.vortex_id, t.observed_at FROM \
+                 (SELECT radar_id, vortex_id, MAX(observed_at) AS observed_at FROM vortex_tracks \
+                  GROUP BY radar_id, vortex_id) t \
+                 WHERE t.observed_at < $1 AND EXISTS (SELECT 1 FROM decisions d \
+                   WHERE d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
+                   AND d.observed_at = t.observed_at AND {}) \
+                 ORDER BY t.radar_id, t.vortex_id",
+                in_force_sql("$2")
+            )))
+            .bind(seen_before)
+            .bind(at)
+            .fetch_all(&self.pool)
+            .await?;
+        Ok(rows
+            .into_iter()
+            .map(|(radar_id, vortex_id, newest_scan)| UnseenVortex {
+                radar_id,
+                vortex_id,
+                newest_scan,
+            })
+            .collect())
+    }
+
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE radar_id = $1 AND vortex_id = $2 \
+             AND observed_at = $3 ORDER BY seq"
+        )))
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_at)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
     }
 
     async fn track_receipt(
@@ -473,7 +499,8 @@ impl Store for PostgresStore {
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE section_id = $1 \
-             AND kind IN ('recommendation', 'escalation') AND window_start <= $2 AND window_end > $2 ORDER BY seq"
+             AND kind IN ('recommendation', 'escalation') AND window_start <= $2 \
+             AND (window_end IS NULL OR window_end > $2) ORDER BY seq"
         )))
         .bind(section_id)
         .bind(at)
