@@ -45,9 +45,11 @@ pub fn state_for(
     }
 }
 
-/// Start the stale-track alarm and lost-vortex watch of `service`
-/// (`operations.md` §4): one pass every `lost_watch_period_s`, on every
-/// instance (the store writes each loss once). Abort the handle to stop it.
+/// Start the periodic watch of `service` on this instance, one pass every
+/// `lost_watch_period_s` (the first at once): the stale-track alarm and
+/// lost-vortex decisions (`operations.md` §4; the store writes each loss
+/// once), and failing the dynamic checks a stopped instance interrupted.
+/// Abort the handle to stop it.
 pub fn spawn_vortex_watch(service: Service) -> tokio::task::JoinHandle<()> {
     let period = std::time::Duration::from_secs_f64(service.config.lost_watch_period_s);
     tokio::spawn(async move {
@@ -58,6 +60,12 @@ pub fn spawn_vortex_watch(service: Service) -> tokio::task::JoinHandle<()> {
             ticks.tick().await;
             if let Err(e) = service.watch_vortices(store::now_utc_millis()).await {
                 tracing::error!(error = %e, "vortex watch pass failed; retrying next period");
+            }
+            if let Err(e) = service
+                .fail_interrupted_checks(store::now_utc_millis())
+                .await
+            {
+                tracing::error!(error = %e, "interrupted dynamic checks not swept; retrying next period");
             }
         }
     })

@@ -166,6 +166,22 @@ pub trait Store: Send + Sync + 'static {
     /// A dynamic check by id.
     async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
 
+    /// Dynamic checks still queued or running whose deadline is before
+    /// `deadline_before` (abandoned, e.g. by an instance that stopped).
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError>;
+
+    /// Store `row`'s state, update time and report only if the stored check
+    /// is still queued or running and unchanged since `seen_updated_at`:
+    /// whether this caller claimed it (of instances racing, one does).
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError>;
+
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);
 }

@@ -14,9 +14,11 @@
 //! - [`admission`]: how many checks run and wait on one instance.
 //! - [`runner`]: the background task and its per-section loop.
 //! - [`escalation`]: appending an escalation to the chain.
+//! - [`interrupted`]: checks abandoned by a stopped instance, marked failed.
 
 pub mod admission;
 pub mod escalation;
+pub mod interrupted;
 pub mod runner;
 
 use crate::access::Role;
@@ -159,7 +161,7 @@ pub fn reference(row: &DynamicCheckRow) -> DynamicCheckRef {
     }
 }
 
-fn report_json(report: &DynamicReport) -> String {
+pub(crate) fn report_json(report: &DynamicReport) -> String {
     serde_json::to_string(report).expect("a report serialises")
 }
 

@@ -5,9 +5,8 @@ use crate::audit::{DecisionIndex, DecisionKind, StoredDecision};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
-    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt, UnseenVortex,
+    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterVersion,
+    MasterWrite, MigrationState, StoreError, TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
     check_precondition, in_force_sql, parse_role, parse_verdict, prepare_decisions, sorted,
@@ -22,6 +21,7 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
+mod checks;
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
 
@@ -595,20 +595,22 @@ impl Store for PostgresStore {
             .bind(id)
             .fetch_optional(&self.pool)
             .await?;
-        row.map(|row| {
-            Ok(DynamicCheckRow {
-                id: row.try_get("id")?,
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
-                created_at: row.try_get("created_at")?,
-                updated_at: row.try_get("updated_at")?,
-                deadline: row.try_get("deadline")?,
-                report: row.try_get("report")?,
-            })
-        })
-        .transpose()
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError> {
+        checks::overdue(&self.pool, deadline_before).await
+    }
+
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError> {
+        checks::claim(&self.pool, row, seen_updated_at).await
     }
 
     async fn close(&self) {

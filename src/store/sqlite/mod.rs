@@ -15,9 +15,8 @@ use crate::audit::StoredDecision;
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind, MasterPut,
-    MasterRecord, MasterVersion, MasterWrite, MigrationState, StoreError, TokenRecord,
-    TrackReceipt, UnseenVortex,
+    Backend, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord, MasterVersion,
+    MasterWrite, MigrationState, StoreError, TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{check_precondition, in_force_sql, prepare_decisions, sorted};
 use async_trait::async_trait;
@@ -30,6 +29,7 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
+mod checks;
 mod rows;
 
 use rows::{
@@ -610,21 +610,22 @@ impl Store for SqliteStore {
             .bind(id.to_string())
             .fetch_optional(&self.pool)
             .await?;
-        row.map(|row| {
-            Ok(DynamicCheckRow {
-                id: Uuid::parse_str(&row.try_get::<String, _>("id")?)
-                    .map_err(|e| StoreError::Internal(e.to_string()))?,
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
-                created_at: row.try_get("created_at")?,
-                updated_at: row.try_get("updated_at")?,
-                deadline: row.try_get("deadline")?,
-                report: row.try_get("report")?,
-            })
-        })
-        .transpose()
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError> {
+        checks::overdue(&self.pool, deadline_before).await
+    }
+
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError> {
+        checks::claim(&self.pool, row, seen_updated_at).await
     }
 
     async fn close(&self) {

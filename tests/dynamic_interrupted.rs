@@ -1,0 +1,107 @@
+//! Dynamic checks interrupted by a stopped instance (issue 13,
+//! "Fail-safe"), on both backends: a check left `running` past its
+//! deadline by an instance that died (its row as that instance last wrote
+//! it) is marked failed by another instance on the same database — once,
+//! however many sweep at the same time — and its report says so; a check
+//! within its deadline or finished is left alone.
+
+mod common;
+
+use common::{TestApp, TestDb};
+use serde_json::{Value, json};
+use time::{Duration, OffsetDateTime};
+use tornado_guard::access::Role;
+use tornado_guard::ops::config::DecisionConfig;
+use tornado_guard::service::Service;
+use tornado_guard::service::dynamic::interrupted::INTERRUPTED_GRACE_S;
+use tornado_guard::store::{self, DynamicCheckRow, DynamicCheckState, now_utc_millis};
+
+on_both_backends!(an_interrupted_check_ends_failed_once);
+
+/// A check as a dead instance left it: `state`, registered `age_s` ago
+/// with a 600 s budget, two sections not reached yet.
+fn left_behind(state: DynamicCheckState, age_s: i64) -> DynamicCheckRow {
+    let created = now_utc_millis() - Duration::seconds(age_s);
+    let report = json!({
+        "sections_total": 2, "simulations": 0, "sections": [], "escalations": [],
+        "unchecked": ["CL-04", "CL-05"], "error": null
+    });
+    DynamicCheckRow {
+        id: uuid::Uuid::new_v4(),
+        radar_id: "R1".into(),
+        vortex_id: "V1".into(),
+        observed_at: created,
+        state,
+        created_at: created,
+        updated_at: created + Duration::seconds(5),
+        deadline: created + Duration::seconds(600),
+        report: report.to_string(),
+    }
+}
+
+async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
+    let app = TestApp::spawn(db).await;
+    let operator = app.token(Role::Operator).await;
+    // Past its deadline by more than the grace: interrupted.
+    let dead = left_behind(DynamicCheckState::Running, 600 + INTERRUPTED_GRACE_S + 30);
+    // Within its deadline: another instance may still be running it.
+    let alive = left_behind(DynamicCheckState::Running, 100);
+    // Finished before its deadline passed.
+    let mut done = left_behind(DynamicCheckState::Done, 900);
+    done.report = done.report.replace("[\"CL-04\",\"CL-05\"]", "[]");
+    for row in [&dead, &alive, &done] {
+        app.store.put_dynamic_check(row).await.unwrap();
+    }
+
+    // Two other instances sweep at once: one claims the dead check.
+    let a = Service::new(
+        store::connect(db.url()).await.unwrap(),
+        DecisionConfig::default(),
+    );
+    let b = Service::new(
+        store::connect(db.url()).await.unwrap(),
+        DecisionConfig::default(),
+    );
+    let now = now_utc_millis();
+    let (ca, cb) = tokio::join!(
+        a.fail_interrupted_checks(now),
+        b.fail_interrupted_checks(now)
+    );
+    let claimed: Vec<_> = ca.unwrap().into_iter().chain(cb.unwrap()).collect();
+    assert_eq!(
+        claimed,
+        vec![dead.id],
+        "exactly one instance claims it, once"
+    );
+
+    let get = |id: uuid::Uuid| {
+        let r = app
+            .get(&format!("/v1/dynamic-checks/{id}"))
+            .bearer_auth(&operator)
+            .send();
+        async move {
+            let r = r.await.unwrap();
+            assert_eq!(r.status(), 200);
+            r.json::<Value>().await.unwrap()
+        }
+    };
+    let v = get(dead.id).await;
+    assert_eq!(v["state"], "failed", "{v}");
+    assert_eq!(v["overdue"], false, "a final state is not overdue");
+    let error = v["error"].as_str().unwrap();
+    assert!(error.starts_with("failed: interrupted"), "{error}");
+    assert!(error.contains("2 unchecked sections stand"), "{error}");
+    assert_eq!(v["unchecked"], json!(["CL-04", "CL-05"]));
+    assert_eq!(get(alive.id).await["state"], "running");
+    assert_eq!(get(done.id).await["state"], "done");
+
+    // A later sweep finds nothing more.
+    let later = now + Duration::seconds(10);
+    assert!(a.fail_interrupted_checks(later).await.unwrap().is_empty());
+    // The check still within its deadline is failed once it is past it.
+    let past = OffsetDateTime::now_utc() + Duration::seconds(600 + INTERRUPTED_GRACE_S);
+    assert_eq!(
+        b.fail_interrupted_checks(past).await.unwrap(),
+        vec![alive.id]
+    );
+}
