@@ -47,9 +47,9 @@ pub fn state_for(
         tracing::warn!("no checkpoint key configured: GET /v1/audit/checkpoint answers 503");
     }
     Ok(AppState {
+        metrics: Arc::new(HttpMetrics::default().with_watch(&service.watch)),
         service,
         store,
-        metrics: Arc::new(HttpMetrics::default()),
         config: Arc::new(config),
     })
 }
@@ -68,6 +68,32 @@ fn checkpoint_signer(config: &ServiceConfig) -> anyhow::Result<Option<Checkpoint
     let signer = CheckpointSigner::from_pem(&config.checkpoint_origin, &pem)
         .context("the configured checkpoint key")?;
     Ok(Some(signer))
+}
+
+/// Start the periodic watch of `service` on this instance, one pass every
+/// `lost_watch_period_s` (the first at once): the stale-track alarm and
+/// lost-vortex decisions (`operations.md` §4; the store writes each loss
+/// once), and failing the dynamic checks a stopped instance interrupted.
+/// Abort the handle to stop it.
+pub fn spawn_vortex_watch(service: Service) -> tokio::task::JoinHandle<()> {
+    let period = std::time::Duration::from_secs_f64(service.config.lost_watch_period_s);
+    tokio::spawn(async move {
+        tracing::info!(watch = %service.watch.id, period_s = period.as_secs_f64(), "vortex watch started");
+        let mut ticks = tokio::time::interval(period);
+        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        loop {
+            ticks.tick().await;
+            if let Err(e) = service.watch_vortices(store::now_utc_millis()).await {
+                tracing::error!(error = %e, "vortex watch pass failed; retrying next period");
+            }
+            if let Err(e) = service
+                .fail_interrupted_checks(store::now_utc_millis())
+                .await
+            {
+                tracing::error!(error = %e, "interrupted dynamic checks not swept; retrying next period");
+            }
+        }
+    })
 }
 
 /// Serve `state` on `listener` until `shutdown` resolves; then stop accepting

@@ -244,7 +244,13 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
         for sql in statements(db, table) {
             match raw_execute(db, &sql).await {
                 Ok(n) => panic!("`{sql}` was accepted ({n} rows)"),
-                Err(e) => assert!(e.to_string().contains("append-only"), "`{sql}`: {e}"),
+                // PostgreSQL checks a TRUNCATE of `decisions` against the
+                // foreign key from `lost_vortex_sections` before any trigger.
+                Err(e) => assert!(
+                    e.to_string().contains("append-only")
+                        || (sql.starts_with("TRUNCATE") && e.to_string().contains("foreign key")),
+                    "`{sql}`: {e}"
+                ),
             }
         }
     }

@@ -10,6 +10,7 @@
 //! - [`data_issue`]: named problems with the data a decision rests on, and
 //!   the safety rule for them (never CONTINUE).
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
+//! - [`lost`]: stale and lost vortices, the corridor grown to now, the least restriction.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`status`]: the most restrictive active decision of a section at a time.
 //! - [`track`]: the vortex track as the dispatch system sends it.
@@ -25,6 +26,7 @@ pub mod evaluate;
 pub mod geo;
 pub mod line;
 pub mod line_geometry;
+pub mod lost;
 pub mod section_index;
 pub mod status;
 pub mod track;

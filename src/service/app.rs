@@ -4,6 +4,7 @@ use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
+use crate::service::vortex_watch::VortexWatch;
 use crate::store::Store;
 use std::sync::Arc;
 
@@ -19,6 +20,8 @@ pub struct Service {
     pub(super) dynamic: Arc<DynamicRunner>,
     /// Signs checkpoints of the audit chain; None when no key is configured.
     pub(super) checkpoints: Option<Arc<CheckpointSigner>>,
+    /// The stale-track alarm and lost-vortex watch of this instance.
+    pub watch: Arc<VortexWatch>,
 }
 
 impl Service {
@@ -32,6 +35,7 @@ impl Service {
             config: Arc::new(config),
             networks: Arc::default(),
             checkpoints: None,
+            watch: Arc::default(),
         }
     }
 

@@ -9,6 +9,8 @@
 //! - [`submit`]: a vortex track in, one stored decision per affected section out.
 //! - [`status`]: a section's and a line's status at a time, as known at a time.
 //! - [`release`]: a dispatcher ends a decision early.
+//! - [`lost`]: the stale-track alarm and the lost-vortex watch (one pass);
+//!   [`vortex_watch`]: its per-instance state.
 //! - [`decisions`]: read and list stored decisions; verify the chain.
 //! - [`checkpoint`]: signed checkpoints of the chain, inclusion and
 //!   consistency proofs, a stored chain against a kept checkpoint.
@@ -30,6 +32,7 @@ pub mod checkpoint;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;
+pub mod lost;
 pub mod master;
 pub mod network;
 pub mod pool;
@@ -37,6 +40,7 @@ pub mod release;
 pub mod replay;
 pub mod status;
 pub mod submit;
+pub mod vortex_watch;
 
 pub use actor::Actor;
 pub use app::Service;

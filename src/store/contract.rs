@@ -86,6 +86,34 @@ pub trait Store: Send + Sync + 'static {
         track: Option<(&TrackReceipt, &TrackEntry)>,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
+    /// Append lost-vortex decisions, each keyed by its subject's (radar,
+    /// vortex, observation time, section): in one transaction serialised
+    /// against every other append, the records whose key is stored already
+    /// are skipped and the others appended with their keys (idempotent
+    /// across instances). The appended ones, in order.
+    async fn append_lost_decisions(
+        &self,
+        records: &[DecisionRecord],
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
+    /// Vortices whose newest scan was observed before `seen_before` and
+    /// that have a recommendation or escalation of that scan, not
+    /// released, whose window ends after `at` or never; by radar, vortex.
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError>;
+
+    /// Every decision about one scan (its recommendations, escalations,
+    /// lost-vortex decisions and their releases), in chain order.
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
+
     /// The stored receipt of a track identity, checked against its chain
     /// entry ([`StoreError::Integrity`] when it differs or has none).
     async fn track_receipt(
@@ -131,7 +159,8 @@ pub trait Store: Send + Sync + 'static {
     ) -> Result<Option<OffsetDateTime>, StoreError>;
 
     /// Recommendations and escalations for a section whose window covers `at`
-    /// (window_start ≤ at < window_end), in chain order.
+    /// (window_start ≤ at < window_end, or no window_end: a lost vortex's),
+    /// in chain order.
     async fn section_decisions_covering(
         &self,
         section_id: &SectionId,
@@ -164,6 +193,22 @@ pub trait Store: Send + Sync + 'static {
 
     /// A dynamic check by id.
     async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
+
+    /// Dynamic checks still queued or running whose deadline is before
+    /// `deadline_before` (abandoned, e.g. by an instance that stopped).
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError>;
+
+    /// Store `row`'s state, update time and report only if the stored check
+    /// is still queued or running and unchanged since `seen_updated_at`:
+    /// whether this caller claimed it (of instances racing, one does).
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

@@ -15,6 +15,8 @@ use crate::store::model::{
 /// removes older rows, so the table holds about one row per store that ran
 /// in the last day.
 pub(super) const HEARTBEAT_KEPT: time::Duration = time::Duration::days(1);
+use crate::ids::{RadarId, SectionId, VortexId};
+use time::OffsetDateTime;
 
 /// Sort versions by kind, then id (bytewise), then version: the order
 /// [`Store::current_master_versions`] promises, whatever the database's
@@ -288,6 +290,33 @@ pub(super) fn backfill_entries(
         .collect();
     timed.sort_by_key(|(t, _)| *t);
     timed.into_iter().map(|(_, e)| e).collect()
+}
+
+/// The key of a lost-vortex decision: its subject's radar, vortex,
+/// observation time and section.
+pub(super) fn lost_key(
+    record: &DecisionRecord,
+) -> Result<(RadarId, VortexId, OffsetDateTime, SectionId), StoreError> {
+    let s = &record.subject;
+    match (&s.radar_id, &s.vortex_id, s.observed_at, &s.section_id) {
+        (Some(r), Some(v), Some(t), Some(section)) => {
+            Ok((r.clone(), v.clone(), t, section.clone()))
+        }
+        _ => Err(StoreError::Internal(format!(
+            "lost-vortex decision {} lacks its radar, vortex, observation time or section",
+            record.id
+        ))),
+    }
+}
+
+/// The SQL condition (over `decisions d`) of a recommendation or
+/// escalation of a scan still in force at the bound time `{at}`: its window
+/// ends after it or never, and no release ends it.
+pub(super) fn in_force_sql(at: &str) -> String {
+    format!(
+        "d.kind IN ('recommendation', 'escalation') AND (d.window_end IS NULL OR d.window_end > {at}) \
+         AND NOT EXISTS (SELECT 1 FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id)"
+    )
 }
 
 pub(super) fn parse_verdict(stored: &str) -> Result<crate::audit::VerdictName, StoreError> {

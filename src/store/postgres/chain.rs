@@ -5,13 +5,13 @@
 //! (`audit::entry`).
 
 use crate::audit::entry::document_key;
-use crate::audit::{EntryIndex, EntryKind, StoredDecision, StoredEntry};
+use crate::audit::{DecisionRecord, EntryIndex, EntryKind, StoredDecision, StoredEntry};
 use crate::store::model::{
     CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
 };
 use crate::store::shared::{
     APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decision_of,
-    link_entries, parse_verdict, prepare_entry,
+    decisions_of, link_entries, lost_key, parse_verdict, prepare_entry,
 };
 use sqlx::{PgConnection, Row};
 use time::OffsetDateTime;
@@ -308,4 +308,51 @@ pub(super) async fn check_master_versions(
     .map(entry_from_row)
     .collect::<Result<Vec<_>, _>>()?;
     Ok(check_masters(versions, entries))
+}
+
+/// Append the lost-vortex decisions whose key (their subject's radar,
+/// vortex, observation time and section) is not stored yet, with their
+/// keys, on `conn` (inside the transaction that holds the chain's write
+/// lock): idempotent across instances. The appended ones, in order.
+pub(super) async fn append_lost(
+    conn: &mut PgConnection,
+    records: &[DecisionRecord],
+    prepared: Vec<PreparedEntry>,
+) -> Result<Vec<StoredDecision>, StoreError> {
+    let mut fresh = Vec::new();
+    let mut keys = Vec::new();
+    for (record, p) in records.iter().zip(prepared) {
+        let key = lost_key(record)?;
+        let taken: Option<i32> = sqlx::query_scalar(
+            "SELECT 1 FROM lost_vortex_sections WHERE radar_id = $1 AND vortex_id = $2 \
+             AND observed_at = $3 AND section_id = $4",
+        )
+        .bind(&key.0)
+        .bind(&key.1)
+        .bind(key.2)
+        .bind(&key.3)
+        .fetch_optional(&mut *conn)
+        .await?;
+        if taken.is_none() && !keys.contains(&key) {
+            keys.push(key);
+            fresh.push((record.id, p));
+        }
+    }
+    let ids: Vec<_> = fresh.iter().map(|(id, _)| *id).collect();
+    let n = fresh.len();
+    let stored = append_entries(conn, fresh.into_iter().map(|(_, p)| p).collect()).await?;
+    for ((radar, vortex, observed_at, section), id) in keys.iter().zip(ids) {
+        sqlx::query(
+            "INSERT INTO lost_vortex_sections (radar_id, vortex_id, observed_at, section_id, decision_id) \
+             VALUES ($1, $2, $3, $4, $5)",
+        )
+        .bind(radar)
+        .bind(vortex)
+        .bind(observed_at)
+        .bind(section)
+        .bind(id)
+        .execute(&mut *conn)
+        .await?;
+    }
+    decisions_of(stored, n)
 }

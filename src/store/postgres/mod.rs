@@ -14,13 +14,14 @@ use crate::audit::{ChainEntry, StoredDecision, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
-    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
-    TokenRecord, TrackReceipt,
+    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
+    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError, TokenRecord, TrackReceipt,
+    UnseenVortex,
 };
 use crate::store::shared::{
-    DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, master_entry, parse_role,
-    prepare_decisions, prepare_entry, sorted, verified_master, verified_masters, verified_receipt,
+    DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
+    parse_role, prepare_decisions, prepare_entry, sorted, verified_master, verified_masters,
+    verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -32,6 +33,7 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
+mod checks;
 
 use chain::{
     DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
@@ -418,6 +420,68 @@ impl Store for PostgresStore {
         decisions_of(stored, records.len())
     }
 
+    async fn append_lost_decisions(
+        &self,
+        records: &[crate::audit::DecisionRecord],
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records);
+        let mut tx = self.pool.begin().await?;
+        chain::lock_chain(&mut tx).await?;
+        let stored = chain::append_lost(&mut tx, records, prepared).await?;
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError> {
+        let rows: Vec<(RadarId, VortexId, OffsetDateTime)> =
+            sqlx::query_as(sqlx::AssertSqlSafe(format!(
+                "SELECT t.radar_id, t.vortex_id, t.observed_at FROM \
+                 (SELECT radar_id, vortex_id, MAX(observed_at) AS observed_at FROM decisions WHERE kind = 'track' \
+                  GROUP BY radar_id, vortex_id) t \
+                 WHERE t.observed_at < $1 AND EXISTS (SELECT 1 FROM decisions d \
+                   WHERE d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
+                   AND d.observed_at = t.observed_at AND {}) \
+                 ORDER BY t.radar_id, t.vortex_id",
+                in_force_sql("$2")
+            )))
+            .bind(seen_before)
+            .bind(at)
+            .fetch_all(&self.pool)
+            .await?;
+        Ok(rows
+            .into_iter()
+            .map(|(radar_id, vortex_id, newest_scan)| UnseenVortex {
+                radar_id,
+                vortex_id,
+                newest_scan,
+            })
+            .collect())
+    }
+
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind IN {DECISION_KINDS} \
+             AND radar_id = $1 AND vortex_id = $2 AND observed_at = $3 ORDER BY seq"
+        )))
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_at)
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
+    }
+
     async fn track_receipt(
         &self,
         radar_id: &RadarId,
@@ -507,7 +571,8 @@ impl Store for PostgresStore {
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE section_id = $1 \
-             AND kind IN ('recommendation', 'escalation') AND window_start <= $2 AND window_end > $2 ORDER BY seq"
+             AND kind IN ('recommendation', 'escalation') AND window_start <= $2 \
+             AND (window_end IS NULL OR window_end > $2) ORDER BY seq"
         )))
         .bind(section_id)
         .bind(at)
@@ -602,20 +667,22 @@ impl Store for PostgresStore {
             .bind(id)
             .fetch_optional(&self.pool)
             .await?;
-        row.map(|row| {
-            Ok(DynamicCheckRow {
-                id: row.try_get("id")?,
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
-                created_at: row.try_get("created_at")?,
-                updated_at: row.try_get("updated_at")?,
-                deadline: row.try_get("deadline")?,
-                report: row.try_get("report")?,
-            })
-        })
-        .transpose()
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError> {
+        checks::overdue(&self.pool, deadline_before).await
+    }
+
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError> {
+        checks::claim(&self.pool, row, seen_updated_at).await
     }
 
     async fn close(&self) {

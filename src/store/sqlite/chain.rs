@@ -3,15 +3,18 @@
 //! and bringing receipts and versions stored before they were entries under
 //! the chain (`audit::entry`).
 
-use crate::audit::StoredEntry;
 use crate::audit::entry::document_key;
-use crate::store::model::{CoverageCheck, MasterKind, ReceiptKey, StoreError, TrackReceipt};
+use crate::audit::{DecisionRecord, StoredDecision, StoredEntry};
+use crate::store::model::{
+    CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
+};
 use crate::store::shared::{
-    APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, link_entries,
-    prepare_entry,
+    APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decisions_of,
+    link_entries, lost_key, prepare_entry, verified_master,
 };
 use crate::store::sqlite::rows::{
-    DECISION_COLUMNS, SortableTime, entry_from_row, master_from_row, receipt_from_row, sortable,
+    CURRENT_MASTER, DECISION_COLUMNS, SortableTime, entry_from_row, master_from_row,
+    receipt_from_row, sortable,
 };
 use sqlx::SqliteConnection;
 use time::OffsetDateTime;
@@ -241,4 +244,71 @@ pub(super) async fn check_master_versions(
     .map(entry_from_row)
     .collect::<Result<Vec<_>, _>>()?;
     Ok(check_masters(versions, entries))
+}
+
+/// Append the lost-vortex decisions whose key (their subject's radar,
+/// vortex, observation time and section) is not stored yet, with their
+/// keys, on `conn` (inside the transaction that holds the chain's write
+/// lock): idempotent across instances. The appended ones, in order.
+pub(super) async fn append_lost(
+    conn: &mut SqliteConnection,
+    records: &[DecisionRecord],
+    prepared: Vec<PreparedEntry>,
+) -> Result<Vec<StoredDecision>, StoreError> {
+    let mut fresh = Vec::new();
+    let mut keys = Vec::new();
+    for (record, p) in records.iter().zip(prepared) {
+        let key = lost_key(record)?;
+        let taken: Option<i64> = sqlx::query_scalar(
+            "SELECT 1 FROM lost_vortex_sections WHERE radar_id = ? AND vortex_id = ? \
+             AND observed_at = ? AND section_id = ?",
+        )
+        .bind(&key.0)
+        .bind(&key.1)
+        .bind(SortableTime(key.2))
+        .bind(&key.3)
+        .fetch_optional(&mut *conn)
+        .await?;
+        if taken.is_none() && !keys.contains(&key) {
+            keys.push(key);
+            fresh.push((record.id, p));
+        }
+    }
+    let ids: Vec<_> = fresh.iter().map(|(id, _)| *id).collect();
+    let n = fresh.len();
+    let stored = append_entries(conn, fresh.into_iter().map(|(_, p)| p).collect()).await?;
+    for ((radar, vortex, observed_at, section), id) in keys.iter().zip(ids) {
+        sqlx::query(
+            "INSERT INTO lost_vortex_sections (radar_id, vortex_id, observed_at, section_id, decision_id) \
+             VALUES (?, ?, ?, ?, ?)",
+        )
+        .bind(radar)
+        .bind(vortex)
+        .bind(SortableTime(*observed_at))
+        .bind(section)
+        .bind(id.to_string())
+        .execute(&mut *conn)
+        .await?;
+    }
+    decisions_of(stored, n)
+}
+
+/// The current version of a document, checked against its chain entry.
+pub(super) async fn current_master_on(
+    conn: &mut SqliteConnection,
+    kind: MasterKind,
+    id: &str,
+) -> Result<Option<MasterRecord>, StoreError> {
+    let Some(record) = sqlx::query(CURRENT_MASTER)
+        .bind(kind.as_str())
+        .bind(id)
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|row| master_from_row(&row))
+        .transpose()?
+    else {
+        return Ok(None);
+    };
+    let entries = master_entries(conn, kind, std::iter::once((id, record.version))).await?;
+    verified_master(kind, record, entries.first()).map(Some)
 }

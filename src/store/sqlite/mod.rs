@@ -31,12 +31,12 @@ use crate::audit::{ChainEntry, StoredDecision, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
-    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
-    TokenRecord, TrackReceipt,
+    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
+    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError, TokenRecord, TrackReceipt,
+    UnseenVortex,
 };
 use crate::store::shared::{
-    DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, master_entry,
+    DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
     prepare_decisions, prepare_entry, sorted, verified_master, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
@@ -49,11 +49,12 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
+mod checks;
 mod rows;
 
 use rows::{
-    CURRENT_MASTER, DECISION_COLUMNS, SortableTime, decision_from_row, entry_from_row,
-    master_from_row, receipt_from_row, sortable, token_from_row,
+    DECISION_COLUMNS, SortableTime, decision_from_row, entry_from_row, master_from_row,
+    receipt_from_row, sortable, token_from_row,
 };
 
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
@@ -93,26 +94,6 @@ impl SqliteStore {
     async fn write_tx(&self) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>, StoreError> {
         Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
     }
-}
-
-/// The current version of a document, checked against its chain entry.
-async fn current_master_on(
-    conn: &mut sqlx::SqliteConnection,
-    kind: MasterKind,
-    id: &str,
-) -> Result<Option<MasterRecord>, StoreError> {
-    let Some(record) = sqlx::query(CURRENT_MASTER)
-        .bind(kind.as_str())
-        .bind(id)
-        .fetch_optional(&mut *conn)
-        .await?
-        .map(|row| master_from_row(&row))
-        .transpose()?
-    else {
-        return Ok(None);
-    };
-    let entries = chain::master_entries(conn, kind, std::iter::once((id, record.version))).await?;
-    verified_master(kind, record, entries.first()).map(Some)
 }
 
 #[async_trait]
@@ -229,7 +210,7 @@ impl Store for SqliteStore {
 
     async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError> {
         let mut tx = self.write_tx().await?;
-        let current = current_master_on(&mut tx, write.kind, write.id).await?;
+        let current = chain::current_master_on(&mut tx, write.kind, write.id).await?;
         check_precondition(current.as_ref(), write)?;
         if let Some(c) = current
             .as_ref()
@@ -303,7 +284,7 @@ impl Store for SqliteStore {
         id: &str,
     ) -> Result<Option<MasterRecord>, StoreError> {
         let mut conn = self.pool.acquire().await?;
-        current_master_on(&mut conn, kind, id).await
+        chain::current_master_on(&mut conn, kind, id).await
     }
 
     async fn master_by_hash(
@@ -419,6 +400,67 @@ impl Store for SqliteStore {
         decisions_of(stored, records.len())
     }
 
+    async fn append_lost_decisions(
+        &self,
+        records: &[crate::audit::DecisionRecord],
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        let prepared = prepare_decisions(records);
+        let mut tx = self.write_tx().await?;
+        let stored = chain::append_lost(&mut tx, records, prepared).await?;
+        tx.commit().await?;
+        Ok(stored)
+    }
+
+    async fn unseen_vortices(
+        &self,
+        seen_before: OffsetDateTime,
+        at: OffsetDateTime,
+    ) -> Result<Vec<UnseenVortex>, StoreError> {
+        let rows: Vec<(RadarId, VortexId, OffsetDateTime)> =
+            sqlx::query_as(sqlx::AssertSqlSafe(format!(
+                "SELECT t.radar_id, t.vortex_id, t.observed_at FROM \
+                 (SELECT radar_id, vortex_id, MAX(observed_at) AS observed_at FROM decisions WHERE kind = 'track' \
+                  GROUP BY radar_id, vortex_id) t \
+                 WHERE t.observed_at < ?1 AND EXISTS (SELECT 1 FROM decisions d \
+                   WHERE d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
+                   AND d.observed_at = t.observed_at AND {}) \
+                 ORDER BY t.radar_id, t.vortex_id",
+                in_force_sql("?2")
+            )))
+            .bind(SortableTime(seen_before))
+            .bind(SortableTime(at))
+            .fetch_all(&self.pool)
+            .await?;
+        Ok(rows
+            .into_iter()
+            .map(|(radar_id, vortex_id, newest_scan)| UnseenVortex {
+                radar_id,
+                vortex_id,
+                newest_scan,
+            })
+            .collect())
+    }
+
+    async fn scan_decisions(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Vec<StoredDecision>, StoreError> {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind IN {DECISION_KINDS} \
+             AND radar_id = ? AND vortex_id = ? AND observed_at = ? ORDER BY seq"
+        )))
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(SortableTime(observed_at))
+        .fetch_all(&self.pool)
+        .await?
+        .iter()
+        .map(decision_from_row)
+        .collect()
+    }
+
     async fn track_receipt(
         &self,
         radar_id: &RadarId,
@@ -508,7 +550,8 @@ impl Store for SqliteStore {
     ) -> Result<Vec<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE section_id = ? \
-             AND kind IN ('recommendation', 'escalation') AND window_start <= ? AND window_end > ? ORDER BY seq"
+             AND kind IN ('recommendation', 'escalation') AND window_start <= ? \
+             AND (window_end IS NULL OR window_end > ?) ORDER BY seq"
         )))
         .bind(section_id)
         .bind(SortableTime(at))
@@ -614,21 +657,22 @@ impl Store for SqliteStore {
             .bind(id.to_string())
             .fetch_optional(&self.pool)
             .await?;
-        row.map(|row| {
-            Ok(DynamicCheckRow {
-                id: Uuid::parse_str(&row.try_get::<String, _>("id")?)
-                    .map_err(|e| StoreError::Internal(e.to_string()))?,
-                radar_id: row.try_get("radar_id")?,
-                vortex_id: row.try_get("vortex_id")?,
-                observed_at: row.try_get("observed_at")?,
-                state: DynamicCheckState::parse(&row.try_get::<String, _>("state")?)?,
-                created_at: row.try_get("created_at")?,
-                updated_at: row.try_get("updated_at")?,
-                deadline: row.try_get("deadline")?,
-                report: row.try_get("report")?,
-            })
-        })
-        .transpose()
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn overdue_dynamic_checks(
+        &self,
+        deadline_before: OffsetDateTime,
+    ) -> Result<Vec<DynamicCheckRow>, StoreError> {
+        checks::overdue(&self.pool, deadline_before).await
+    }
+
+    async fn claim_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        seen_updated_at: OffsetDateTime,
+    ) -> Result<bool, StoreError> {
+        checks::claim(&self.pool, row, seen_updated_at).await
     }
 
     async fn close(&self) {
