@@ -25,15 +25,6 @@ fn fixture() -> TestDb {
     )))
 }
 
-/// The decisions of the chain, in chain order.
-async fn decisions(app: &TestApp) -> Vec<tornado_guard::audit::StoredDecision> {
-    let entries = app.store.entries_after(0, 10_000).await.unwrap();
-    entries
-        .into_iter()
-        .filter_map(|e| e.into_decision())
-        .collect()
-}
-
 async fn get(app: &TestApp, token: &str, path: &str) -> Value {
     let r = app.get(path).bearer_auth(token).send().await.unwrap();
     let status = r.status();
@@ -50,7 +41,7 @@ async fn the_chain_of_an_old_database_verifies_and_replays_identical() {
     let auditor = app.token(Role::Auditor).await;
     let verify = get(&app, &auditor, "/v1/audit/verify").await;
     let entries = app.store.entries_after(0, 10_000).await.unwrap();
-    let all = decisions(&app).await;
+    let all = common::stored_decisions(app.store.as_ref(), 0, 10_000).await;
     assert_eq!(verify["status"], "intact", "{verify}");
     assert_eq!(verify["verified"], entries.len() as i64);
     // The old receipts and master-data versions were brought under the
@@ -110,7 +101,7 @@ async fn the_chain_of_an_old_database_verifies_and_replays_identical() {
 async fn old_answers_statuses_and_checks_are_served() {
     let db = fixture();
     let app = TestApp::spawn(&db).await;
-    let all = decisions(&app).await;
+    let all = common::stored_decisions(app.store.as_ref(), 0, 10_000).await;
     let operator = app.token(Role::Operator).await;
     // Each section's status inside the window of its first decision, as the
     // service knew it right after that decision.
@@ -175,7 +166,7 @@ async fn a_retry_of_an_old_track_gets_the_stored_answer() {
     };
     let app = TestApp::spawn_deciding(&db, config).await;
     let dispatcher = app.token(Role::Dispatcher).await;
-    let all = decisions(&app).await;
+    let all = common::stored_decisions(app.store.as_ref(), 0, 10_000).await;
     let first = &all[0];
     let record = first.read().unwrap();
     let track = &record.inputs().unwrap().track;

@@ -150,7 +150,7 @@ struct Stored {
 
 async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stored {
     Stored {
-        decisions: decisions_after(s, 0).await,
+        decisions: common::stored_decisions(s, 0, 1000).await,
         receipt: s
             .track_receipt(&receipt.radar_id, &receipt.vortex_id, receipt.observed_at)
             .await
@@ -168,15 +168,6 @@ fn receipt() -> (TrackReceipt, TrackEntry) {
         time::macros::datetime!(2026-12-13 10:00 UTC),
         now_utc_millis(),
     )
-}
-
-/// The decisions of the chain, in chain order.
-async fn decisions_after(s: &dyn Store, after: i64) -> Vec<StoredDecision> {
-    let entries = s.entries_after(after, 1000).await.unwrap();
-    entries
-        .into_iter()
-        .filter_map(|e| e.into_decision())
-        .collect()
 }
 
 /// Store two versions of line `L` (bodies `{"n":1}`, `{"n":2}`); the first's hash.
@@ -281,7 +272,7 @@ async fn a_stored_key_is_a_conflict_not_a_replacement(db: &TestDb) {
         .append_decisions(&[decision_record("S1", "CONTINUE")], Some((&r, &entry)))
         .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
-    let d = decisions_after(s.as_ref(), 0).await;
+    let d = common::stored_decisions(s.as_ref(), 0, 1000).await;
     assert_eq!(d.len(), 1);
     // The same decision id again (a new receipt): a conflict too.
     let (mut other, mut other_entry) = receipt();
@@ -293,5 +284,5 @@ async fn a_stored_key_is_a_conflict_not_a_replacement(db: &TestDb) {
         .append_decisions(&[dup], Some((&other, &other_entry)))
         .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
-    assert_eq!(decisions_after(s.as_ref(), 0).await, d);
+    assert_eq!(common::stored_decisions(s.as_ref(), 0, 1000).await, d);
 }

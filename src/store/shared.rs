@@ -215,16 +215,21 @@ pub(super) fn verified_masters(
     records: Vec<MasterRecord>,
     entries: Vec<StoredEntry>,
 ) -> Result<Vec<MasterRecord>, StoreError> {
-    let by_key: std::collections::HashMap<String, StoredEntry> = entries
-        .into_iter()
-        .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
-        .collect();
+    let by_key = by_document(entries);
     records
         .into_iter()
         .map(|r| {
             let key = document_key(kind.as_str(), &r.id, r.version);
             verified_master(kind, r, by_key.get(&key))
         })
+        .collect()
+}
+
+/// Master-data entries by their `document` key.
+fn by_document(entries: Vec<StoredEntry>) -> std::collections::HashMap<String, StoredEntry> {
+    entries
+        .into_iter()
+        .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
         .collect()
 }
 
@@ -335,10 +340,7 @@ pub(super) fn check_masters(
     versions: Vec<(MasterKind, MasterRecord)>,
     entries: Vec<StoredEntry>,
 ) -> CoverageCheck {
-    let mut by_key: std::collections::HashMap<String, StoredEntry> = entries
-        .into_iter()
-        .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
-        .collect();
+    let mut by_key = by_document(entries);
     let mut check = CoverageCheck::default();
     for (kind, record) in versions {
         check.checked += 1;

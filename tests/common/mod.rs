@@ -441,3 +441,17 @@ pub fn receipt_with_entry(
     };
     (receipt, entry)
 }
+
+/// Up to `limit` chain entries after `after` that are decisions, in chain
+/// order (the chain also holds track and master-data entries).
+pub async fn stored_decisions(
+    store: &dyn tornado_guard::store::Store,
+    after: i64,
+    limit: i64,
+) -> Vec<tornado_guard::audit::StoredDecision> {
+    let entries = store.entries_after(after, limit).await.unwrap();
+    entries
+        .into_iter()
+        .filter_map(|e| e.into_decision())
+        .collect()
+}

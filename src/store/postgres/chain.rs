@@ -11,7 +11,7 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decision_of,
-    decisions_of, link_entries, lost_key, parse_verdict, prepare_entry,
+    decisions_of, link_entries, lost_key, parse_verdict, prepare_entry, verified_master,
 };
 use sqlx::{PgConnection, Row};
 use time::OffsetDateTime;
@@ -355,4 +355,15 @@ pub(super) async fn append_lost(
         .await?;
     }
     decisions_of(stored, n)
+}
+
+/// A master-data version as read, checked against its chain entry.
+pub(super) async fn checked_master(
+    conn: &mut PgConnection,
+    kind: MasterKind,
+    record: MasterRecord,
+) -> Result<MasterRecord, StoreError> {
+    let versions = std::iter::once((record.id.as_str(), record.version));
+    let entries = master_entries(conn, kind, versions).await?;
+    verified_master(kind, record, entries.first())
 }

@@ -20,8 +20,7 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
-    parse_role, prepare_decisions, prepare_entry, sorted, verified_master, verified_masters,
-    verified_receipt,
+    parse_role, prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -116,8 +115,7 @@ async fn current_master_on(
     else {
         return Ok(None);
     };
-    let entries = chain::master_entries(conn, kind, std::iter::once((id, record.version))).await?;
-    verified_master(kind, record, entries.first()).map(Some)
+    chain::checked_master(conn, kind, record).await.map(Some)
 }
 
 #[async_trait]
@@ -333,9 +331,9 @@ impl Store for PostgresStore {
         else {
             return Ok(None);
         };
-        let entries =
-            chain::master_entries(&mut conn, kind, std::iter::once((id, record.version))).await?;
-        verified_master(kind, record, entries.first()).map(Some)
+        chain::checked_master(&mut conn, kind, record)
+            .await
+            .map(Some)
     }
 
     async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {

@@ -309,6 +309,16 @@ pub(super) async fn current_master_on(
     else {
         return Ok(None);
     };
-    let entries = master_entries(conn, kind, std::iter::once((id, record.version))).await?;
-    verified_master(kind, record, entries.first()).map(Some)
+    checked_master(conn, kind, record).await.map(Some)
+}
+
+/// A master-data version as read, checked against its chain entry.
+pub(super) async fn checked_master(
+    conn: &mut SqliteConnection,
+    kind: MasterKind,
+    record: MasterRecord,
+) -> Result<MasterRecord, StoreError> {
+    let versions = std::iter::once((record.id.as_str(), record.version));
+    let entries = master_entries(conn, kind, versions).await?;
+    verified_master(kind, record, entries.first())
 }

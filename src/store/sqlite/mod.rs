@@ -37,7 +37,7 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
-    prepare_decisions, prepare_entry, sorted, verified_master, verified_masters, verified_receipt,
+    prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -308,9 +308,9 @@ impl Store for SqliteStore {
         else {
             return Ok(None);
         };
-        let entries =
-            chain::master_entries(&mut conn, kind, std::iter::once((id, record.version))).await?;
-        verified_master(kind, record, entries.first()).map(Some)
+        chain::checked_master(&mut conn, kind, record)
+            .await
+            .map(Some)
     }
 
     async fn list_current_master(&self, kind: MasterKind) -> Result<Vec<MasterRecord>, StoreError> {
