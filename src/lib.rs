@@ -23,6 +23,7 @@ pub mod demo;
 pub mod ids;
 pub mod ops;
 pub mod physics;
+pub mod radar;
 pub mod server;
 pub mod service;
 pub mod store;

@@ -9,6 +9,7 @@ mod common;
 pub mod loads;
 mod migrate;
 mod openapi;
+mod radar;
 pub mod retime;
 pub mod rtri;
 mod serve;
@@ -57,6 +58,8 @@ pub enum Command {
     /// Print a recorded vortex track moved to now (its path moved with it),
     /// ready for `POST /v1/vortex-tracks`.
     Retime(retime::RetimeArgs),
+    /// NEXRAD Level-III radar products: `radar decode FILE --format json`.
+    Radar(radar::RadarArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Retime(args) => retime::run(&args),
         Command::Study(args) => study::run(args),
+        Command::Radar(args) => radar::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,6 @@
+//! Weather-radar products in: the NEXRAD Level-III decoder (`level3`, pure,
+//! knows nothing of tracks) and the mapping of its detections to vortex
+//! tracks (`tracks`, which depends on the decoder and on `ops::track`).
+//! The arrows go one way: `tracks` → `level3`, never back. `docs/radar.md`
+//! describes both.
+pub mod level3;
