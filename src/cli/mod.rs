@@ -9,7 +9,7 @@ mod common;
 pub mod loads;
 mod migrate;
 mod openapi;
-mod radar;
+pub mod radar;
 pub mod retime;
 pub mod rtri;
 mod serve;

@@ -4,3 +4,4 @@
 //! The arrows go one way: `tracks` → `level3`, never back. `docs/radar.md`
 //! describes both.
 pub mod level3;
+pub mod tracks;
