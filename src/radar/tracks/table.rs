@@ -124,7 +124,7 @@ mod tests {
             "     RADAR ID: 337     DATE: 06/21/2021   TIME: 04:27:31   Avg dir/spd: 276/ 26 "
                 .to_owned(),
         ];
-        let rows = mda_rows(&[page.clone()]).unwrap();
+        let rows = mda_rows(std::slice::from_ref(&page)).unwrap();
         assert_eq!(rows.len(), 2);
         assert_eq!(
             (rows[0].id.as_str(), rows[0].azimuth_deg, rows[0].range_nm),
