@@ -200,8 +200,9 @@ fn the_forecast_position_is_five_minutes_ahead() {
     assert_eq!(n, 26);
 }
 
-/// Circulation 359 of 04:22:17, row ` 359  044/ 81  9  I5  57   64  < 9
-/// >16   91       9     57  N  260/  7  6335`: it comes from 260° at 7 kt,
+/// Circulation 359 of 04:22:17, row
+/// ` 359  044/ 81  9  I5  57   64  < 9   >16   91       9     57  N  260/  7  6335`:
+/// it comes from 260° at 7 kt,
 /// so it heads 080° at 7 × 1852/3600 m/s; V_t = max(57, 57) kt; V_max =
 /// V_t + V_m; the bound 2 V_t + V_m; its 2.5 km radius is a mesocyclone's,
 /// not a core.
