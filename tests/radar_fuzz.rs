@@ -94,6 +94,11 @@ fn place(at: f64, len: usize) -> usize {
 
 fn apply(bytes: &mut Vec<u8>, d: &Damage) {
     let n = bytes.len();
+    if n == 0 {
+        // An earlier damage of the same case cut everything: an empty input
+        // has no byte to flip, delete or overwrite (it is decoded as it is).
+        return;
+    }
     match d {
         Damage::Flip { at, bits } => bytes[place(*at, n)] ^= bits,
         Damage::Insert { at, bytes: b } => {
