@@ -31,7 +31,10 @@ fn block_body<'a>(r: &mut Reader<'a>, id: i16, header: usize) -> Result<Reader<'
             format!("block length {length} is shorter than its {header}-byte header"),
         ));
     }
-    r.sub(length - 8, &format!("the block's {length} bytes"))
+    r.sub(
+        length - 8,
+        &format!("the block of {length} bytes (header included)"),
+    )
 }
 
 /// Layers of packets.
@@ -43,7 +46,7 @@ pub(super) fn symbology(r: &mut Reader) -> Result<Vec<Vec<Packet>>> {
         body.divider("layer divider")?;
         let length = body.u32("layer length")?;
         let length = usize::try_from(length).unwrap_or(usize::MAX);
-        let mut layer = body.sub(length, &format!("the layer's {length} bytes"))?;
+        let mut layer = body.sub(length, "the layer")?;
         out.push(packets(&mut layer, QUARTER_KM, false)?);
     }
     body.finish("the symbology block")?;
@@ -62,7 +65,7 @@ pub(super) fn graphic(r: &mut Reader) -> Result<Vec<Vec<Packet>>> {
             return Err(body.error_at(at, format!("page number must be {page}, found {number}")));
         }
         let length = usize::from(body.u16("page length")?);
-        let mut packets_of_page = body.sub(length, &format!("page {page}'s {length} bytes"))?;
+        let mut packets_of_page = body.sub(length, &format!("page {page}"))?;
         out.push(packets(&mut packets_of_page, PIXEL, false)?);
     }
     body.finish("the graphic alphanumeric block")?;

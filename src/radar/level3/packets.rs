@@ -24,7 +24,7 @@ fn packet(r: &mut Reader, scale: Scale, in_scit: bool) -> Result<Packet> {
     let start = r.offset();
     let code = r.u16("packet code")?;
     let length = usize::from(r.u16("packet length")?);
-    let mut body = r.sub(length, &format!("packet {code}'s {length} bytes"))?;
+    let mut body = r.sub(length, &format!("packet {code}"))?;
     let packet = match code {
         1 | 8 => text_packet(&mut body, code, scale)?,
         2 => Packet::SpecialSymbol {
