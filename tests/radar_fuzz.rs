@@ -94,6 +94,9 @@ fn place(at: f64, len: usize) -> usize {
 
 fn apply(bytes: &mut Vec<u8>, d: &Damage) {
     let n = bytes.len();
+    if n == 0 {
+        return;
+    }
     match d {
         Damage::Flip { at, bits } => bytes[place(*at, n)] ^= bits,
         Damage::Insert { at, bytes: b } => {
