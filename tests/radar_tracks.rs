@@ -178,7 +178,9 @@ fn the_lot_pair_keeps_its_vortex_ids() {
 
 /// The MDA's forecast position is 5 min ahead: displacement to it over
 /// the circulation's speed (MOTION column) is 4.8–5.2 min for every KLOT
-/// circulation with both — the source of `mda_forecast_lead_s = 300`.
+/// circulation with both — the source of `mda_forecast_lead_s = 300` — and
+/// it lies along MOTION + 180°, which confirms that MOTION is the
+/// direction the circulation comes from.
 #[test]
 fn the_forecast_position_is_five_minutes_ahead() {
     let g = Geodesic::wgs84();
@@ -187,8 +189,19 @@ fn the_forecast_position_is_five_minutes_ahead() {
         for t in &scan_of(&product(name), &RadarTrackConfig::default()).tracks {
             let Some(f) = t.path.first() else { continue };
             assert_eq!((f.at - t.observed_at).whole_seconds(), 300);
-            let s12: f64 = g.inverse(t.centre.lat_deg, t.centre.lon_deg, f.lat_deg, f.lon_deg);
+            let (s12, azi1, _, _): (f64, f64, f64, f64) =
+                g.inverse(t.centre.lat_deg, t.centre.lon_deg, f.lat_deg, f.lon_deg);
             let lead_min = s12 / t.motion.speed_ms / 60.0;
+            // The heading (MOTION + 180°) points at the forecast within 4°
+            // (seen: −3.4° to +1.7°; MOTION is in whole degrees, positions
+            // in 1/4 km).
+            let d_heading =
+                ((azi1 - t.motion.heading_deg + 180.0).rem_euclid(360.0) - 180.0).to_radians();
+            assert!(
+                d_heading.to_degrees().abs() <= 4.0,
+                "{}: {azi1}°",
+                t.vortex_id
+            );
             assert!(
                 (4.7..=5.3).contains(&lead_min),
                 "{}: {lead_min} min",
