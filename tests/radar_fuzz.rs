@@ -4,7 +4,8 @@
 //! `decode` returns (no panic, no allocation beyond the bytes it has: a
 //! length is checked against what remains before anything is allocated for
 //! it), and every failure names its block and a byte offset within (or
-//! just past) the damaged file.
+//! just past) the damaged file. What still decodes goes through the
+//! mapping to tracks, which must not panic either.
 use proptest::prelude::*;
 use tornado_guard::radar::level3::{MAX_UNCOMPRESSED_BYTES, decode};
 
@@ -122,7 +123,17 @@ fn apply(bytes: &mut Vec<u8>, d: &Damage) {
 }
 
 fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
-    if let Err(e) = decode(bytes) {
+    let decoded = decode(bytes);
+    if let Ok(product) = &decoded {
+        // The mapping takes whatever decodes: a scan or an error, never a
+        // panic, and every track it makes is valid.
+        if let Ok(scan) = tornado_guard::radar::tracks::scan(product, &Default::default()) {
+            for t in &scan.tracks {
+                prop_assert!(t.validate().is_ok(), "{t:?}");
+            }
+        }
+    }
+    if let Err(e) = decoded {
         let limit = if e.decompressed {
             MAX_UNCOMPRESSED_BYTES + 120
         } else {

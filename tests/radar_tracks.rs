@@ -340,3 +340,23 @@ fn tvs_detections_are_tracks_and_must_be_counted() {
     assert_eq!(s.tracks[0].v_max_ms, None);
     assert!(s.tracks[0].validate().is_ok());
 }
+
+/// A row whose rotational velocity puts V_max above the plausible 150 m/s
+/// (a damaged table: 359 with 300 kt) refuses the product, naming the
+/// circulation and the field; it does not panic (the fuzz test found the
+/// panic a clamp made of it).
+#[test]
+fn an_implausible_wind_refuses_the_product() {
+    let mut p = product(LOT_1);
+    for page in p.tabular.as_mut().unwrap() {
+        for line in page.iter_mut().filter(|l| l.starts_with(" 359 ")) {
+            let at = line.find(" 57 ").unwrap();
+            line.replace_range(at..at + 4, "300 ");
+        }
+    }
+    let e = scan(&p, &RadarTrackConfig::default()).unwrap_err();
+    assert!(
+        e.reason.contains("circulation 359") && e.reason.contains("/v_max_ms"),
+        "{e}"
+    );
+}

@@ -69,19 +69,35 @@ pub fn circulations(p: &Product) -> Result<Vec<Circulation>, MappingError> {
                     })?;
                 c.id = text.trim().to_owned();
             }
-            Packet::Scit { code: 24, packets } => {
-                let forecast = packets.iter().find_map(|k| match k {
-                    Packet::SpecialSymbol { at, .. } => Some(*at),
-                    _ => None,
-                });
-                if let Some(c) = out.last_mut() {
-                    c.forecast = forecast;
-                }
-            }
+            Packet::Scit { code: 24, packets } => forecast(p, &mut out, packets)?,
             _ => {}
         }
     }
     Ok(out)
+}
+
+/// A forecast (packet 24: the `%` symbol and the vector from the
+/// circulation to it) belongs to the circulation its vector starts at,
+/// which must be the last one drawn.
+fn forecast(p: &Product, out: &mut [Circulation], packets: &[Packet]) -> Result<(), MappingError> {
+    let at = packets.iter().find_map(|k| match k {
+        Packet::SpecialSymbol { at, .. } => Some(*at),
+        _ => None,
+    });
+    let from = packets.iter().find_map(|k| match k {
+        Packet::LinkedVector { points, .. } => points.first().copied(),
+        _ => None,
+    });
+    match (out.last_mut(), at, from) {
+        (Some(c), Some(at), Some(from)) if from == c.at => {
+            c.forecast = Some(at);
+            Ok(())
+        }
+        _ => Err(MappingError::new(
+            p,
+            "a forecast (packet 24) does not start at the circulation drawn before it",
+        )),
+    }
 }
 
 /// A circulation the symbology block gives no id (no packet 8, as in the
@@ -197,9 +213,12 @@ fn wind(
         return (None, None);
     };
     let v_max = v_t + motion.speed_ms;
-    let upper =
-        (config.rotational_velocity_factor * v_t + motion.speed_ms).clamp(v_max, V_MAX_MS.max);
-    (Some(v_max), Some(upper.max(v_max)))
+    // min then max, not clamp: a V_max above the plausible maximum must
+    // reach validation (and be refused there), not panic here.
+    let upper = (config.rotational_velocity_factor * v_t + motion.speed_ms)
+        .min(V_MAX_MS.max)
+        .max(v_max);
+    (Some(v_max), Some(upper))
 }
 
 fn track(
