@@ -7,6 +7,7 @@ use geographiclib_rs::{Geodesic, InverseGeodesic};
 use tornado_guard::ops::track::VortexTrack;
 use tornado_guard::radar::level3::decode;
 use tornado_guard::radar::level3::product::{Packet, Product, SymbolDetail};
+use tornado_guard::radar::tracks as scan_mod;
 use tornado_guard::radar::tracks::config::RadarTrackConfig;
 use tornado_guard::radar::tracks::scan;
 use tornado_guard::radar::tracks::scan::Scan;
@@ -359,4 +360,88 @@ fn an_implausible_wind_refuses_the_product() {
         e.reason.contains("circulation 359") && e.reason.contains("/v_max_ms"),
         "{e}"
     );
+}
+
+/// With the storm-tracking product of the same scan, a circulation's path
+/// continues as its storm cell's forecasts move it. KOKX 2011: circulation
+/// 64 lies in cell P4, which has no forecast (no path); moved into cell O8
+/// (row `O8     157/ 86   163/ 67     155/ 69   153/ 53   148/ 36   136/ 20`,
+/// four forecasts) it takes O8's displacements at 15, 30, 45 and 60 min.
+/// O8's first displacement over its MOVEMENT speed, 67 kt, is 15.2 min: the
+/// source of `storm_forecast_interval_s = 900` with the adaptation page.
+#[test]
+fn storm_forecasts_extend_the_circulation_path() {
+    let config = RadarTrackConfig {
+        min_strength_rank: 4,
+        ..RadarTrackConfig::default()
+    };
+    let sti = product("KOKX_SDUS31_NSTOKX_201108280702");
+    let mda = product(OKX);
+    let scans = scan_mod::scans(&[mda.clone(), sti.clone()], &config);
+    let scans = scans.unwrap();
+    assert_eq!(scans.len(), 1);
+    assert!(scans[0].tracks[0].path.is_empty(), "P4 has no forecast");
+    let mut in_o8 = mda.clone();
+    let row = &mut in_o8.tabular.as_mut().unwrap()[0][6];
+    assert_eq!(&row[17..21], " P4 ");
+    row.replace_range(17..21, " O8 ");
+    let t = scan_mod::scans(&[sti.clone(), in_o8.clone()], &config)
+        .unwrap()
+        .remove(0)
+        .tracks
+        .remove(0);
+    let minutes: Vec<i64> = t
+        .path
+        .iter()
+        .map(|p| (p.at - t.observed_at).whole_minutes())
+        .collect();
+    assert_eq!(minutes, [15, 30, 45, 60]);
+    let (o8, forecasts) = o8_cell(&sti);
+    let g = Geodesic::wgs84();
+    let d = &in_o8.description;
+    let circulation = (-147.5, 11.5);
+    for (p, f) in t.path.iter().zip(&forecasts) {
+        let (x, y) = (circulation.0 + f.0 - o8.0, circulation.1 + f.1 - o8.1);
+        let (s12, azi1, _, _): (f64, f64, f64, f64) =
+            g.inverse(d.radar_lat_deg, d.radar_lon_deg, p.lat_deg, p.lon_deg);
+        let az = x.atan2(y).to_degrees().rem_euclid(360.0);
+        let d_az = ((azi1.rem_euclid(360.0) - az + 180.0).rem_euclid(360.0) - 180.0).to_radians();
+        assert!((s12 - x.hypot(y) * 1000.0).abs() < 10.0 && (d_az * s12).abs() < 10.0);
+    }
+    let first = (forecasts[0].0 - o8.0).hypot(forecasts[0].1 - o8.1) * 1000.0;
+    let minutes = first / (67.0 * 1852.0 / 3600.0) / 60.0;
+    assert!((14.5..=15.5).contains(&minutes), "{minutes}");
+    // Without its companion, or alone, nothing is joined or made.
+    assert!(
+        scan_mod::scans(&[in_o8], &config).unwrap()[0].tracks[0]
+            .path
+            .is_empty()
+    );
+    assert!(scan_mod::scans(&[sti], &config).unwrap().is_empty());
+}
+
+/// Storm O8 of the KOKX storm-tracking product: position and forecasts.
+fn o8_cell(sti: &Product) -> ((f64, f64), Vec<(f64, f64)>) {
+    let packets = &sti.symbology.as_ref().unwrap()[0];
+    let at = packets
+        .iter()
+        .position(|p| matches!(p, Packet::Symbols { code: 15, symbols } if matches!(&symbols[0].detail, SymbolDetail::StormId { storm_id } if storm_id == "O8")))
+        .unwrap();
+    let Packet::Symbols { symbols, .. } = &packets[at] else {
+        unreachable!()
+    };
+    let cell = (symbols[0].at.x, symbols[0].at.y);
+    let forecast = packets[at..]
+        .iter()
+        .find_map(|p| match p {
+            Packet::Scit { code: 24, packets } => packets.iter().find_map(|k| match k {
+                Packet::LinkedVector { points, .. } => {
+                    Some(points.iter().skip(1).map(|q| (q.x, q.y)).collect())
+                }
+                _ => None,
+            }),
+            _ => None,
+        })
+        .unwrap();
+    (cell, forecast)
 }

@@ -71,28 +71,37 @@ fn now() -> anyhow::Result<OffsetDateTime> {
     Ok(OffsetDateTime::now_utc().replace_nanosecond(0)?)
 }
 
-/// The scans of the files, in the order given.
+/// The scans of the files, in the order given: each MDA or TVS product
+/// one, a storm-tracking product the companion of the MDA product of its
+/// radar and volume scan (`radar::tracks::scans`).
 pub fn scans(files: &[PathBuf], config: &RadarTrackConfig) -> anyhow::Result<Vec<Scan>> {
-    files
+    let products = files
         .iter()
-        .map(|f| {
-            let product =
-                level3::decode(&read(f)?).with_context(|| format!("decoding {}", f.display()))?;
-            let scan = crate::radar::tracks::scan(&product, config)
-                .with_context(|| format!("mapping {}", f.display()))?;
-            eprintln!(
-                "{}: {} product {} at {}: {} track(s), {} circulation(s) below the threshold",
-                f.display(),
-                scan.radar_id,
-                scan.product_code,
-                scan.volume_scan_time
-                    .format(&time::format_description::well_known::Rfc3339)?,
-                scan.tracks.len(),
-                scan.dropped.len()
-            );
-            Ok(scan)
-        })
-        .collect()
+        .map(|f| level3::decode(&read(f)?).with_context(|| format!("decoding {}", f.display())))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let scans =
+        crate::radar::tracks::scans(&products, config).context("mapping the products to tracks")?;
+    let companions = products
+        .iter()
+        .filter(|p| p.description.product_code == 58)
+        .count();
+    if companions > 0 {
+        eprintln!(
+            "{companions} storm-tracking product(s): forecasts for the circulations of their scan"
+        );
+    }
+    for scan in &scans {
+        eprintln!(
+            "{} product {} at {}: {} track(s), {} circulation(s) below the threshold",
+            scan.radar_id,
+            scan.product_code,
+            scan.volume_scan_time
+                .format(&time::format_description::well_known::Rfc3339)?,
+            scan.tracks.len(),
+            scan.dropped.len()
+        );
+    }
+    Ok(scans)
 }
 
 /// Every track of the files as JSON, retimed so that the latest scan is at

@@ -21,6 +21,10 @@ pub struct RadarTrackConfig {
     /// speed is 4.8–5.2 min for all 26 circulations of the KLOT pair that
     /// have both (`tests/radar_tracks.rs`).
     pub mda_forecast_lead_s: i64,
+    /// Interval of the storm-tracking forecast positions (product 58), s.
+    /// Default 900: the products' adaptation page, `15 (MIN) FORECAST
+    /// INTERVAL`, `4 NUMBER OF INTERVALS` (the 15/30/45/60 MIN columns).
+    pub storm_forecast_interval_s: i64,
     /// The upper bound of V_max takes the measured rotational velocity
     /// times this factor: radar beams average over a vortex smaller than
     /// they are and under-read its peak wind, the more the farther it is
@@ -40,6 +44,7 @@ impl Default for RadarTrackConfig {
             radar_id_prefix: "nexrad:".into(),
             min_strength_rank: 5,
             mda_forecast_lead_s: 300,
+            storm_forecast_interval_s: 900,
             rotational_velocity_factor: 2.0,
             max_tornado_core_radius_m: 500.0,
         }

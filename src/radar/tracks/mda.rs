@@ -12,6 +12,7 @@ use crate::radar::tracks::config::RadarTrackConfig;
 use crate::radar::tracks::scan::{
     Dropped, MappingError, azimuth_range, heading_from, knots, position,
 };
+use crate::radar::tracks::storms::StormCell;
 use crate::radar::tracks::table::{MdaRow, average_motion, mda_rows};
 use time::Duration;
 
@@ -138,6 +139,7 @@ pub fn tracks(
     p: &Product,
     radar: &RadarId,
     config: &RadarTrackConfig,
+    storms: &[StormCell],
 ) -> Result<(Vec<VortexTrack>, Vec<Dropped>), MappingError> {
     let pages = p.tabular.as_deref().unwrap_or(&[]);
     let rows = mda_rows(pages).map_err(|e| MappingError::new(p, e))?;
@@ -170,7 +172,8 @@ pub fn tracks(
             });
             continue;
         }
-        tracks.push(track(p, radar, config, c, row, average)?);
+        let storm = row.and_then(|r| storms.iter().find(|s| s.id == r.storm_id));
+        tracks.push(track(p, (radar, config), c, row, average, storm)?);
     }
     Ok((tracks, dropped))
 }
@@ -221,26 +224,61 @@ fn wind(
     (Some(v_max), Some(upper))
 }
 
+/// The predicted path: the MDA forecast position, then the circulation
+/// moved as its storm cell's forecasts move it (the cell's displacement to
+/// each forecast position added to the circulation's position), at the
+/// forecast intervals.
+fn path(
+    p: &Product,
+    config: &RadarTrackConfig,
+    c: &Circulation,
+    storm: Option<&StormCell>,
+) -> Vec<PathPoint> {
+    let t0 = p.description.volume_scan_time;
+    let point = |at: Point, after_s: i64| {
+        let (lat_deg, lon_deg) = position(p, at);
+        PathPoint {
+            at: t0 + Duration::seconds(after_s),
+            lat_deg,
+            lon_deg,
+        }
+    };
+    let mut out: Vec<PathPoint> = c
+        .forecast
+        .map(|f| point(f, config.mda_forecast_lead_s))
+        .into_iter()
+        .collect();
+    for (k, f) in storm
+        .iter()
+        .flat_map(|s| s.forecasts.iter().map(move |f| (s, f)))
+        .enumerate()
+    {
+        let (s, f) = f;
+        let at = Point {
+            x: c.at.x + (f.x - s.at.x),
+            y: c.at.y + (f.y - s.at.y),
+        };
+        let steps = i64::try_from(k + 1).unwrap_or(i64::MAX);
+        out.push(point(
+            at,
+            config.storm_forecast_interval_s.saturating_mul(steps),
+        ));
+    }
+    out
+}
+
 fn track(
     p: &Product,
-    radar: &RadarId,
-    config: &RadarTrackConfig,
+    (radar, config): (&RadarId, &RadarTrackConfig),
     c: &Circulation,
     row: Option<&MdaRow>,
     average: Option<(f64, f64)>,
+    storm: Option<&StormCell>,
 ) -> Result<VortexTrack, MappingError> {
     let observed_at = p.description.volume_scan_time;
     let motion = motion(p, c, row, average)?;
     let (v_max_ms, v_max_upper_ms) = wind(row, &motion, config);
     let (lat_deg, lon_deg) = position(p, c.at);
-    let path = c.forecast.map(|f| {
-        let (lat_deg, lon_deg) = position(p, f);
-        PathPoint {
-            at: observed_at + Duration::seconds(config.mda_forecast_lead_s),
-            lat_deg,
-            lon_deg,
-        }
-    });
     let core_radius_m = c
         .radius_km
         .map(|r| r * 1000.0)
@@ -255,7 +293,7 @@ fn track(
         v_max_upper_ms,
         core_radius_m,
         model: None,
-        path: path.into_iter().collect(),
+        path: path(p, config, c, storm),
         status: TrackStatus::Active,
         dynamic_check: None,
     };

@@ -7,24 +7,62 @@
 //!   threshold, or TVS-flagged, is a track (`mda`).
 //! - Product 61 (TVS): each TVS or ETVS is a track (`tvs`).
 //! - An empty product is a scan that found nothing: no tracks, no error.
-//! - Product 58 (storm tracking) carries storm cells, not vortices: it is
-//!   refused here (joining its forecasts to the circulations of the same
-//!   scan is an open point of `docs/radar.md`).
+//! - Product 58 (storm tracking) carries storm cells, not vortices: alone
+//!   it is refused; given with the MDA product of the same radar and volume
+//!   scan ([`scans`]), its forecasts extend the paths of the circulations
+//!   in its cells (`storms`).
 pub mod config;
 mod mda;
 pub mod scan;
+mod storms;
 mod table;
 mod tvs;
 
 use crate::radar::level3::product::Product;
 use config::RadarTrackConfig;
 use scan::{MappingError, Scan, radar_id};
+use storms::{StormCell, storm_cells};
 
 /// The scan one product describes, with its tracks.
 pub fn scan(p: &Product, config: &RadarTrackConfig) -> Result<Scan, MappingError> {
+    scan_with(p, config, &[])
+}
+
+/// The scans of several products: each MDA and TVS product is one, an
+/// MDA product's circulations taking the forecasts of the storm cells of
+/// the storm-tracking product of the same radar (site and position) and
+/// volume scan, when one is given. Storm-tracking products are only such
+/// companions: alone they yield no scan.
+pub fn scans(products: &[Product], config: &RadarTrackConfig) -> Result<Vec<Scan>, MappingError> {
+    let mut out = Vec::new();
+    for p in products.iter().filter(|p| p.description.product_code != 58) {
+        let companion = products
+            .iter()
+            .find(|s| s.description.product_code == 58 && same_scan(p, s, config));
+        let storms = match companion {
+            Some(s) => storm_cells(s)?,
+            None => Vec::new(),
+        };
+        out.push(scan_with(p, config, &storms)?);
+    }
+    Ok(out)
+}
+
+fn same_scan(a: &Product, b: &Product, config: &RadarTrackConfig) -> bool {
+    let (da, db) = (&a.description, &b.description);
+    radar_id(a, &config.radar_id_prefix).ok() == radar_id(b, &config.radar_id_prefix).ok()
+        && da.volume_scan_time == db.volume_scan_time
+        && (da.radar_lat_deg, da.radar_lon_deg) == (db.radar_lat_deg, db.radar_lon_deg)
+}
+
+fn scan_with(
+    p: &Product,
+    config: &RadarTrackConfig,
+    storms: &[StormCell],
+) -> Result<Scan, MappingError> {
     let radar = radar_id(p, &config.radar_id_prefix)?;
     let (tracks, dropped) = match p.description.product_code {
-        141 => mda::tracks(p, &radar, config)?,
+        141 => mda::tracks(p, &radar, config, storms)?,
         61 => (tvs::tracks(p, &radar)?, Vec::new()),
         58 => {
             return Err(MappingError::new(
