@@ -164,7 +164,7 @@ proptest! {
     }
 }
 
-/// Every prefix of every product (all cut points, 92 000 in all): the
+/// Every prefix of every product (all cut points, 82 670 in all): the
 /// whole product decodes, each shorter one is an error naming an offset no
 /// further than its end, and none panics.
 #[test]

@@ -445,3 +445,20 @@ fn o8_cell(sti: &Product) -> ((f64, f64), Vec<(f64, f64)>) {
         .unwrap();
     (cell, forecast)
 }
+
+/// A configured lead time beyond the calendar saturates instead of
+/// overflowing: the path point is far beyond any horizon, and the track
+/// is still made.
+#[test]
+fn an_absurd_lead_time_does_not_panic() {
+    let config = RadarTrackConfig {
+        mda_forecast_lead_s: i64::MAX,
+        ..RadarTrackConfig::default()
+    };
+    let s = scan_of(&product(LOT_1), &config);
+    assert!(
+        s.tracks
+            .iter()
+            .any(|t| t.path.first().is_some_and(|p| p.at.year() == 9999))
+    );
+}

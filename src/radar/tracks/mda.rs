@@ -238,7 +238,9 @@ fn path(
     let point = |at: Point, after_s: i64| {
         let (lat_deg, lon_deg) = position(p, at);
         PathPoint {
-            at: t0 + Duration::seconds(after_s),
+            // Saturating: a configured lead beyond the calendar is a path
+            // point beyond the horizon (operations.md §5), not a panic.
+            at: t0.saturating_add(Duration::seconds(after_s)),
             lat_deg,
             lon_deg,
         }
