@@ -12,6 +12,7 @@ use crate::radar::tracks::config::RadarTrackConfig;
 use crate::radar::tracks::scan::{
     Dropped, MappingError, azimuth_range, heading_from, knots, position,
 };
+use crate::radar::tracks::storms::StormCell;
 use crate::radar::tracks::table::{MdaRow, average_motion, mda_rows};
 use time::Duration;
 
@@ -69,19 +70,35 @@ pub fn circulations(p: &Product) -> Result<Vec<Circulation>, MappingError> {
                     })?;
                 c.id = text.trim().to_owned();
             }
-            Packet::Scit { code: 24, packets } => {
-                let forecast = packets.iter().find_map(|k| match k {
-                    Packet::SpecialSymbol { at, .. } => Some(*at),
-                    _ => None,
-                });
-                if let Some(c) = out.last_mut() {
-                    c.forecast = forecast;
-                }
-            }
+            Packet::Scit { code: 24, packets } => forecast(p, &mut out, packets)?,
             _ => {}
         }
     }
     Ok(out)
+}
+
+/// A forecast (packet 24: the `%` symbol and the vector from the
+/// circulation to it) belongs to the circulation its vector starts at,
+/// which must be the last one drawn.
+fn forecast(p: &Product, out: &mut [Circulation], packets: &[Packet]) -> Result<(), MappingError> {
+    let at = packets.iter().find_map(|k| match k {
+        Packet::SpecialSymbol { at, .. } => Some(*at),
+        _ => None,
+    });
+    let from = packets.iter().find_map(|k| match k {
+        Packet::LinkedVector { points, .. } => points.first().copied(),
+        _ => None,
+    });
+    match (out.last_mut(), at, from) {
+        (Some(c), Some(at), Some(from)) if from == c.at => {
+            c.forecast = Some(at);
+            Ok(())
+        }
+        _ => Err(MappingError::new(
+            p,
+            "a forecast (packet 24) does not start at the circulation drawn before it",
+        )),
+    }
 }
 
 /// A circulation the symbology block gives no id (no packet 8, as in the
@@ -122,6 +139,7 @@ pub fn tracks(
     p: &Product,
     radar: &RadarId,
     config: &RadarTrackConfig,
+    storms: &[StormCell],
 ) -> Result<(Vec<VortexTrack>, Vec<Dropped>), MappingError> {
     let pages = p.tabular.as_deref().unwrap_or(&[]);
     let rows = mda_rows(pages).map_err(|e| MappingError::new(p, e))?;
@@ -154,7 +172,8 @@ pub fn tracks(
             });
             continue;
         }
-        tracks.push(track(p, radar, config, c, row, average)?);
+        let storm = row.and_then(|r| storms.iter().find(|s| s.id == r.storm_id));
+        tracks.push(track(p, (radar, config), c, row, average, storm)?);
     }
     Ok((tracks, dropped))
 }
@@ -197,31 +216,71 @@ fn wind(
         return (None, None);
     };
     let v_max = v_t + motion.speed_ms;
-    let upper =
-        (config.rotational_velocity_factor * v_t + motion.speed_ms).clamp(v_max, V_MAX_MS.max);
-    (Some(v_max), Some(upper.max(v_max)))
+    // min then max, not clamp: a V_max above the plausible maximum must
+    // reach validation (and be refused there), not panic here.
+    let upper = (config.rotational_velocity_factor * v_t + motion.speed_ms)
+        .min(V_MAX_MS.max)
+        .max(v_max);
+    (Some(v_max), Some(upper))
+}
+
+/// The predicted path: the MDA forecast position, then the circulation
+/// moved as its storm cell's forecasts move it (the cell's displacement to
+/// each forecast position added to the circulation's position), at the
+/// forecast intervals.
+fn path(
+    p: &Product,
+    config: &RadarTrackConfig,
+    c: &Circulation,
+    storm: Option<&StormCell>,
+) -> Vec<PathPoint> {
+    let t0 = p.description.volume_scan_time;
+    let point = |at: Point, after_s: i64| {
+        let (lat_deg, lon_deg) = position(p, at);
+        PathPoint {
+            // Saturating: a configured lead beyond the calendar is a path
+            // point beyond the horizon (operations.md §5), not a panic.
+            at: t0.saturating_add(Duration::seconds(after_s)),
+            lat_deg,
+            lon_deg,
+        }
+    };
+    let mut out: Vec<PathPoint> = c
+        .forecast
+        .map(|f| point(f, config.mda_forecast_lead_s))
+        .into_iter()
+        .collect();
+    for (k, f) in storm
+        .iter()
+        .flat_map(|s| s.forecasts.iter().map(move |f| (s, f)))
+        .enumerate()
+    {
+        let (s, f) = f;
+        let at = Point {
+            x: c.at.x + (f.x - s.at.x),
+            y: c.at.y + (f.y - s.at.y),
+        };
+        let steps = i64::try_from(k + 1).unwrap_or(i64::MAX);
+        out.push(point(
+            at,
+            config.storm_forecast_interval_s.saturating_mul(steps),
+        ));
+    }
+    out
 }
 
 fn track(
     p: &Product,
-    radar: &RadarId,
-    config: &RadarTrackConfig,
+    (radar, config): (&RadarId, &RadarTrackConfig),
     c: &Circulation,
     row: Option<&MdaRow>,
     average: Option<(f64, f64)>,
+    storm: Option<&StormCell>,
 ) -> Result<VortexTrack, MappingError> {
     let observed_at = p.description.volume_scan_time;
     let motion = motion(p, c, row, average)?;
     let (v_max_ms, v_max_upper_ms) = wind(row, &motion, config);
     let (lat_deg, lon_deg) = position(p, c.at);
-    let path = c.forecast.map(|f| {
-        let (lat_deg, lon_deg) = position(p, f);
-        PathPoint {
-            at: observed_at + Duration::seconds(config.mda_forecast_lead_s),
-            lat_deg,
-            lon_deg,
-        }
-    });
     let core_radius_m = c
         .radius_km
         .map(|r| r * 1000.0)
@@ -236,7 +295,7 @@ fn track(
         v_max_upper_ms,
         core_radius_m,
         model: None,
-        path: path.into_iter().collect(),
+        path: path(p, config, c, storm),
         status: TrackStatus::Active,
         dynamic_check: None,
     };
