@@ -12,6 +12,7 @@
 //! - [`study`]: the paper's parameter study, user grids and the worst-case search.
 //! - [`api`]: the HTTP API (axum), problem+json errors, auth, OpenAPI.
 //! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
+//! - [`import`]: outside data into the service's documents (a line from OpenStreetMap).
 //! - [`cli`]: the `tornado-guard` command.
 pub mod access;
 pub mod api;
@@ -21,6 +22,7 @@ pub mod cli;
 pub mod config;
 pub mod demo;
 pub mod ids;
+pub mod import;
 pub mod ops;
 pub mod physics;
 pub mod server;

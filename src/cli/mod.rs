@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 mod audit;
 mod common;
+pub mod line;
 pub mod loads;
 mod migrate;
 mod openapi;
@@ -54,6 +55,8 @@ pub enum Command {
     /// Parameter studies: the paper's (Figures 5–12, Table 2, verdicts on its
     /// nine findings), the worst case over all seven parameters, user grids.
     Study(study::StudyArgs),
+    /// Line documents: `line import-osm` makes one from OpenStreetMap data.
+    Line(line::LineArgs),
     /// Print a recorded vortex track moved to now (its path moved with it),
     /// ready for `POST /v1/vortex-tracks`.
     Retime(retime::RetimeArgs),
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Retime(args) => retime::run(&args),
         Command::Study(args) => study::run(args),
+        Command::Line(args) => line::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

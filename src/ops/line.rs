@@ -16,6 +16,7 @@
 //! with its JSON pointer.
 
 pub use crate::ops::line_geometry::{LineString, LineStringTag};
+use crate::ops::line_provenance::{Provenance, gauge_error};
 use crate::physics::coefficients::{FieldError, Structure};
 use crate::physics::plausible::{CANT_M, CURVE_RADIUS_M, KM, LINE_SPEED_KMH, STRUCTURE_HEIGHT_M};
 use serde::{Deserialize, Serialize};
@@ -78,6 +79,15 @@ pub struct SectionProperties {
     pub curves: Vec<CurvePiece>,
     /// Ids of the rolling stock types that run on the section.
     pub rolling_stock: Vec<String>,
+    /// Track gauge, mm. When stated, a rolling stock type of another gauge
+    /// (or of no stated gauge) is STOP on the section, never evaluated as if
+    /// it fitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauge_mm: Option<u32>,
+    /// Where the values come from when they were derived, not surveyed;
+    /// absent for surveyed data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
 }
 
 /// The structure the track is on.
@@ -271,6 +281,10 @@ impl SectionProperties {
             );
         }
         self.validate_curve_overlap(&mut errors);
+        errors.extend(gauge_error(self.gauge_mm));
+        if let Some(p) = &self.provenance {
+            errors.extend(p.validate().into_iter().map(|e| e.under("/provenance")));
+        }
         let mut seen = BTreeSet::new();
         for (i, id) in self.rolling_stock.iter().enumerate() {
             if !seen.insert(id) {
@@ -444,6 +458,8 @@ mod tests {
                 windbreak: false,
                 curves: vec![],
                 rolling_stock: vec!["commuter-lead-car".into()],
+                gauge_mm: None,
+                provenance: None,
             },
         }
     }

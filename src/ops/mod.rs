@@ -10,6 +10,7 @@
 //! - [`data_issue`]: named problems with the data a decision rests on, and
 //!   the safety rule for them (never CONTINUE).
 //! - [`line`]: lines and sections (GeoJSON), validated as a whole.
+//! - [`line_provenance`]: a section's gauge and where derived values come from.
 //! - [`lost`]: stale and lost vortices, the corridor grown to now, the least restriction.
 //! - [`section_index`]: R*-tree of the sections, to find candidates fast.
 //! - [`status`]: the most restrictive active decision of a section at a time.
@@ -26,6 +27,7 @@ pub mod evaluate;
 pub mod geo;
 pub mod line;
 pub mod line_geometry;
+pub mod line_provenance;
 pub mod lost;
 pub mod section_index;
 pub mod status;

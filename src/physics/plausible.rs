@@ -52,6 +52,7 @@ ranges! {
     BODY_CG_HEIGHT_M: "body_cg_height_m" in [0.3, 4.0], "reference 1.55 m; loading gauges stop at about 4.5 m";
     BOGIE_CG_HEIGHT_M: "bogie_cg_height_m" in [0.1, 1.5], "reference 0.5 m, about the axle height";
     CONTACT_HALF_DISTANCE_M: "contact_half_distance_m" in [0.3, 0.9], "half of gauge + ~70 mm: 0.33 m (600 mm gauge) to 0.87 m (1676 mm); reference 0.56 m (1067 mm) and 0.75 m (1435 mm)";
+    GAUGE_MM: "gauge_mm" in [300.0, 1800.0], "track gauge of a vehicle or a section: 381 mm (minimum-gauge railways) to 1676 mm (Indian broad gauge), with margin";
     WHEEL_RADIUS_M: "wheel_radius_m" in [0.2, 0.7], "reference 0.43 m; wheels are 0.4–1.25 m in diameter";
     BOGIE_CENTRE_DISTANCE_M: "bogie_centre_distance_m" in [2.0, 35.0], "reference 13.8 m and 17.5 m on 20–25 m bodies";
     WHEELBASE_M: "wheelbase_m" in [1.0, 4.5], "reference 2.1 m and 2.5 m";

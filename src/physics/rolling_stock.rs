@@ -94,6 +94,13 @@ pub struct RollingStock {
     pub body_width_m: f64,
     pub body_height_m: f64,
     pub max_speed_kmh: f64,
+    /// Track gauge the vehicle runs on, mm. A section that states its gauge
+    /// refuses (STOP) a type of another gauge or of none: absent means
+    /// unknown, never "standard" (a 1067 mm car evaluated on 1435 mm track
+    /// would be computed with the wrong contact geometry). Optional so that
+    /// descriptions written before it still load.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauge_mm: Option<u32>,
     pub secondary: SecondarySuspension,
     pub primary: PrimarySuspension,
     pub vibration: Vibration,
@@ -237,6 +244,27 @@ impl RollingStock {
         }
     }
 
+    /// A stated gauge is plausible and agrees with the contact geometry: the
+    /// contact points lie about a rail-head width outside the gauge (2b =
+    /// gauge + ~53–70 mm: 1120 mm on 1067 mm, 1500 mm on 1435 mm), so 2b must
+    /// lie within [gauge, gauge + 150 mm]; outside it one of the two is a slip.
+    fn check_gauge(&self, c: &mut Checker<'_>) {
+        let Some(g) = self.gauge_mm else { return };
+        let gauge_m = f64::from(g) / 1000.0;
+        if !plausible::GAUGE_MM.contains(f64::from(g)) {
+            c.push("gauge_mm", plausible::GAUGE_MM.message());
+        } else if !(gauge_m..=gauge_m + 0.15).contains(&(2.0 * self.contact_half_distance_m)) {
+            c.push(
+                "gauge_mm",
+                format!(
+                    "contradicts contact_half_distance_m: 2b = {} m must lie within [gauge, gauge + 0.15 m] = [{gauge_m}, {}] m",
+                    2.0 * self.contact_half_distance_m,
+                    gauge_m + 0.15
+                ),
+            );
+        }
+    }
+
     fn check_masses(&self, c: &mut Checker<'_>) {
         c.within("body_mass_kg", &plausible::BODY_MASS_KG, self.body_mass_kg);
         c.within(
@@ -284,6 +312,7 @@ impl RollingStock {
             self.bogie_centre_distance_m,
         );
         c.within("wheelbase_m", &plausible::WHEELBASE_M, self.wheelbase_m);
+        self.check_gauge(c);
         c.within(
             "body_length_m",
             &plausible::BODY_LENGTH_M,

@@ -85,7 +85,8 @@ pub fn curvatures(section: &SectionProperties) -> Vec<Curvature> {
 /// The recommendation for a section (`operations.md` §3, §5), with
 /// `running(vehicle, v_d, curvature)` the result of one type on one
 /// curvature case ([`running_case`] on that case's solver). Tunnels are
-/// CONTINUE; no rolling stock, no V_d or a type that is not stored is STOP;
+/// CONTINUE; no rolling stock, no V_d, a type that is not stored or whose
+/// gauge is refused ([`gauge_refusal`]) is STOP;
 /// otherwise each type's worst curvature case, and the most restrictive type
 /// governs.
 pub fn section_with(
@@ -113,16 +114,60 @@ pub fn section_with(
         .iter()
         .map(|(id, vehicle)| match vehicle {
             None => StockResult::failed(id, format!("rolling stock `{id}` is not stored")),
-            Some(v) => worst_case(section, |curvature| running(v, v_d, curvature)),
+            Some(v) => match gauge_refusal(section, v) {
+                Some(reason) => StockResult::failed(id, reason),
+                None => marked(
+                    section,
+                    worst_case(section, |curvature| running(v, v_d, curvature)),
+                ),
+            },
         })
         .collect();
     combine(results)
 }
 
+/// Why `vehicle` may not be evaluated on `section` for its gauge, if so: the
+/// section states a gauge and the type states another or none (unknown is
+/// not "fits": `physics::rolling_stock::RollingStock::gauge_mm`). A section
+/// that states no gauge (documents before issue 15) checks nothing.
+pub fn gauge_refusal(section: &SectionProperties, vehicle: &RollingStock) -> Option<String> {
+    let gauge = section.gauge_mm?;
+    match vehicle.gauge_mm {
+        Some(g) if g == gauge => None,
+        Some(g) => Some(format!(
+            "rolling stock `{}` runs on {g} mm gauge, the section is {gauge} mm: not evaluated",
+            vehicle.id
+        )),
+        None => Some(format!(
+            "rolling stock `{}` states no gauge_mm, the section is {gauge} mm: not evaluated as if it fitted",
+            vehicle.id
+        )),
+    }
+}
+
+/// A result on a section with estimated or assumed values says so: its
+/// `section_data_quality` is `estimated` and a reason names the values. A
+/// section without them is left as it was (its records keep their bytes).
+/// Done here, not in the per-case computation, because the evaluator's memo
+/// shares a case between sections of equal structure and curvature.
+fn marked(section: &SectionProperties, mut result: StockResult) -> StockResult {
+    if let Some(p) = &section.provenance
+        && let Some(quality) = p.data_quality()
+    {
+        result.section_data_quality = Some(quality);
+        result.reasons.push(format!(
+            "the section's data is {quality}: {} ({})",
+            p.summary(),
+            p.source
+        ));
+    }
+    result
+}
+
 /// Whether a standing train is safe at V_d for every type of the section,
 /// with `standing(vehicle, v_d, curvature)` the check of one case
-/// ([`standing_case`] on its solver). Tunnels are; no V_d, no rolling stock
-/// or a type that is not stored is not.
+/// ([`standing_case`] on its solver). Tunnels are; no V_d, no rolling stock,
+/// a type that is not stored or whose gauge is refused is not.
 pub fn standing_with(
     section: &SectionProperties,
     stock: &[StockRef<'_>],
@@ -138,9 +183,10 @@ pub fn standing_with(
     !stock.is_empty()
         && stock.iter().all(|(_, vehicle)| {
             vehicle.is_some_and(|v| {
-                curvatures(section)
-                    .into_iter()
-                    .all(|curvature| standing(v, v_d, curvature))
+                gauge_refusal(section, v).is_none()
+                    && curvatures(section)
+                        .into_iter()
+                        .all(|curvature| standing(v, v_d, curvature))
             })
         })
 }
@@ -253,6 +299,7 @@ pub fn running_case(
         curvature: Some(curvature),
         reasons,
         data_quality: Some(vehicle.data_quality),
+        section_data_quality: None,
     };
     fail_safe_on_numbers(
         &mut result,
@@ -383,6 +430,8 @@ pub(super) mod tests {
             windbreak: false,
             curves: vec![],
             rolling_stock: vec!["commuter-lead-car".into()],
+            gauge_mm: None,
+            provenance: None,
         }
     }
 

@@ -131,8 +131,12 @@ pub struct StockResult {
     pub curvature: Option<Curvature>,
     /// Why the result is what it is, in words.
     pub reasons: Vec<String>,
-    /// `representative` or `measured`.
+    /// The vehicle's data: `representative` or `measured`.
     pub data_quality: Option<crate::physics::data_quality::DataQuality>,
+    /// The section's data, when some of it was estimated or assumed
+    /// (`ops::line_provenance`): `estimated`. Absent for surveyed sections.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub section_data_quality: Option<crate::physics::data_quality::DataQuality>,
 }
 
 impl StockResult {
@@ -154,6 +158,7 @@ impl StockResult {
             curvature: None,
             reasons: vec![reason],
             data_quality: None,
+            section_data_quality: None,
         }
     }
 }
