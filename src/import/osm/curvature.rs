@@ -5,11 +5,11 @@
 //! **Radius.** The chain's nodes are projected to the local east-north plane
 //! at its first node (`ops::geo::LocalFrame`). At each node, a circle is
 //! fitted by least squares to the nodes within ±[`WINDOW_M`]/2 along the
-//! chain (at least the node and its two neighbours), with the algebraic
-//! (Kåsa) fit: x² + y² + D·x + E·y + F = 0 linear in D, E, F, solved on
-//! coordinates centred on the window's mean; centre (−D/2, −E/2), radius
-//! √(D²/4 + E²/4 − F). It is exact for nodes on a circle, whatever their
-//! spacing. The radius is signed as the line document wants it: positive
+//! chain (at least the node and its two neighbours), with Taubin's
+//! algebraic fit ([`taubin_centre`]) on coordinates centred on the window's
+//! mean. It is exact for nodes on a circle, whatever their spacing, and on
+//! straight track with the centimetre rounding of OSM positions it gives
+//! radii of hundreds of km (straight). The radius is signed as the line document wants it: positive
 //! when the centre lies to the left of the direction of travel. A window
 //! whose nodes are collinear, or whose radius exceeds [`STRAIGHT_ABOVE_M`],
 //! is straight.
@@ -23,7 +23,6 @@
 //! cant was estimated.
 
 use crate::ops::geo::{Enu, LatLon, LocalFrame};
-use nalgebra::{Matrix3, Vector3};
 
 /// Length of the window a circle is fitted over, m: long enough that the
 /// sagitta of a 3000 m curve over it (L²/8R ≈ 1.7 m) stands above the
@@ -68,9 +67,9 @@ pub fn radii(lon_lat: &[[f64; 2]]) -> Vec<Option<f64>> {
         .collect()
 }
 
-/// The signed radius of the least-squares circle through `points` (Kåsa),
-/// None when they are fewer than three, collinear or fit a radius above
-/// [`STRAIGHT_ABOVE_M`].
+/// The signed radius of the circle fitted to `points` (Taubin's fit,
+/// [`taubin_centre`]), None when they are fewer than three, collinear or
+/// fit a radius above [`STRAIGHT_ABOVE_M`].
 pub fn fit_radius(points: &[Enu]) -> Option<f64> {
     if points.len() < 3 {
         return None;
@@ -87,18 +86,12 @@ pub fn fit_radius(points: &[Enu]) -> Option<f64> {
     if scale == 0.0 {
         return None;
     }
-    let mut ata = Matrix3::zeros();
-    let mut atb = Vector3::zeros();
-    for p in points {
-        let (x, y) = ((p.east - mx) / scale, (p.north - my) / scale);
-        let row = Vector3::new(x, y, 1.0);
-        ata += row * row.transpose();
-        atb += row * -(x * x + y * y);
-    }
-    let sol = ata.lu().solve(&atb)?;
-    let (cx, cy) = (-sol[0] / 2.0, -sol[1] / 2.0);
-    let r2 = cx * cx + cy * cy - sol[2];
-    let radius = r2.sqrt() * scale;
+    let local: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| ((p.east - mx) / scale, (p.north - my) / scale))
+        .collect();
+    let (cx, cy, r) = taubin_centre(&local)?;
+    let radius = r * scale;
     if !(radius.is_finite() && radius <= STRAIGHT_ABOVE_M) {
         return None;
     }
@@ -107,6 +100,55 @@ pub fn fit_radius(points: &[Enu]) -> Option<f64> {
     let (ox, oy) = (cx * scale + mx - first.east, cy * scale + my - first.north);
     let left = dx * oy - dy * ox > 0.0;
     Some(if left { radius } else { -radius })
+}
+
+/// Taubin's algebraic circle fit (G. Taubin, IEEE PAMI 13, 1991), in the
+/// Newton form of N. Chernov ("Circular and linear regression", 2010,
+/// `CircleFitByTaubin`), on points centred on their mean: the centre
+/// (relative to the mean) and the radius; None when the points are
+/// collinear. Unlike the simpler Kåsa fit, which minimises Σ(rᵢ² − R²)² and
+/// on a short, nearly straight arc with centimetre scatter returns radii of
+/// a few km, it is nearly unbiased on short arcs.
+fn taubin_centre(p: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let n = p.len() as f64;
+    let (mut mxx, mut myy, mut mxy, mut mxz, mut myz, mut mzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y) in p {
+        let z = x * x + y * y;
+        mxx += x * x / n;
+        myy += y * y / n;
+        mxy += x * y / n;
+        mxz += x * z / n;
+        myz += y * z / n;
+        mzz += z * z / n;
+    }
+    let mz = mxx + myy;
+    let cov_xy = mxx * myy - mxy * mxy;
+    let var_z = mzz - mz * mz;
+    let a3 = 4.0 * mz;
+    let a2 = -3.0 * mz * mz - mzz;
+    let a1 = var_z * mz + 4.0 * cov_xy * mz - mxz * mxz - myz * myz;
+    let a0 = mxz * (mxz * myy - myz * mxy) + myz * (myz * mxx - mxz * mxy) - var_z * cov_xy;
+    let (mut x, mut y) = (0.0_f64, a0);
+    for _ in 0..100 {
+        let dy = a1 + x * (2.0 * a2 + 3.0 * a3 * x);
+        let x_new = x - y / dy;
+        if !x_new.is_finite() || x_new == x {
+            break;
+        }
+        let y_new = a0 + x_new * (a1 + x_new * (a2 + x_new * a3));
+        if y_new.abs() >= y.abs() {
+            break;
+        }
+        (x, y) = (x_new, y_new);
+    }
+    let det = x * x - x * mz + cov_xy;
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let cx = (mxz * (myy - x) - myz * mxy) / det / 2.0;
+    let cy = (myz * (mxx - x) - mxz * mxy) / det / 2.0;
+    let r = (cx * cx + cy * cy + mz).sqrt();
+    r.is_finite().then_some((cx, cy, r))
 }
 
 /// The cant limits of a gauge: (maximum cant, largest cant deficiency), m.

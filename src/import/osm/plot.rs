@@ -92,15 +92,26 @@ pub fn plot(line: &Line, path: &Path) -> Result<(), String> {
         .draw()
         .map_err(|e| err(&e))?;
     let mut labelled = BTreeSet::new();
+    // Flat track first, the structures over it, thicker and each with a dot
+    // at its middle, so that a 10 m bridge shows on a 10 km line.
+    let mut sections = sections;
+    sections.sort_by_key(|(s, _)| *s != Structure::Flat);
     for (structure, points) in sections {
         let c = colour(structure);
+        let width = if structure == Structure::Flat { 2 } else { 4 };
+        let middle = points[points.len() / 2];
         let series = chart
-            .draw_series(LineSeries::new(points, c.stroke_width(3)))
+            .draw_series(LineSeries::new(points, c.stroke_width(width)))
             .map_err(|e| err(&e))?;
         if labelled.insert(structure.as_str()) {
             series.label(structure.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width))
             });
+        }
+        if structure != Structure::Flat {
+            chart
+                .draw_series(std::iter::once(Circle::new(middle, 4, c.filled())))
+                .map_err(|e| err(&e))?;
         }
     }
     chart

@@ -109,12 +109,26 @@ pub fn read_pbf(path: &Path) -> Result<RailWays, ReadError> {
     ElementReader::from_path(path)
         .map_err(err)?
         .for_each(|element| match element {
-            Element::Node(n) => keep(n.id(), n.lat(), n.lon()),
-            Element::DenseNode(n) => keep(n.id(), n.lat(), n.lon()),
+            Element::Node(n) => keep(
+                n.id(),
+                decimicro(n.decimicro_lat()),
+                decimicro(n.decimicro_lon()),
+            ),
+            Element::DenseNode(n) => keep(
+                n.id(),
+                decimicro(n.decimicro_lat()),
+                decimicro(n.decimicro_lon()),
+            ),
             _ => {}
         })
         .map_err(err)?;
     Ok(resolve(raw, &positions))
+}
+
+/// Degrees from OSM's 10⁻⁷ degree units, as the nearest double to the
+/// decimal OSM writes (47.1866181, not 47.186618100000004 from lat()).
+fn decimicro(v: i32) -> f64 {
+    f64::from(v) / 1e7
 }
 
 /// OSM XML (`<node id lat lon>`, `<way id>` with `<nd ref>` and `<tag k v>`).
