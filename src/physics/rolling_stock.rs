@@ -526,4 +526,24 @@ mod tests {
             Err(LoadError::Parse(_))
         ));
     }
+
+    /// The shipped cars state their gauges (`reference-data.md` §1–2:
+    /// 1067 mm and 1435 mm); a description without `gauge_mm` (written
+    /// before it) still loads, as unknown; a gauge that contradicts the
+    /// contact geometry or is no gauge is refused at `/gauge_mm`.
+    #[test]
+    fn gauge_is_optional_and_checked() {
+        assert_eq!(shipped("commuter-lead-car").gauge_mm, Some(1067));
+        assert_eq!(shipped("shinkansen-car").gauge_mm, Some(1435));
+        let text = include_str!("../../data/rolling-stock/commuter-lead-car.json")
+            .replace("  \"gauge_mm\": 1067,\n", "");
+        let old = RollingStock::from_json(&text).unwrap();
+        assert_eq!(old.gauge_mm, None);
+        assert!(!serde_json::to_string(&old).unwrap().contains("gauge_mm"));
+        let mut v = shipped("commuter-lead-car");
+        v.gauge_mm = Some(1435);
+        assert_eq!(pointers(&v), ["/gauge_mm"], "2b = 1.12 m is no 1435 mm car");
+        v.gauge_mm = Some(14350);
+        assert_eq!(pointers(&v), ["/gauge_mm"]);
+    }
 }

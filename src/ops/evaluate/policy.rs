@@ -407,6 +407,7 @@ fn fail_safe_on_numbers(result: &mut StockResult, ds: &[DValue]) {
 pub(super) mod tests {
     use super::*;
     use crate::ops::line::{CurvePiece, StructureSpec};
+    use crate::physics::data_quality::DataQuality;
     use crate::physics::rtri::{self, RtriCase};
     use std::cmp::Ordering;
 
@@ -592,5 +593,64 @@ pub(super) mod tests {
             .allowed_speed_kmh()
             .unwrap_or(0.0);
         assert!(e.recommendation.speed_kmh().unwrap_or(0.0) <= plain);
+    }
+
+    /// A section that states its gauge refuses a type of another gauge and
+    /// one of no stated gauge (STOP, not standing-safe, with the reason); a
+    /// type of its gauge is evaluated as on a section that states none.
+    #[test]
+    fn a_gauge_mismatch_or_an_unknown_gauge_is_stop() {
+        let config = DecisionConfig::default();
+        let mut s = section(Structure::Flat, 120.0);
+        let plain = evaluate_section(&s, &stock(), Some(15.0), &config);
+        assert_eq!(plain.recommendation, Recommendation::Continue);
+        s.gauge_mm = Some(1067);
+        let same = evaluate_section(&s, &stock(), Some(15.0), &config);
+        assert_eq!(same, plain);
+        s.gauge_mm = Some(1435);
+        let other = evaluate_section(&s, &stock(), Some(15.0), &config);
+        assert_eq!(other.recommendation, Recommendation::Stop);
+        assert!(other.reasons[0].contains("runs on 1067 mm gauge, the section is 1435 mm"));
+        assert!(!standing_safe(&s, &stock(), 15.0, &config));
+        let mut unknown = commuter();
+        unknown.gauge_mm = None;
+        let refs: Vec<StockRef<'_>> = vec![("commuter-lead-car", Some(&unknown))];
+        s.gauge_mm = Some(1067);
+        let e = evaluate_section(&s, &refs, Some(15.0), &config);
+        assert_eq!(e.recommendation, Recommendation::Stop);
+        assert!(
+            e.reasons[0].contains("states no gauge_mm"),
+            "{:?}",
+            e.reasons
+        );
+        s.gauge_mm = None;
+        assert_eq!(evaluate_section(&s, &refs, Some(15.0), &config), plain);
+    }
+
+    /// A section with derived values marks each result `estimated` and names
+    /// them; without, the result has no such field (records keep their bytes).
+    #[test]
+    fn estimated_sections_say_so() {
+        use crate::ops::line_provenance::{Basis, DerivedValue, Provenance};
+        let config = DecisionConfig::default();
+        let mut s = section(Structure::Flat, 120.0);
+        let plain = evaluate_section(&s, &stock(), Some(15.0), &config);
+        assert_eq!(plain.rolling_stock[0].section_data_quality, None);
+        let json = serde_json::to_string(&plain.rolling_stock[0]).unwrap();
+        assert!(!json.contains("section_data_quality"), "{json}");
+        s.provenance = Some(Provenance {
+            source: "OpenStreetMap".into(),
+            source_ids: vec![],
+            derived: vec![DerivedValue {
+                pointer: "/curves".into(),
+                basis: Basis::Estimated,
+                rule: "circle fit".into(),
+            }],
+        });
+        let e = evaluate_section(&s, &stock(), Some(15.0), &config);
+        let r = &e.rolling_stock[0];
+        assert_eq!(r.section_data_quality, Some(DataQuality::Estimated));
+        assert_eq!(r.recommendation, plain.rolling_stock[0].recommendation);
+        assert!(r.reasons.last().unwrap().contains("/curves (estimated)"));
     }
 }
