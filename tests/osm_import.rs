@@ -306,3 +306,54 @@ fn straight_track_has_no_curve() {
         );
     }
 }
+
+/// The command writes the document the library makes, the report and an
+/// SVG with the legend and the attribution; a missing default speed is an
+/// error that names the way and the flag.
+#[test]
+fn the_command_writes_document_report_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, svg) = (dir.path().join("fk.json"), dir.path().join("fk.svg"));
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/osm/liechtenstein-2013-08-03.osm.pbf");
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
+            .args(["line", "import-osm"])
+            .arg(&file)
+            .args(["--line-id", "fk", "--rolling-stock", "shinkansen-car"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[
+        "--default-speed-kmh",
+        "100",
+        "--report",
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        report.contains("rail ways 34 (bridges 13), chains 4, sections 31"),
+        "{report}"
+    );
+    let written: Line = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let mut o2 = options("fk", Some(100.0), &[]);
+    o2.sections.source = source("liechtenstein-2013-08-03.osm.pbf");
+    let made = import(&fixture("liechtenstein-2013-08-03.osm.pbf"), &o2).unwrap();
+    assert_eq!(written.features, made.line.features);
+    let picture = std::fs::read_to_string(&svg).unwrap();
+    for text in ["bridge", "flat", "OpenStreetMap contributors, ODbL 1.0"] {
+        assert!(picture.contains(text), "{text}");
+    }
+    let o = run(&[]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no maxspeed tag; give --default-speed-kmh"),
+        "{err}"
+    );
+}
