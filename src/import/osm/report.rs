@@ -5,17 +5,15 @@
 use crate::import::osm::ATTRIBUTION;
 use crate::import::osm::document::Imported;
 use crate::ops::line::SectionProperties;
-use crate::ops::line_provenance::Basis;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
 /// `*` when the section's `pointer` value was assumed or estimated.
 fn mark(p: &SectionProperties, pointer: &str) -> &'static str {
-    let derived = p.provenance.as_ref().is_some_and(|v| {
-        v.derived
-            .iter()
-            .any(|d| d.pointer == pointer && matches!(d.basis, Basis::Assumed | Basis::Estimated))
-    });
+    let derived = p
+        .provenance
+        .as_ref()
+        .is_some_and(|v| v.derived.iter().any(|d| d.pointer == pointer));
     if derived { "*" } else { "" }
 }
 
