@@ -1,9 +1,10 @@
 //! Dynamic checks interrupted by a stopped instance (issue 13,
 //! "Fail-safe"), on both backends: a check left `running` past its
-//! deadline by an instance that died (its row as that instance last wrote
-//! it) is marked failed by another instance on the same database — once,
-//! however many sweep at the same time — and its report says so; a check
-//! within its deadline or finished is left alone.
+//! deadline, or with its lease run out, by an instance that died (its row
+//! as that instance last wrote it) is marked failed by another instance on
+//! the same database — once, however many sweep at the same time — and its
+//! report says so; a check within its deadline and lease, or finished, is
+//! left alone. (`tests/dynamic_killed.rs` kills a real server mid-check.)
 
 mod common;
 
@@ -35,6 +36,7 @@ fn left_behind(state: DynamicCheckState, age_s: i64) -> DynamicCheckRow {
         created_at: created,
         updated_at: created + Duration::seconds(5),
         deadline: created + Duration::seconds(600),
+        lease_until: None,
         report: report.to_string(),
     }
 }
@@ -46,11 +48,17 @@ async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
     let dead = left_behind(DynamicCheckState::Running, 600 + INTERRUPTED_GRACE_S + 30);
     // Within its deadline: another instance may still be running it.
     let alive = left_behind(DynamicCheckState::Running, 100);
+    // Within its deadline, but its lease ran out: its instance stopped.
+    let mut unleased = left_behind(DynamicCheckState::Queued, 100);
+    unleased.lease_until = Some(now_utc_millis() - Duration::seconds(5));
+    // Within its deadline and its lease.
+    let mut leased = left_behind(DynamicCheckState::Running, 100);
+    leased.lease_until = Some(now_utc_millis() + Duration::seconds(300));
     // Finished before its deadline passed.
     let mut done = left_behind(DynamicCheckState::Done, 900);
     done.report = done.report.replace("[\"CL-04\",\"CL-05\"]", "[]");
-    for row in [&dead, &alive, &done] {
-        app.store.put_dynamic_check(row).await.unwrap();
+    for row in [&dead, &alive, &unleased, &leased, &done] {
+        app.store.insert_dynamic_check(row).await.unwrap();
     }
 
     // Two other instances sweep at once: one claims the dead check.
@@ -67,12 +75,11 @@ async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
         a.fail_interrupted_checks(now),
         b.fail_interrupted_checks(now)
     );
-    let claimed: Vec<_> = ca.unwrap().into_iter().chain(cb.unwrap()).collect();
-    assert_eq!(
-        claimed,
-        vec![dead.id],
-        "exactly one instance claims it, once"
-    );
+    let mut claimed: Vec<_> = ca.unwrap().into_iter().chain(cb.unwrap()).collect();
+    claimed.sort();
+    let mut expected = vec![dead.id, unleased.id];
+    expected.sort();
+    assert_eq!(claimed, expected, "exactly one instance claims each, once");
 
     let get = |id: uuid::Uuid| {
         let r = app
@@ -91,17 +98,27 @@ async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
     let error = v["error"].as_str().unwrap();
     assert!(error.starts_with("failed: interrupted"), "{error}");
     assert!(error.contains("2 unchecked sections stand"), "{error}");
+    assert!(error.contains("after its deadline"), "{error}");
     assert_eq!(v["unchecked"], json!(["CL-04", "CL-05"]));
+    let v = get(unleased.id).await;
+    assert_eq!(v["state"], "failed", "{v}");
+    let error = v["error"].as_str().unwrap();
+    assert!(
+        error.starts_with("failed: interrupted: still queued after its lease ran out"),
+        "{error}"
+    );
     assert_eq!(get(alive.id).await["state"], "running");
+    assert_eq!(get(leased.id).await["state"], "running");
     assert_eq!(get(done.id).await["state"], "done");
 
     // A later sweep finds nothing more.
     let later = now + Duration::seconds(10);
     assert!(a.fail_interrupted_checks(later).await.unwrap().is_empty());
-    // The check still within its deadline is failed once it is past it.
+    // The checks still within their deadline are failed once past it.
     let past = OffsetDateTime::now_utc() + Duration::seconds(600 + INTERRUPTED_GRACE_S);
-    assert_eq!(
-        b.fail_interrupted_checks(past).await.unwrap(),
-        vec![alive.id]
-    );
+    let mut late = b.fail_interrupted_checks(past).await.unwrap();
+    late.sort();
+    let mut expected = vec![alive.id, leased.id];
+    expected.sort();
+    assert_eq!(late, expected);
 }

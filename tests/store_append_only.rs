@@ -213,7 +213,7 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
         .unwrap();
     let first_hash = two_versions(s.as_ref()).await;
     let now = now_utc_millis();
-    s.put_dynamic_check(&store::DynamicCheckRow {
+    s.insert_dynamic_check(&store::DynamicCheckRow {
         id: uuid::Uuid::new_v4(),
         radar_id: "R1".into(),
         vortex_id: "V1".into(),
@@ -222,6 +222,7 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
         created_at: now,
         updated_at: now,
         deadline: now + time::Duration::seconds(600),
+        lease_until: None,
         report: "{}".into(),
     })
     .await

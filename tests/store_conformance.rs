@@ -26,11 +26,17 @@ on_both_backends!(
     times_compare_as_instants
 );
 
+/// Every change of a dynamic check is a compare-and-set on its stored
+/// state (issue 13: a late runner overwrote "failed"): queued → running →
+/// done | failed; a final state never changes, by the store (false, nothing
+/// written) or by SQL (the trigger of migration 20261219000200); the lease
+/// is renewed only while the check is live; an escalation of an ended
+/// check is refused and nothing is appended.
 async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
     let s = store::connect(db.url()).await.unwrap();
     s.migrate().await.unwrap();
     let now = now_utc_millis();
-    let mut row = store::DynamicCheckRow {
+    let row = store::DynamicCheckRow {
         id: uuid::Uuid::new_v4(),
         radar_id: "R".into(),
         vortex_id: "V".into(),
@@ -39,27 +45,106 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
         created_at: now,
         updated_at: now,
         deadline: now + time::Duration::seconds(600),
+        lease_until: Some(now + time::Duration::seconds(30)),
         report: "{}".into(),
     };
     assert_eq!(s.dynamic_check(row.id).await.unwrap(), None);
-    s.put_dynamic_check(&row).await.unwrap();
+    s.insert_dynamic_check(&row).await.unwrap();
     assert_eq!(s.dynamic_check(row.id).await.unwrap().as_ref(), Some(&row));
-    // An update replaces state, time and report; identity and deadline stay.
-    let first = row.clone();
-    row.state = DynamicCheckState::Done;
-    row.updated_at = now + time::Duration::seconds(5);
-    row.report = r#"{"sections_total":1}"#.into();
-    row.deadline = now;
-    s.put_dynamic_check(&row).await.unwrap();
+    assert!(
+        s.insert_dynamic_check(&row).await.is_err(),
+        "never replaced"
+    );
+    let lease = now + time::Duration::seconds(40);
+    let step = |state, secs, report: &str| store::DynamicCheckRow {
+        state,
+        updated_at: now + time::Duration::seconds(secs),
+        report: report.into(),
+        lease_until: Some(lease),
+        ..row.clone()
+    };
+    let running = step(DynamicCheckState::Running, 1, r#"{"sections_total":1}"#);
+    assert!(
+        s.advance_dynamic_check(&running, DynamicCheckState::Queued)
+            .await
+            .unwrap()
+    );
+    // A writer that still believes the check queued loses.
+    let refused = step(DynamicCheckState::Refused, 2, "{}");
+    assert!(
+        !s.advance_dynamic_check(&refused, DynamicCheckState::Queued)
+            .await
+            .unwrap()
+    );
+    assert!(s.renew_dynamic_check_lease(row.id, lease).await.unwrap());
     let stored = s.dynamic_check(row.id).await.unwrap().unwrap();
-    assert_eq!(stored.state, DynamicCheckState::Done);
-    assert_eq!(stored.updated_at, row.updated_at);
-    assert_eq!(stored.report, row.report);
-    assert_eq!(stored.deadline, first.deadline);
-    assert_eq!(stored.created_at, first.created_at);
-    // Unknown states are refused by the schema (the type has none to write).
-    let unknown = common::raw_execute(db, "UPDATE dynamic_checks SET state = 'maybe'");
-    assert!(unknown.await.is_err());
+    assert_eq!(stored.state, DynamicCheckState::Running);
+    assert_eq!(stored.updated_at, running.updated_at);
+    assert_eq!(stored.report, running.report);
+    assert_eq!(stored.lease_until, Some(lease));
+    assert_eq!(
+        (stored.deadline, stored.created_at),
+        (row.deadline, row.created_at)
+    );
+
+    let failed = step(DynamicCheckState::Failed, 3, r#"{"error":"failed"}"#);
+    assert!(
+        s.advance_dynamic_check(&failed, DynamicCheckState::Running)
+            .await
+            .unwrap()
+    );
+    // Failed is final: a late runner's progress, end or lease is refused.
+    for late in [DynamicCheckState::Running, DynamicCheckState::Done] {
+        let late = step(late, 4, r#"{"late":true}"#);
+        assert!(
+            !s.advance_dynamic_check(&late, DynamicCheckState::Running)
+                .await
+                .unwrap()
+        );
+    }
+    assert!(!s.renew_dynamic_check_lease(row.id, lease).await.unwrap());
+    let done = step(DynamicCheckState::Done, 4, "{}");
+    assert!(
+        s.advance_dynamic_check(&done, DynamicCheckState::Failed)
+            .await
+            .is_err(),
+        "a transition out of a final state is not even tried"
+    );
+    assert!(!s.claim_dynamic_check(&done, &stored).await.unwrap());
+    let escalation = common::decision_record("S1", "STOP");
+    let appended = s.append_escalation(&escalation, row.id, now).await.unwrap();
+    assert!(
+        appended.is_none(),
+        "the escalation of an ended check is refused"
+    );
+    assert!(
+        s.decision(escalation.id).await.unwrap().is_none(),
+        "nothing appended"
+    );
+    assert_eq!(
+        s.dynamic_check(row.id).await.unwrap().unwrap(),
+        failed.clone()
+    );
+    // Not by SQL either, and unknown states are refused by the schema.
+    let sql = "UPDATE dynamic_checks SET state = 'done'";
+    assert!(
+        common::raw_execute(db, sql).await.is_err(),
+        "final by trigger"
+    );
+    assert_eq!(s.dynamic_check(row.id).await.unwrap().unwrap(), failed);
+    let other = store::DynamicCheckRow {
+        id: uuid::Uuid::new_v4(),
+        ..row.clone()
+    };
+    s.insert_dynamic_check(&other).await.unwrap();
+    let unknown = "UPDATE dynamic_checks SET state = 'maybe' WHERE state = 'queued'";
+    assert!(common::raw_execute(db, unknown).await.is_err());
+    // A live check's escalation is appended.
+    let appended = s
+        .append_escalation(&escalation, other.id, now)
+        .await
+        .unwrap();
+    assert_eq!(appended.unwrap().index.id, escalation.id);
 }
 
 async fn migrations_apply_once_and_are_current(db: &TestDb) {

@@ -18,6 +18,7 @@
 
 mod common;
 
+use common::child::Child;
 use common::{TestApp, TestDb, load_sample_data, track_now};
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -245,71 +246,6 @@ async fn a_read_that_fails_is_a_503(db: &TestDb) {
     assert_eq!(status_of(&app, "/v1/decisions", Some(&auditor)).await, 200);
 }
 
-/// The real binary, serving a SQLite file, in a child process.
-struct Child {
-    process: std::process::Child,
-    base: String,
-    log: std::sync::mpsc::Receiver<Value>,
-}
-
-impl Child {
-    fn start(url: &str) -> Child {
-        use std::io::{BufRead, BufReader};
-        let mut process = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
-            .args(["serve", "--listen", "127.0.0.1:0", "--log-format", "json"])
-            .env("DATABASE_URL", url)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let stderr = process.stderr.take().unwrap();
-        let (tx, log) = std::sync::mpsc::channel::<Value>();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                let _ = tx.send(serde_json::from_str(&line).expect("JSON log lines"));
-            }
-        });
-        let address = loop {
-            let line = log
-                .recv_timeout(Duration::from_secs(60))
-                .expect("the server logs its address");
-            if line["message"] == "listening" {
-                break line["address"].as_str().unwrap().to_string();
-            }
-        };
-        Child {
-            process,
-            base: format!("http://{address}"),
-            log,
-        }
-    }
-
-    fn alive(&mut self) -> bool {
-        self.process.try_wait().unwrap().is_none()
-    }
-
-    /// The next ERROR line logged, waiting up to 10 s for it (the log is
-    /// written as the request is answered, not before).
-    fn next_error(&self) -> Option<Value> {
-        let deadline = std::time::Instant::now() + Duration::from_secs(10);
-        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
-            match self.log.recv_timeout(left) {
-                Ok(line) if line["level"] == "ERROR" => return Some(line),
-                Ok(_) => continue,
-                Err(_) => return None,
-            }
-        }
-        None
-    }
-}
-
-impl Drop for Child {
-    fn drop(&mut self) {
-        let _ = self.process.kill();
-        let _ = self.process.wait();
-    }
-}
-
 /// WAL mode kept its index in the `-shm` file mapped into memory, and a
 /// fault on that mapping (the file made immutable while the server ran)
 /// killed the process with SIGBUS. Now the real binary on SQLite maps none
@@ -327,7 +263,7 @@ async fn sqlite_server_maps_no_database_file_and_outlives_faults() {
         _dir: tempfile::tempdir().unwrap(),
         url: url.clone(),
     };
-    let mut child = Child::start(&url);
+    let mut child = Child::start(&url, &[]);
     let store = tornado_guard::store::connect(&url).await.unwrap();
     let (record, admin) = tornado_guard::store::new_token("admin", Role::Admin);
     store.insert_token(&record).await.unwrap();

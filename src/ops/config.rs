@@ -98,6 +98,16 @@ pub struct DecisionConfig {
     #[arg(long, env = "TG_DYNAMIC_QUEUE", default_value_t = 16)]
     #[serde(default = "default_dynamic_queue")]
     pub dynamic_queue: usize,
+    /// Lease of a dynamic check, s: the instance running a check renews it
+    /// every third of this; any instance marks a check whose lease ran out
+    /// failed (its instance was killed or cut off from the database).
+    /// Absent from a record: the default, 30 s.
+    #[arg(long, env = "TG_DYNAMIC_LEASE_S", default_value_t = 30.0)]
+    #[serde(
+        default = "default_dynamic_lease_s",
+        skip_serializing_if = "is_default_dynamic_lease"
+    )]
+    pub dynamic_lease_s: f64,
     /// A track whose parts disagree is assessed on the union of what each
     /// part predicts and none of its decisions is CONTINUE (`operations.md`
     /// §5, `ops::track_parts`). Not a setting: always on in this
@@ -137,6 +147,15 @@ fn default_dynamic_queue() -> usize {
     16
 }
 
+fn default_dynamic_lease_s() -> f64 {
+    30.0
+}
+
+/// Records written before the lease existed have none: the default.
+fn is_default_dynamic_lease(v: &f64) -> bool {
+    *v == default_dynamic_lease_s()
+}
+
 fn parse_model(s: &str) -> Result<VortexModel, String> {
     serde_json::from_value(serde_json::Value::String(s.to_string()))
         .map_err(|_| format!("unknown vortex model `{s}` (rankine, burgers_rott, sullivan)"))
@@ -169,6 +188,7 @@ impl Default for DecisionConfig {
             dynamic_budget_s: default_dynamic_budget_s(),
             dynamic_concurrency: default_dynamic_concurrency(),
             dynamic_queue: default_dynamic_queue(),
+            dynamic_lease_s: default_dynamic_lease_s(),
             track_parts_rule: true,
         }
     }
@@ -182,7 +202,7 @@ impl DecisionConfig {
 
     /// Every value must be usable; the service refuses to start otherwise.
     pub fn validate(&self) -> Result<(), String> {
-        let checks: [(&str, f64, f64, f64); 21] = [
+        let checks: [(&str, f64, f64, f64); 22] = [
             ("--horizon-s", self.horizon_s, 60.0, 7200.0),
             (
                 "--position-uncertainty-m",
@@ -239,6 +259,7 @@ impl DecisionConfig {
                 64.0,
             ),
             ("--dynamic-queue", self.dynamic_queue as f64, 0.0, 1000.0),
+            ("--dynamic-lease-s", self.dynamic_lease_s, 1.0, 600.0),
         ];
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {

@@ -126,7 +126,7 @@ impl Service {
             dynamic,
         } = decided;
         if let Some(row) = &dynamic {
-            self.store.put_dynamic_check(row).await?;
+            self.store.insert_dynamic_check(row).await?;
         }
         let hashes = match self
             .store_decisions(actor, &received, &records, &response)

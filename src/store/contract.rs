@@ -188,27 +188,64 @@ pub trait Store: Send + Sync + 'static {
         limit: i64,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
-    /// Insert a dynamic check, or replace the stored state of one with the same id.
-    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError>;
+    /// Insert a newly registered dynamic check (an id stored already is an
+    /// error: a check is never replaced).
+    async fn insert_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError>;
+
+    /// Store `row`'s state, update time and report (not its lease) only if the
+    /// stored check is still in state `from` (compare-and-set; `from` must
+    /// be allowed to become `row.state`, [`DynamicCheckState::may_become`]):
+    /// whether it was stored. False, with nothing written, when the check
+    /// was ended meanwhile (marked failed as interrupted by an instance).
+    async fn advance_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        from: DynamicCheckState,
+    ) -> Result<bool, StoreError>;
+
+    /// Set the lease of a check still queued or running to `until`:
+    /// whether it still is (false: ended, the lease is not renewed).
+    async fn renew_dynamic_check_lease(
+        &self,
+        id: Uuid,
+        until: OffsetDateTime,
+    ) -> Result<bool, StoreError>;
 
     /// A dynamic check by id.
     async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
 
     /// Dynamic checks still queued or running whose deadline is before
-    /// `deadline_before` (abandoned, e.g. by an instance that stopped).
+    /// `deadline_before` or whose lease ran out before `lease_before`
+    /// (abandoned, e.g. by an instance that stopped).
     async fn overdue_dynamic_checks(
         &self,
         deadline_before: OffsetDateTime,
+        lease_before: OffsetDateTime,
     ) -> Result<Vec<DynamicCheckRow>, StoreError>;
 
-    /// Store `row`'s state, update time and report only if the stored check
-    /// is still queued or running and unchanged since `seen_updated_at`:
-    /// whether this caller claimed it (of instances racing, one does).
+    /// Store `row`'s state, update time and report only if the stored
+    /// check is still queued or running and unchanged (update time and
+    /// lease) since it was read as `seen`: whether this caller claimed it
+    /// (of instances racing, one does; a runner still renewing its lease
+    /// or storing progress wins over the claim).
     async fn claim_dynamic_check(
         &self,
         row: &DynamicCheckRow,
-        seen_updated_at: OffsetDateTime,
+        seen: &DynamicCheckRow,
     ) -> Result<bool, StoreError>;
+
+    /// Append the escalation `record` found by check `check_id`, in one
+    /// transaction serialised against every other append with a
+    /// compare-and-set that the check is still queued or running (which
+    /// also sets its update time to `at`, so that a claim that read it
+    /// before fails). None, and nothing written, when the check has ended:
+    /// a late result of a check marked failed is refused.
+    async fn append_escalation(
+        &self,
+        record: &crate::audit::DecisionRecord,
+        check_id: Uuid,
+        at: OffsetDateTime,
+    ) -> Result<Option<crate::audit::StoredDecision>, StoreError>;
 
     /// Close the pool; later calls fail as unavailable.
     async fn close(&self);

@@ -214,7 +214,6 @@ pub struct UnseenVortex {
     pub newest_scan: OffsetDateTime,
 }
 
-/// Where a dynamic check is (`dynamic_checks.state`).
 /// The identity of a stored receipt: where a page of receipts ends.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReceiptKey {
@@ -235,6 +234,7 @@ pub struct CoverageCheck {
     pub faults: Vec<String>,
 }
 
+/// Where a dynamic check is (`dynamic_checks.state`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DynamicCheckState {
@@ -281,6 +281,17 @@ impl DynamicCheckState {
     pub fn is_final(self) -> bool {
         !matches!(self, DynamicCheckState::Queued | DynamicCheckState::Running)
     }
+
+    /// Whether a check may go from `self` to `next`: queued → running,
+    /// refused or failed; running → running (progress), done or failed; a
+    /// final state never changes.
+    pub fn may_become(self, next: DynamicCheckState) -> bool {
+        use DynamicCheckState::*;
+        matches!(
+            (self, next),
+            (Queued, Running | Refused | Failed) | (Running, Running | Done | Failed)
+        )
+    }
 }
 
 /// The state of one track's dynamic check (`dynamic_checks` table).
@@ -295,6 +306,10 @@ pub struct DynamicCheckRow {
     pub updated_at: OffsetDateTime,
     /// A check not done by then was abandoned.
     pub deadline: OffsetDateTime,
+    /// Renewed by the instance running the check while it is queued or
+    /// running; a check not final when its lease ran out was abandoned.
+    /// None for a check stored before leases (the deadline alone counts).
+    pub lease_until: Option<OffsetDateTime>,
     /// JSON of the report so far.
     pub report: String,
 }

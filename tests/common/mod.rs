@@ -6,6 +6,9 @@
 //! they are skipped. Under CI (`CI` set) a missing URL is a failure.
 #![allow(dead_code)]
 
+pub mod child;
+pub mod dynamic;
+
 use std::net::SocketAddr;
 use std::sync::Arc;
 use tokio::sync::oneshot;

@@ -13,14 +13,15 @@ use uuid::Uuid;
 const APPEND_ATTEMPTS: u64 = 3;
 
 impl Service {
-    /// Append the escalation of `original` by check `check_id`, retried
-    /// [`APPEND_ATTEMPTS`] times.
+    /// Append the escalation of `original` by check `check_id` if the check
+    /// is still live (None, nothing stored: it was ended meanwhile),
+    /// retried [`APPEND_ATTEMPTS`] times.
     pub(super) async fn append_escalation(
         &self,
         check_id: Uuid,
         original: &StoredSection,
         check: &SectionCheck,
-    ) -> Result<EscalationRef, StoreError> {
+    ) -> Result<Option<EscalationRef>, StoreError> {
         let id = Uuid::new_v4();
         let record = DecisionRecord::escalation(
             id,
@@ -40,10 +41,11 @@ impl Service {
         loop {
             match self
                 .store
-                .append_decisions(std::slice::from_ref(&record), None)
+                .append_escalation(&record, check_id, now_utc_millis())
                 .await
             {
-                Ok(_) => break,
+                Ok(Some(_)) => break,
+                Ok(None) => return Ok(None),
                 Err(e) if attempt < APPEND_ATTEMPTS => {
                     tracing::warn!(error = %e, attempt, "retrying the escalation append");
                     tokio::time::sleep(std::time::Duration::from_millis(200 * attempt)).await;
@@ -52,11 +54,11 @@ impl Service {
                 Err(e) => return Err(e),
             }
         }
-        Ok(EscalationRef::new(
+        Ok(Some(EscalationRef::new(
             &check.section_id,
             id,
             original.record.id,
             check.recommendation,
-        ))
+        )))
     }
 }

@@ -1,13 +1,19 @@
 //! Dynamic checks interrupted by a stopped instance (issue 13,
-//! "Fail-safe"): a check is registered with a deadline (registration +
-//! `dynamic_budget_s`) and its runner ends it by then, so a check still
-//! queued or running [`INTERRUPTED_GRACE_S`] after its deadline was
-//! abandoned — its instance was killed or lost its database. Any instance
-//! (each runs this in its periodic watch, the first pass at start) marks it
+//! "Fail-safe"). A check was abandoned — its instance was killed or lost
+//! its database — when it is still queued or running and either its lease
+//! ran out (the instance holding it renews it every third of
+//! `dynamic_lease_s`, [`super::lease`]) or it is [`INTERRUPTED_GRACE_S`]
+//! past its deadline (registration + `dynamic_budget_s`, by which its
+//! runner ends it; this also ends a check stored before leases, and a
+//! runner that renews its lease but makes no progress). Any instance (each
+//! runs this in its periodic watch, the first pass at start) marks it
 //! `failed` with the reason "failed: interrupted …" in its report, keeping
 //! what it had checked and listing the sections it had not reached: their
 //! quasi-static decisions stand without the dynamic check. The claim is a
-//! conditional update in the database, so of instances racing, one writes.
+//! conditional update in the database (still live, unchanged since read),
+//! so of instances racing one writes, and a runner still storing progress
+//! or renewing its lease wins over it; once claimed, "failed" is final and
+//! a late runner's results are refused by the store.
 //!
 //! Such a check is not resumed: its job (the network and the assessment it
 //! ran against) lived in the stopped instance's memory, and re-running it
@@ -17,7 +23,7 @@ use crate::audit::record_time;
 use crate::service::app::Service;
 use crate::service::dynamic::{DynamicReport, report_json};
 use crate::service::error::ServiceError;
-use crate::store::DynamicCheckState;
+use crate::store::{DynamicCheckRow, DynamicCheckState};
 use time::{Duration, OffsetDateTime};
 use uuid::Uuid;
 
@@ -36,27 +42,43 @@ impl Service {
         let store = self.store.as_ref();
         let before = now - Duration::seconds(INTERRUPTED_GRACE_S);
         let mut claimed = Vec::new();
-        for mut row in store.overdue_dynamic_checks(before).await? {
+        for seen in store.overdue_dynamic_checks(before, now).await? {
             let mut report: DynamicReport =
-                serde_json::from_str(&row.report).map_err(ServiceError::internal)?;
+                serde_json::from_str(&seen.report).map_err(ServiceError::internal)?;
             report.error = Some(format!(
-                "failed: interrupted: still {} {INTERRUPTED_GRACE_S} s after its deadline {} \
-                 (the instance running it stopped); the quasi-static decisions of the {} unchecked \
-                 sections stand without the dynamic check",
-                row.state.as_str(),
-                record_time(row.deadline),
+                "failed: interrupted: still {} {} (the instance running it stopped); the quasi-static \
+                 decisions of the {} unchecked sections stand without the dynamic check",
+                seen.state.as_str(),
+                why_abandoned(&seen, before),
                 report.unchecked.len()
             ));
-            let seen = row.updated_at;
-            row.state = DynamicCheckState::Failed;
-            row.updated_at = now;
-            row.report = report_json(&report);
-            if store.claim_dynamic_check(&row, seen).await? {
+            let row = DynamicCheckRow {
+                state: DynamicCheckState::Failed,
+                updated_at: now,
+                report: report_json(&report),
+                ..seen.clone()
+            };
+            if store.claim_dynamic_check(&row, &seen).await? {
                 tracing::warn!(check = %row.id, radar = %row.radar_id, vortex = %row.vortex_id,
-                    "dynamic check interrupted: marked failed");
+                    unchecked = report.unchecked.len(), "dynamic check interrupted: marked failed");
                 claimed.push(row.id);
             }
         }
         Ok(claimed)
+    }
+}
+
+/// Why `row` (overdue by the deadline `before` or by its lease) counts as
+/// abandoned.
+fn why_abandoned(row: &DynamicCheckRow, before: OffsetDateTime) -> String {
+    match row.lease_until {
+        Some(lease) if row.deadline >= before => format!(
+            "after its lease ran out at {} (no instance renewed it)",
+            record_time(lease)
+        ),
+        _ => format!(
+            "{INTERRUPTED_GRACE_S} s after its deadline {}",
+            record_time(row.deadline)
+        ),
     }
 }

@@ -14,11 +14,19 @@
 //! - [`admission`]: how many checks run and wait on one instance.
 //! - [`runner`]: the background task and its per-section loop.
 //! - [`escalation`]: appending an escalation to the chain.
+//! - [`lease`]: the lease the running instance renews while a check is live.
 //! - [`interrupted`]: checks abandoned by a stopped instance, marked failed.
+//!
+//! Every change of a check is a compare-and-set on its stored state
+//! ([`Store::advance_dynamic_check`]; queued → running → done | failed,
+//! final states never change): once any instance has marked a check failed,
+//! a late runner of it can store neither its progress, its end nor an
+//! escalation ([`Store::append_escalation`]); it logs that and stops.
 
 pub mod admission;
 pub mod escalation;
 pub mod interrupted;
+pub mod lease;
 pub mod runner;
 
 use crate::access::Role;
@@ -148,6 +156,7 @@ pub fn register(
         created_at: now,
         updated_at: now,
         deadline: now + Duration::seconds_f64(config.dynamic_budget_s),
+        lease_until: Some(now + Duration::seconds_f64(config.dynamic_lease_s)),
         report: report_json(&DynamicReport::default()),
     }
 }
@@ -165,25 +174,38 @@ pub(crate) fn report_json(report: &DynamicReport) -> String {
     serde_json::to_string(report).expect("a report serialises")
 }
 
-/// Store the row's new state and report.
+/// Move the row to `state` with `report`, if the stored check is still in
+/// the row's state (compare-and-set): false, with nothing stored, when
+/// another instance ended the check meanwhile (marked it failed as
+/// interrupted); the late result is refused and logged.
 async fn save(
     store: &dyn Store,
     row: &mut DynamicCheckRow,
     state: DynamicCheckState,
     report: &DynamicReport,
-) -> Result<(), StoreError> {
-    row.state = state;
-    row.updated_at = now_utc_millis();
-    row.report = report_json(report);
-    store.put_dynamic_check(row).await
+) -> Result<bool, StoreError> {
+    let next = DynamicCheckRow {
+        state,
+        updated_at: now_utc_millis(),
+        report: report_json(report),
+        ..row.clone()
+    };
+    if !store.advance_dynamic_check(&next, row.state).await? {
+        tracing::warn!(check = %row.id, from = row.state.as_str(), to = state.as_str(),
+            "late dynamic check result refused: the check was ended meanwhile (marked failed); not stored");
+        return Ok(false);
+    }
+    *row = next;
+    Ok(true)
 }
 
-/// Record that a check ended without running, and why.
+/// Record that a check ended without running, and why (false: it had been
+/// ended already).
 pub async fn fail(
     store: &dyn Store,
     row: &mut DynamicCheckRow,
     reason: String,
-) -> Result<(), StoreError> {
+) -> Result<bool, StoreError> {
     let report = DynamicReport {
         error: Some(reason),
         ..DynamicReport::default()

@@ -14,9 +14,9 @@ use crate::audit::{ChainEntry, StoredDecision, StoredEntry};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
-    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
-    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError, TokenRecord, TrackReceipt,
-    UnseenVortex,
+    Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
+    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
+    TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
@@ -640,24 +640,24 @@ impl Store for PostgresStore {
             .collect()
     }
 
-    async fn put_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError> {
-        sqlx::query(
-            "INSERT INTO dynamic_checks (id, radar_id, vortex_id, observed_at, state, created_at, updated_at, deadline, report) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) \
-             ON CONFLICT (id) DO UPDATE SET state = excluded.state, updated_at = excluded.updated_at, report = excluded.report",
-        )
-        .bind(row.id)
-        .bind(&row.radar_id)
-        .bind(&row.vortex_id)
-        .bind(row.observed_at)
-        .bind(row.state.as_str())
-        .bind(row.created_at)
-        .bind(row.updated_at)
-        .bind(row.deadline)
-        .bind(&row.report)
-        .execute(&self.pool)
-        .await?;
-        Ok(())
+    async fn insert_dynamic_check(&self, row: &DynamicCheckRow) -> Result<(), StoreError> {
+        checks::insert(&self.pool, row).await
+    }
+
+    async fn advance_dynamic_check(
+        &self,
+        row: &DynamicCheckRow,
+        from: DynamicCheckState,
+    ) -> Result<bool, StoreError> {
+        checks::advance(&self.pool, row, from).await
+    }
+
+    async fn renew_dynamic_check_lease(
+        &self,
+        id: Uuid,
+        until: OffsetDateTime,
+    ) -> Result<bool, StoreError> {
+        checks::renew(&self.pool, id, until).await
     }
 
     async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError> {
@@ -671,16 +671,26 @@ impl Store for PostgresStore {
     async fn overdue_dynamic_checks(
         &self,
         deadline_before: OffsetDateTime,
+        lease_before: OffsetDateTime,
     ) -> Result<Vec<DynamicCheckRow>, StoreError> {
-        checks::overdue(&self.pool, deadline_before).await
+        checks::overdue(&self.pool, deadline_before, lease_before).await
     }
 
     async fn claim_dynamic_check(
         &self,
         row: &DynamicCheckRow,
-        seen_updated_at: OffsetDateTime,
+        seen: &DynamicCheckRow,
     ) -> Result<bool, StoreError> {
-        checks::claim(&self.pool, row, seen_updated_at).await
+        checks::claim(&self.pool, row, seen).await
+    }
+
+    async fn append_escalation(
+        &self,
+        record: &crate::audit::DecisionRecord,
+        check_id: Uuid,
+        at: OffsetDateTime,
+    ) -> Result<Option<StoredDecision>, StoreError> {
+        checks::append_escalation(&self.pool, record, check_id, at).await
     }
 
     async fn close(&self) {

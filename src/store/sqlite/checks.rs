@@ -1,10 +1,16 @@
-//! Dynamic-check rows on SQLite: decoding, and the overdue checks another
-//! instance may claim (`Store::overdue_dynamic_checks`,
-//! `Store::claim_dynamic_check`).
+//! Dynamic-check rows on SQLite: decoding, and every change of a check as
+//! a compare-and-set on its state (`Store::advance_dynamic_check`,
+//! `Store::claim_dynamic_check`, `Store::append_escalation`), each in a
+//! `BEGIN IMMEDIATE` transaction (the write lock serialises them with every
+//! append). Migration `20261219000200` refuses any change to a final state
+//! in the database as well.
 
-use super::rows::SortableTime;
+use super::chain;
+use super::rows::{SortableTime, sortable};
+use crate::audit::{DecisionRecord, StoredDecision};
 use crate::store::model::{DynamicCheckRow, DynamicCheckState, StoreError};
-use sqlx::{Row, SqlitePool};
+use crate::store::shared::{decisions_of, prepare_decisions};
+use sqlx::{Row, Sqlite, SqlitePool, Transaction};
 use time::OffsetDateTime;
 use uuid::Uuid;
 
@@ -19,18 +25,98 @@ pub(super) fn check_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<DynamicChe
         created_at: row.try_get("created_at")?,
         updated_at: row.try_get("updated_at")?,
         deadline: row.try_get("deadline")?,
+        lease_until: row.try_get("lease_until")?,
         report: row.try_get("report")?,
     })
+}
+
+/// A write transaction: `BEGIN IMMEDIATE` takes the write lock at once.
+async fn write_tx(pool: &SqlitePool) -> Result<Transaction<'static, Sqlite>, StoreError> {
+    Ok(pool.begin_with("BEGIN IMMEDIATE").await?)
+}
+
+/// Run `query` in a write transaction; whether it changed one row.
+async fn one_row(
+    pool: &SqlitePool,
+    query: sqlx::query::Query<'_, Sqlite, sqlx::sqlite::SqliteArguments>,
+) -> Result<bool, StoreError> {
+    let mut tx = write_tx(pool).await?;
+    let done = query.execute(&mut *tx).await?.rows_affected();
+    tx.commit().await?;
+    Ok(done == 1)
+}
+
+pub(super) async fn insert(pool: &SqlitePool, row: &DynamicCheckRow) -> Result<(), StoreError> {
+    let query = sqlx::query(
+        "INSERT INTO dynamic_checks (id, radar_id, vortex_id, observed_at, state, created_at, updated_at, deadline, lease_until, report) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(row.id.to_string())
+    .bind(&row.radar_id)
+    .bind(&row.vortex_id)
+    .bind(SortableTime(row.observed_at))
+    .bind(row.state.as_str())
+    .bind(SortableTime(row.created_at))
+    .bind(SortableTime(row.updated_at))
+    .bind(SortableTime(row.deadline))
+    .bind(sortable(row.lease_until))
+    .bind(&row.report);
+    match one_row(pool, query).await? {
+        true => Ok(()),
+        false => Err(StoreError::Internal(format!(
+            "dynamic check {} not inserted",
+            row.id
+        ))),
+    }
+}
+
+pub(super) async fn advance(
+    pool: &SqlitePool,
+    row: &DynamicCheckRow,
+    from: DynamicCheckState,
+) -> Result<bool, StoreError> {
+    if !from.may_become(row.state) {
+        return Err(StoreError::Internal(format!(
+            "a dynamic check does not go from {} to {}",
+            from.as_str(),
+            row.state.as_str()
+        )));
+    }
+    let query = sqlx::query(
+        "UPDATE dynamic_checks SET state = ?, updated_at = ?, report = ? WHERE id = ? AND state = ?",
+    )
+    .bind(row.state.as_str())
+    .bind(SortableTime(row.updated_at))
+    .bind(&row.report)
+    .bind(row.id.to_string())
+    .bind(from.as_str());
+    one_row(pool, query).await
+}
+
+pub(super) async fn renew(
+    pool: &SqlitePool,
+    id: Uuid,
+    until: OffsetDateTime,
+) -> Result<bool, StoreError> {
+    let query = sqlx::query(
+        "UPDATE dynamic_checks SET lease_until = ? WHERE id = ? AND state IN ('queued', 'running')",
+    )
+    .bind(SortableTime(until))
+    .bind(id.to_string());
+    one_row(pool, query).await
 }
 
 pub(super) async fn overdue(
     pool: &SqlitePool,
     deadline_before: OffsetDateTime,
+    lease_before: OffsetDateTime,
 ) -> Result<Vec<DynamicCheckRow>, StoreError> {
     sqlx::query(
-        "SELECT * FROM dynamic_checks WHERE state IN ('queued', 'running') AND deadline < ? ORDER BY deadline, id",
+        "SELECT * FROM dynamic_checks WHERE state IN ('queued', 'running') \
+         AND (deadline < ? OR lease_until < ?) ORDER BY deadline, id",
     )
     .bind(SortableTime(deadline_before))
+    .bind(SortableTime(lease_before))
     .fetch_all(pool)
     .await?
     .iter()
@@ -41,19 +127,44 @@ pub(super) async fn overdue(
 pub(super) async fn claim(
     pool: &SqlitePool,
     row: &DynamicCheckRow,
-    seen_updated_at: OffsetDateTime,
+    seen: &DynamicCheckRow,
 ) -> Result<bool, StoreError> {
-    let done = sqlx::query(
+    let query = sqlx::query(
         "UPDATE dynamic_checks SET state = ?, updated_at = ?, report = ? \
-         WHERE id = ? AND state IN ('queued', 'running') AND updated_at = ?",
+         WHERE id = ? AND state IN ('queued', 'running') AND updated_at = ? AND lease_until IS ?",
     )
     .bind(row.state.as_str())
     .bind(SortableTime(row.updated_at))
     .bind(&row.report)
     .bind(row.id.to_string())
-    .bind(SortableTime(seen_updated_at))
-    .execute(pool)
+    .bind(SortableTime(seen.updated_at))
+    .bind(sortable(seen.lease_until));
+    one_row(pool, query).await
+}
+
+/// The escalation appended if check `check_id` is still live, in one
+/// write transaction.
+pub(super) async fn append_escalation(
+    pool: &SqlitePool,
+    record: &DecisionRecord,
+    check_id: Uuid,
+    at: OffsetDateTime,
+) -> Result<Option<StoredDecision>, StoreError> {
+    let mut tx = write_tx(pool).await?;
+    let live = sqlx::query(
+        "UPDATE dynamic_checks SET updated_at = ? WHERE id = ? AND state IN ('queued', 'running')",
+    )
+    .bind(SortableTime(at))
+    .bind(check_id.to_string())
+    .execute(&mut *tx)
     .await?
     .rows_affected();
-    Ok(done == 1)
+    if live != 1 {
+        tx.rollback().await?;
+        return Ok(None);
+    }
+    let records = std::slice::from_ref(record);
+    let stored = chain::append_entries(&mut tx, prepare_decisions(records)).await?;
+    tx.commit().await?;
+    Ok(decisions_of(stored, 1)?.pop())
 }
