@@ -48,7 +48,12 @@ fn pointers(problem: &Value) -> Vec<String> {
         .unwrap_or_default()
 }
 
-on_both_backends!(section_geometry, plausible_ranges, dot_dot_id);
+on_both_backends!(
+    section_geometry,
+    plausible_ranges,
+    vehicle_model_ranges,
+    dot_dot_id
+);
 
 async fn section_geometry(db: &TestDb) {
     let app = TestApp::spawn(db).await;
@@ -220,4 +225,161 @@ async fn dot_dot_id(db: &TestDb) {
             .unwrap()
             .is_empty()
     );
+}
+
+/// One case of each class of the 42-DOF model's parameters and of the
+/// aerodynamic coefficient sets (`docs/input-ranges.md`): the pointer set,
+/// its value, and the pointer the 422 names (the same, except for an
+/// inertia that breaks the triangle inequality, named at its largest
+/// moment: 7.5e5 > 3.0e4 + 1.0e5).
+const MODEL_CASES: &[(&str, f64, &str)] = &[
+    (
+        "/dynamics/body_inertia/xx_kg_m2",
+        1e308,
+        "/dynamics/body_inertia/xx_kg_m2",
+    ),
+    (
+        "/dynamics/body_inertia/yy_kg_m2",
+        1.0e5,
+        "/dynamics/body_inertia/zz_kg_m2",
+    ),
+    (
+        "/dynamics/wheelset_inertia/yy_kg_m2",
+        -100.0,
+        "/dynamics/wheelset_inertia/yy_kg_m2",
+    ),
+    (
+        "/dynamics/primary_longitudinal_stiffness_n_per_m",
+        -1.0e7,
+        "/dynamics/primary_longitudinal_stiffness_n_per_m",
+    ),
+    (
+        "/dynamics/secondary_lateral_damping_n_s_per_m",
+        -1.0,
+        "/dynamics/secondary_lateral_damping_n_s_per_m",
+    ),
+    (
+        "/dynamics/anti_roll_stiffness_n_m_per_rad",
+        1e308,
+        "/dynamics/anti_roll_stiffness_n_m_per_rad",
+    ),
+    (
+        "/dynamics/contact/normal_stiffness_n_per_m",
+        1e308,
+        "/dynamics/contact/normal_stiffness_n_per_m",
+    ),
+    (
+        "/dynamics/contact/friction",
+        5.0,
+        "/dynamics/contact/friction",
+    ),
+    (
+        "/dynamics/contact/lateral_creep_n",
+        -6.0e6,
+        "/dynamics/contact/lateral_creep_n",
+    ),
+    (
+        "/dynamics/contact/conicity",
+        1e308,
+        "/dynamics/contact/conicity",
+    ),
+    (
+        "/dynamics/contact/flangeway_clearance_m",
+        7.0,
+        "/dynamics/contact/flangeway_clearance_m",
+    ),
+    (
+        "/aerodynamics/flat/c_s/3",
+        1e308,
+        "/aerodynamics/flat/c_s/3",
+    ),
+    (
+        "/aerodynamics/bridge/c_l/9",
+        -40.0,
+        "/aerodynamics/bridge/c_l/9",
+    ),
+    (
+        "/aerodynamics/flat/reference_area_m2",
+        -73.0,
+        "/aerodynamics/flat/reference_area_m2",
+    ),
+    (
+        "/aerodynamics/flat/reference_length_m",
+        2.0e4,
+        "/aerodynamics/flat/reference_length_m",
+    ),
+    (
+        "/aerodynamics/flat/moment_reference_height_m",
+        1.0e6,
+        "/aerodynamics/flat/moment_reference_height_m",
+    ),
+    (
+        "/aerodynamics/embankment/structure_height_m",
+        1e308,
+        "/aerodynamics/embankment/structure_height_m",
+    ),
+];
+
+/// The shipped commuter car with its 42-DOF parameters written out (the
+/// `vehicle-model.md` §3 defaults).
+fn vehicle_with_dynamics() -> Value {
+    let mut v = vehicle();
+    v["dynamics"] = serde_json::to_value(
+        tornado_guard::physics::vehicle::dynamics::DynamicParameters::default(),
+    )
+    .unwrap();
+    v
+}
+
+/// Each [`MODEL_CASES`] value: PUT /v1/rolling-stock is a 422 at its
+/// pointer and stores nothing; POST /v1/physics/encounters with that
+/// vehicle is a 422 at the same pointer under `/vehicle`; the valid
+/// vehicle is accepted by both.
+async fn vehicle_model_ranges(db: &TestDb) {
+    let app = TestApp::spawn(db).await;
+    let admin = app.token(Role::Admin).await;
+    let encounter: Value =
+        serde_json::from_str(include_str!("../data/encounters/table2.json")).unwrap();
+    let simulate = |vehicle: Value| {
+        let body = json!({"vehicle": vehicle, "encounter": encounter, "dt_s": 0.002});
+        let r = app
+            .post("/v1/physics/encounters")
+            .bearer_auth(&admin)
+            .json(&body)
+            .send();
+        async move {
+            let r = r.await.unwrap();
+            (r.status().as_u16(), r.json::<Value>().await.unwrap())
+        }
+    };
+    for &(set, value, named) in MODEL_CASES {
+        let mut body = vehicle_with_dynamics();
+        *body.pointer_mut(set).unwrap_or_else(|| panic!("{set}")) = json!(value);
+        let (status, problem) =
+            put(&app, &admin, "/v1/rolling-stock/commuter-lead-car", &body).await;
+        assert_eq!(status, 422, "{set} = {value}: {problem}");
+        assert_eq!(pointers(&problem), [named], "{set} = {value}");
+        let (status, problem) = simulate(body).await;
+        assert_eq!(status, 422, "{set} = {value}: {problem}");
+        assert_eq!(
+            pointers(&problem),
+            [format!("/vehicle{named}")],
+            "{problem}"
+        );
+    }
+    assert!(
+        app.store
+            .list_current_master(MasterKind::RollingStock)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    let (status, problem) = put(
+        &app,
+        &admin,
+        "/v1/rolling-stock/commuter-lead-car",
+        &vehicle_with_dynamics(),
+    )
+    .await;
+    assert_eq!(status, 201, "{problem}");
 }

@@ -153,34 +153,38 @@ pub struct CoefficientSet {
 impl CoefficientSet {
     /// Check the set as a whole; every problem is reported with its field.
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        use crate::physics::plausible::{self as p};
         let mut errors = Vec::new();
-        let positive = |name: &str, v: f64, errors: &mut Vec<FieldError>| {
-            if !(v.is_finite() && v > 0.0) {
-                errors.push(FieldError::new(
-                    format!("/{name}"),
-                    "must be a finite number > 0",
-                ));
+        let mut within = |name: &str, range: &p::Plausible, v: f64| {
+            if !range.contains(v) {
+                errors.push(FieldError::new(format!("/{name}"), range.message()));
             }
         };
+        within(
+            "reference_length_m",
+            &p::AERO_REFERENCE_LENGTH_M,
+            self.reference_length_m,
+        );
+        within(
+            "reference_height_m",
+            &p::AERO_REFERENCE_HEIGHT_M,
+            self.reference_height_m,
+        );
+        within(
+            "reference_area_m2",
+            &p::AERO_REFERENCE_AREA_M2,
+            self.reference_area_m2,
+        );
+        within(
+            "moment_reference_height_m",
+            &p::AERO_MOMENT_REFERENCE_HEIGHT_M,
+            self.moment_reference_height_m,
+        );
+        if let Some(h) = self.structure_height_m {
+            within("structure_height_m", &p::AERO_STRUCTURE_HEIGHT_M, h);
+        }
         if self.id.trim().is_empty() {
             errors.push(FieldError::new("/id", "must not be empty"));
-        }
-        positive("reference_length_m", self.reference_length_m, &mut errors);
-        positive("reference_height_m", self.reference_height_m, &mut errors);
-        positive("reference_area_m2", self.reference_area_m2, &mut errors);
-        if !self.moment_reference_height_m.is_finite() {
-            errors.push(FieldError::new(
-                "/moment_reference_height_m",
-                "must be finite",
-            ));
-        }
-        if let Some(h) = self.structure_height_m
-            && !(h.is_finite() && h >= 0.0)
-        {
-            errors.push(FieldError::new(
-                "/structure_height_m",
-                "must be a finite number >= 0",
-            ));
         }
         self.validate_table(&mut errors);
         if errors.is_empty() {
@@ -225,9 +229,10 @@ impl CoefficientSet {
                 ));
                 continue;
             }
+            let range = &crate::physics::plausible::AERO_COEFFICIENT;
             for (i, v) in column.iter().enumerate() {
-                if !v.is_finite() {
-                    errors.push(FieldError::new(format!("/{name}/{i}"), "must be finite"));
+                if !range.contains(*v) {
+                    errors.push(FieldError::new(format!("/{name}/{i}"), range.message()));
                 }
             }
         }

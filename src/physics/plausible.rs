@@ -68,6 +68,30 @@ ranges! {
     STOPPER_CLEARANCE_M: "secondary/stopper_clearance_m" in [0.0, 0.2], "lateral bump-stop clearance, reference 25 mm";
     ALPHA0: "vibration/alpha0" in [0.0, 0.5], "body lateral vibration acceleration at standstill, in g (reference 0)";
     ALPHA1_PER_KMH: "vibration/alpha1_per_kmh" in [0.0, 0.01], "reference 0.0005 /(km/h): 0.16 g at 320 km/h; 0.01 would be 3 g";
+    // The 42-DOF model's `dynamics` of a rolling stock (vehicle-model.md §1, §3).
+    BODY_INERTIA_KG_M2: "dynamics/body_inertia/*_kg_m2" in [1.0e3, 1.0e8], "reference 3.0e4 / 7.5e5 / 7.5e5 (vehicle-model.md §3), Manchester benchmark vehicle 5.68e4 / 1.97e6 / 1.97e6; a 100 t, 40 m body has I_zz ≈ m L²/12 ≈ 1.3e7; the three must satisfy the triangle inequality";
+    FRAME_INERTIA_KG_M2: "dynamics/frame_inertia/*_kg_m2" in [10.0, 1.0e5], "reference 1800 / 1600 / 3000; a 20 t, 4 m locomotive bogie frame has I_zz ≈ m L²/12 ≈ 2.7e4; triangle inequality as above";
+    WHEELSET_INERTIA_KG_M2: "dynamics/wheelset_inertia/*_kg_m2" in [1.0, 1.0e4], "reference 700 / 100 / 700; a 5 t wheelset over 2.2 m has I_xx ≈ m L²/12 ≈ 2e3; triangle inequality as above";
+    PRIMARY_LONGITUDINAL_STIFFNESS_N_PER_M: "dynamics/primary_longitudinal_stiffness_n_per_m" in [1.0e4, 1.0e9], "axle-box k_x, reference 10 MN/m per box; Manchester benchmark 31.4 MN/m";
+    SECONDARY_LONGITUDINAL_STIFFNESS_N_PER_M: "dynamics/secondary_longitudinal_stiffness_n_per_m" in [1.0e3, 1.0e8], "air spring k_x, reference 0.18 MN/m per spring; Manchester benchmark 0.16 MN/m";
+    DAMPING_N_S_PER_M: "dynamics/*_damping_n_s_per_m" in [0.0, 1.0e6], "suspension dampers, reference 10–20 kN·s/m per element; the stiffest railway dampers (yaw dampers) are a few hundred kN·s/m";
+    ANTI_ROLL_STIFFNESS_N_M_PER_RAD: "dynamics/anti_roll_stiffness_n_m_per_rad" in [0.0, 1.0e8], "reference none (0); anti-roll bars are of the order of 1–5 MN·m/rad per bogie [M]";
+    CONTACT_NORMAL_STIFFNESS_N_PER_M: "dynamics/contact/normal_stiffness_n_per_m" in [1.0e7, 1.0e11], "linearised Hertz k_H, reference 1.0e9 N/m (vehicle-model.md §1); two orders of magnitude either way";
+    CONTACT_NORMAL_DAMPING_N_S_PER_M: "dynamics/contact/normal_damping_n_s_per_m" in [0.0, 1.0e7], "c_H, reference 1e5 N·s/m";
+    FRICTION: "dynamics/contact/friction" in [0.01, 1.0], "μ, reference 0.3; leaf-covered rail about 0.05, dry sanded rail about 0.5; steel on steel stays below 1";
+    CREEP_N: "dynamics/contact/*_creep_n" in [1.0e5, 1.0e8], "Kalker f₁₁ / f₂₂ per wheel at the static load, reference 7 / 6 MN; they grow with P^(2/3) and stay near 10 MN at 25 t axle load";
+    TANGENTIAL_STIFFNESS_N_PER_M: "dynamics/contact/tangential_stiffness_n_per_m" in [0.0, 1.0e9], "friction-limited spring below the regularisation speed, reference 5 MN/m";
+    REGULARISATION_SPEED_M_PER_S: "dynamics/contact/regularisation_speed_m_per_s" in [0.01, 10.0], "reference 2 m/s (vehicle-model.md §1: about 2 m/s)";
+    CONICITY: "dynamics/contact/conicity" in [0.0, 0.5], "λ, reference 1/40 (new narrow-gauge tread); worn profiles reach equivalent conicities of 0.3–0.4";
+    FLANGEWAY_CLEARANCE_M: "dynamics/contact/flangeway_clearance_m" in [0.001, 0.03], "reference ±7 mm (vehicle-model.md §1); wheelset play in track is 5–15 mm";
+    FLANGE_STIFFNESS_N_PER_M: "dynamics/contact/flange_stiffness_n_per_m" in [1.0e5, 1.0e10], "reference 5e7 N/m (vehicle-model.md §1)";
+    // Aerodynamic coefficient sets (reference-data.md §3, physics.md §4).
+    AERO_REFERENCE_LENGTH_M: "aerodynamics/*/reference_length_m" in [1.0, 50.0], "the body's length, reference 20 m and 25 m; as body_length_m, with margin";
+    AERO_REFERENCE_HEIGHT_M: "aerodynamics/*/reference_height_m" in [0.5, 6.0], "the body's height, reference 3.65 m; as body_height_m, with margin";
+    AERO_REFERENCE_AREA_M2: "aerodynamics/*/reference_area_m2" in [0.5, 300.0], "L × H, reference 73 m² and 91 m²; 50 m × 6 m bounds it";
+    AERO_MOMENT_REFERENCE_HEIGHT_M: "aerodynamics/*/moment_reference_height_m" in [-10.0, 10.0], "reference 0 (the rail level); a reference point 10 m from the rail is a unit slip";
+    AERO_STRUCTURE_HEIGHT_M: "aerodynamics/*/structure_height_m" in [0.0, 400.0], "as structure/height_m: the highest railway bridge (Chenab, 2022) is 359 m above the river";
+    AERO_COEFFICIENT: "aerodynamics/*/c_s, c_l, c_m" in [-5.0, 5.0], "reference peaks C_S 1.14, C_L 0.38, C_M 0.63 (lead car on a bridge, reference-data.md §3); published railway-vehicle sets stay below about 2.5 [M]";
     // Lines and sections (operations.md §1, reference-data.md §4).
     KM: "km_start, km_end" in [0.0, 10000.0], "chainage; the Trans-Siberian, the longest line, is 9289 km";
     LINE_SPEED_KMH: "line_speed_kmh" in [1.0, 400.0], "the fastest commercial operation is 350 km/h";

@@ -222,6 +222,9 @@ impl RollingStock {
             errors: &mut errors,
         });
         self.check_aerodynamics(&mut errors);
+        if let Some(dynamics) = &self.dynamics {
+            errors.extend(dynamics.validate("/dynamics"));
+        }
         errors
     }
 

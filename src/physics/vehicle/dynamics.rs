@@ -1,9 +1,12 @@
 //! The dynamic parameters of a rolling stock type (`vehicle-model.md` §3):
 //! the optional `dynamics` field of [`crate::physics::rolling_stock::RollingStock`],
 //! inertias, dampers and contact data that the RTRI equation does not need,
-//! with the `vehicle-model.md` §3 defaults. A leaf: the description only;
+//! with the `vehicle-model.md` §3 defaults, and the plausible range of each
+//! ([`DynamicParameters::validate`], `docs/input-ranges.md`).
 //! [`super::parameters::ModelParameters`] resolves it.
 
+use crate::physics::coefficients::FieldError;
+use crate::physics::plausible::{self as p, Plausible};
 use serde::{Deserialize, Serialize};
 
 /// Principal moments of inertia about the body's own axes (x forward, y left, z up).
@@ -109,5 +112,214 @@ impl Default for DynamicParameters {
             anti_roll_stiffness_n_m_per_rad: 0.0,
             contact: ContactParameters::default(),
         }
+    }
+}
+
+/// Pushes a [`FieldError`] under `prefix` for each value outside its range.
+struct Ranges<'a> {
+    prefix: &'a str,
+    errors: Vec<FieldError>,
+}
+
+impl Ranges<'_> {
+    fn within(&mut self, field: &str, range: &Plausible, v: f64) {
+        if !range.contains(v) {
+            let pointer = format!("{}/{field}", self.prefix);
+            self.errors.push(FieldError::new(pointer, range.message()));
+        }
+    }
+}
+
+impl Inertia {
+    /// Each moment within `range`, and the three principal moments of a
+    /// rigid body satisfying the triangle inequality (I_a + I_b ≥ I_c for
+    /// every order: I_xx + I_yy = ∫(x² + y² + 2z²) dm ≥ I_zz = ∫(x² + y²) dm),
+    /// with a relative tolerance of 1e-9 for a thin body's equality.
+    fn check(&self, r: &mut Ranges<'_>, name: &str, range: &Plausible) {
+        let moments = [
+            ("xx_kg_m2", self.xx_kg_m2),
+            ("yy_kg_m2", self.yy_kg_m2),
+            ("zz_kg_m2", self.zz_kg_m2),
+        ];
+        for (field, v) in moments {
+            r.within(&format!("{name}/{field}"), range, v);
+        }
+        if moments.iter().any(|(_, v)| !range.contains(*v)) {
+            return;
+        }
+        for (i, (field, v)) in moments.iter().enumerate() {
+            let others = moments[(i + 1) % 3].1 + moments[(i + 2) % 3].1;
+            if *v > others * (1.0 + 1e-9) {
+                r.errors.push(FieldError::new(
+                    format!("{}/{name}/{field}", r.prefix),
+                    format!(
+                        "{v} exceeds the sum of the other two principal moments ({others}): \
+                         no rigid body has such inertia (triangle inequality)"
+                    ),
+                ));
+            }
+        }
+    }
+}
+
+impl ContactParameters {
+    fn check(&self, r: &mut Ranges<'_>) {
+        let fields: [(&str, &Plausible, f64); 10] = [
+            (
+                "normal_stiffness_n_per_m",
+                &p::CONTACT_NORMAL_STIFFNESS_N_PER_M,
+                self.normal_stiffness_n_per_m,
+            ),
+            (
+                "normal_damping_n_s_per_m",
+                &p::CONTACT_NORMAL_DAMPING_N_S_PER_M,
+                self.normal_damping_n_s_per_m,
+            ),
+            ("friction", &p::FRICTION, self.friction),
+            (
+                "longitudinal_creep_n",
+                &p::CREEP_N,
+                self.longitudinal_creep_n,
+            ),
+            ("lateral_creep_n", &p::CREEP_N, self.lateral_creep_n),
+            (
+                "tangential_stiffness_n_per_m",
+                &p::TANGENTIAL_STIFFNESS_N_PER_M,
+                self.tangential_stiffness_n_per_m,
+            ),
+            (
+                "regularisation_speed_m_per_s",
+                &p::REGULARISATION_SPEED_M_PER_S,
+                self.regularisation_speed_m_per_s,
+            ),
+            ("conicity", &p::CONICITY, self.conicity),
+            (
+                "flangeway_clearance_m",
+                &p::FLANGEWAY_CLEARANCE_M,
+                self.flangeway_clearance_m,
+            ),
+            (
+                "flange_stiffness_n_per_m",
+                &p::FLANGE_STIFFNESS_N_PER_M,
+                self.flange_stiffness_n_per_m,
+            ),
+        ];
+        for (field, range, v) in fields {
+            r.within(&format!("contact/{field}"), range, v);
+        }
+    }
+}
+
+impl DynamicParameters {
+    /// Every value outside its plausible range, and every inertia no rigid
+    /// body has, at its JSON pointer under `prefix` (e.g. `/dynamics`).
+    pub fn validate(&self, prefix: &str) -> Vec<FieldError> {
+        let mut r = Ranges {
+            prefix,
+            errors: Vec::new(),
+        };
+        self.body_inertia
+            .check(&mut r, "body_inertia", &p::BODY_INERTIA_KG_M2);
+        self.frame_inertia
+            .check(&mut r, "frame_inertia", &p::FRAME_INERTIA_KG_M2);
+        self.wheelset_inertia
+            .check(&mut r, "wheelset_inertia", &p::WHEELSET_INERTIA_KG_M2);
+        let fields: [(&str, &Plausible, f64); 6] = [
+            (
+                "primary_longitudinal_stiffness_n_per_m",
+                &p::PRIMARY_LONGITUDINAL_STIFFNESS_N_PER_M,
+                self.primary_longitudinal_stiffness_n_per_m,
+            ),
+            (
+                "primary_vertical_damping_n_s_per_m",
+                &p::DAMPING_N_S_PER_M,
+                self.primary_vertical_damping_n_s_per_m,
+            ),
+            (
+                "secondary_longitudinal_stiffness_n_per_m",
+                &p::SECONDARY_LONGITUDINAL_STIFFNESS_N_PER_M,
+                self.secondary_longitudinal_stiffness_n_per_m,
+            ),
+            (
+                "secondary_vertical_damping_n_s_per_m",
+                &p::DAMPING_N_S_PER_M,
+                self.secondary_vertical_damping_n_s_per_m,
+            ),
+            (
+                "secondary_lateral_damping_n_s_per_m",
+                &p::DAMPING_N_S_PER_M,
+                self.secondary_lateral_damping_n_s_per_m,
+            ),
+            (
+                "anti_roll_stiffness_n_m_per_rad",
+                &p::ANTI_ROLL_STIFFNESS_N_M_PER_RAD,
+                self.anti_roll_stiffness_n_m_per_rad,
+            ),
+        ];
+        for (field, range, v) in fields {
+            r.within(field, range, v);
+        }
+        self.contact.check(&mut r);
+        r.errors
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pointers(d: &DynamicParameters) -> Vec<String> {
+        d.validate("/dynamics")
+            .into_iter()
+            .map(|e| e.pointer)
+            .collect()
+    }
+
+    /// The defaults of `vehicle-model.md` §3 and the Manchester benchmark
+    /// vehicle's inertias (vehicle-model.md §3) are plausible.
+    #[test]
+    fn the_reference_parameters_are_plausible() {
+        assert!(pointers(&DynamicParameters::default()).is_empty());
+        let manchester = DynamicParameters {
+            body_inertia: Inertia {
+                xx_kg_m2: 56_800.0,
+                yy_kg_m2: 1_970_000.0,
+                zz_kg_m2: 1_970_000.0,
+            },
+            primary_longitudinal_stiffness_n_per_m: 31.391e6,
+            ..DynamicParameters::default()
+        };
+        assert!(pointers(&manchester).is_empty());
+    }
+
+    /// An inertia whose largest moment exceeds the sum of the other two
+    /// (here I_zz = 7.5e5 > 3.0e4 + 1.0e5) is refused at that moment.
+    #[test]
+    fn inertias_obey_the_triangle_inequality() {
+        let mut d = DynamicParameters::default();
+        d.body_inertia.yy_kg_m2 = 1.0e5;
+        assert_eq!(pointers(&d), ["/dynamics/body_inertia/zz_kg_m2"]);
+        let mut d = DynamicParameters::default();
+        d.wheelset_inertia.yy_kg_m2 = 1500.0;
+        assert_eq!(pointers(&d), ["/dynamics/wheelset_inertia/yy_kg_m2"]);
+    }
+
+    /// Negative stiffness or damping, NaN, and 1e308 are refused at their field.
+    #[test]
+    fn out_of_range_values_are_refused_at_their_pointer() {
+        let mut d = DynamicParameters::default();
+        d.contact.normal_stiffness_n_per_m = -1.0e9;
+        d.contact.friction = f64::NAN;
+        d.secondary_lateral_damping_n_s_per_m = -1.0;
+        d.frame_inertia.xx_kg_m2 = 1e308;
+        assert_eq!(
+            pointers(&d),
+            [
+                "/dynamics/frame_inertia/xx_kg_m2",
+                "/dynamics/secondary_lateral_damping_n_s_per_m",
+                "/dynamics/contact/normal_stiffness_n_per_m",
+                "/dynamics/contact/friction",
+            ]
+        );
     }
 }
