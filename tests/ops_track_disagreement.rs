@@ -168,3 +168,57 @@ fn a_tunnel_in_a_disagreeing_track_stays_sheltered() {
             .all(|s| s.evaluation.recommendation != Recommendation::Continue)
     );
 }
+
+/// The lost-vortex watch grows the corridor the decisions were assessed on
+/// (`operations.md` §4, §5): for the tester's track above (one point an
+/// hour ahead at a vertex of CL-18, 27 km NNE), lost at `lost_after`
+/// (360 s), the grown corridor holds every section the union assessment
+/// found (the disc about the point, grown to max(r_disc, r_g(Δ)), holds
+/// CL-17 to CL-19), where the path alone — what the watch grew before, and
+/// still grows for a record decided without the rule — reaches none of
+/// them: within Δ and T_h its centre is still 6.5 km west of the line.
+#[test]
+fn a_lost_track_whose_parts_disagree_grows_the_union() {
+    use tornado_guard::ops::lost::grown_corridor_sections;
+    let network = network();
+    let config = DecisionConfig::default();
+    let mut t = crossing();
+    t.path = vec![PathPoint {
+        at: t.observed_at + time::Duration::hours(1),
+        lat_deg: 39.000797,
+        lon_deg: 139.837113,
+    }];
+    t.validate().unwrap();
+    let lost_at = t.observed_at + time::Duration::seconds_f64(config.lost_after_s() + 10.0);
+    let grown = |config: &DecisionConfig| -> Vec<String> {
+        grown_corridor_sections(&t, &network, config, lost_at)
+            .into_iter()
+            .map(|(_, s)| s.id.to_string())
+            .collect()
+    };
+    let union = grown(&config);
+    for s in &assess(&t, &network, &config).sections {
+        assert!(
+            union.contains(&s.section_id),
+            "{} not grown: {union:?}",
+            s.section_id
+        );
+    }
+    for id in ["CL-17", "CL-18", "CL-19"] {
+        assert!(
+            union.contains(&id.to_string()),
+            "{id} missing from {union:?}"
+        );
+    }
+    let old = DecisionConfig {
+        track_parts_rule: false,
+        ..DecisionConfig::default()
+    };
+    let path_only = grown(&old);
+    for id in ["CL-17", "CL-18", "CL-19"] {
+        assert!(
+            !path_only.contains(&id.to_string()),
+            "{id} in {path_only:?}"
+        );
+    }
+}

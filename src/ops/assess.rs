@@ -91,6 +91,24 @@ impl IndexedNetwork {
             .map(|i| self.section(i))
     }
 
+    /// The sections whose bounding boxes meet a [lon, lat] box or come
+    /// within `radius_m` of one of `points`, each once, with their lines
+    /// (candidates: the caller tests the geometry).
+    pub fn sections_within_or_near(
+        &self,
+        bounds: &[[f64; 2]; 2],
+        points: &[LatLon],
+        radius_m: f64,
+    ) -> impl Iterator<Item = (&LineSnapshot, &Section)> + '_ {
+        let mut found = self.index.within(bounds);
+        if !points.is_empty() {
+            found.extend(self.index.near(points, radius_m));
+            found.sort_unstable();
+            found.dedup();
+        }
+        found.into_iter().map(|i| self.section(i))
+    }
+
     /// The `i`-th section in index order, with its line.
     fn section(&self, i: usize) -> (&LineSnapshot, &Section) {
         let (l, s) = self.sections[i];

@@ -13,18 +13,24 @@
 //!   max(T_h, Δ): unseen, the vortex may be anywhere it could have reached
 //!   by t or have stalled on the way, with the uncertainty the time since
 //!   its scan gives (§2.2's growth σ continued past the horizon).
+//!   A track whose parts disagree (§5, [`TrackParts`]) grows the union of
+//!   its parts' corridors, the union its decisions were assessed on: each
+//!   timed path (the motion's extrapolation and the timed path) grown as
+//!   above, and each fixed disc of a point whose time is not usable grown
+//!   to radius max(r_disc, r_wind + r₀ + σ·Δ).
 //! - **Least restriction**: a section keeps the restriction its last
 //!   scan's decision gave (STOP and RESTRICT stay); CONTINUE, or no
 //!   decision of that scan (the grown corridor reaches new sections),
 //!   becomes STOP.
 
-use crate::ops::assess::{IndexedNetwork, LineSnapshot, corridor_for, predicted_path, search_box};
+use crate::ops::assess::{IndexedNetwork, LineSnapshot, corridor_for, search_box};
 use crate::ops::config::DecisionConfig;
 use crate::ops::corridor::{Corridor, PredictedPath, closest_approach, reach};
 use crate::ops::evaluate::Recommendation;
-use crate::ops::geo::{Enu, LocalFrame};
+use crate::ops::geo::{Enu, LatLon, LocalFrame, point_polyline_distance};
 use crate::ops::line::Section;
 use crate::ops::track::VortexTrack;
+use crate::ops::track_parts::TrackParts;
 use serde::{Deserialize, Serialize};
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -101,24 +107,24 @@ impl GrownCorridor {
     }
 }
 
-/// A lost vortex's geometry at one time: its local frame, predicted path
-/// and grown corridor.
+/// A lost vortex's geometry at one time: its local frame, the parts its
+/// corridor is the union of, and the grown corridor.
 struct LostGeometry {
     frame: LocalFrame,
-    path: PredictedPath,
+    parts: TrackParts,
     grown: GrownCorridor,
 }
 
 impl LostGeometry {
     fn new(track: &VortexTrack, config: &DecisionConfig, grown_to: OffsetDateTime) -> Self {
         let frame = LocalFrame::new(track.centre.into());
-        let path = predicted_path(track, &frame);
         let design = track.design_wind_speed(config.vmax_uncertainty);
         let (corridor, _) = corridor_for(track, design, config);
+        let parts = TrackParts::of(track, &frame, &corridor, config.track_parts_rule);
         let elapsed_s = (grown_to - track.observed_at).as_seconds_f64().max(0.0);
         LostGeometry {
             frame,
-            path,
+            parts,
             grown: GrownCorridor {
                 corridor,
                 elapsed_s,
@@ -126,9 +132,39 @@ impl LostGeometry {
         }
     }
 
+    /// The grown radius of a fixed disc of radius r_disc = r(τ_c):
+    /// r_wind + r₀ + σ·max(τ_c, Δ) = max(r_disc, r_g(0)).
+    fn disc_radius(&self, radius_m: f64) -> f64 {
+        radius_m.max(self.grown.radius_at(0.0))
+    }
+
+    /// Where the section is relative to the union of the grown parts:
+    /// inside any of them, and the least distance to any.
     fn reach(&self, coordinates: &[[f64; 2]]) -> GrownReach {
-        self.grown
-            .reach(&self.path, &self.frame.project_lon_lat(coordinates))
+        let polyline = self.frame.project_lon_lat(coordinates);
+        let timed = self
+            .parts
+            .paths
+            .iter()
+            .map(|p| self.grown.reach(p, &polyline));
+        let discs = self.parts.discs.iter().map(|d| {
+            let local = LocalFrame::new(d.centre).project_lon_lat(coordinates);
+            let closest_m = point_polyline_distance(Enu::default(), &local);
+            GrownReach {
+                closest_m,
+                inside: closest_m <= self.disc_radius(d.radius_m),
+            }
+        });
+        timed.chain(discs).fold(
+            GrownReach {
+                closest_m: f64::INFINITY,
+                inside: false,
+            },
+            |a, b| GrownReach {
+                closest_m: a.closest_m.min(b.closest_m),
+                inside: a.inside || b.inside,
+            },
+        )
     }
 }
 
@@ -147,12 +183,15 @@ pub fn grown_corridor_sections<'n>(
     };
     let bounds = search_box(
         track.centre.into(),
-        std::slice::from_ref(&g.path),
+        &g.parts.paths,
         &searched,
         g.grown.max_radius(),
     );
+    let discs: Vec<LatLon> = g.parts.discs.iter().map(|d| d.centre).collect();
+    let disc_reach = g.parts.discs.iter().map(|d| g.disc_radius(d.radius_m));
+    let disc_reach = disc_reach.fold(0.0, f64::max);
     network
-        .sections_within(&bounds)
+        .sections_within_or_near(&bounds, &discs, disc_reach)
         .filter(|(_, s)| g.reach(&s.geometry.coordinates).inside)
         .collect()
 }
