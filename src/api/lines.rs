@@ -39,7 +39,7 @@ pub struct SectionDocument {
 /// with the ETag of the version read.
 #[utoipa::path(put, path = "/v1/lines/{id}", tag = "master data",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Line id"),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Line id"),
            ("If-Match" = Option<String>, Header, description = "ETag of the current version (required to replace)")),
     request_body = Line,
     responses(
@@ -77,7 +77,7 @@ pub async fn put_line(
 /// The current version of a line.
 #[utoipa::path(get, path = "/v1/lines/{id}", tag = "master data",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Line id")),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Line id")),
     responses(
         (status = 200, description = "The current version", body = LineDocument, headers(("ETag" = String))),
         problem::Unauthorized,
@@ -121,7 +121,7 @@ pub async fn list_lines(
 /// A section, as it is in the current version of its line.
 #[utoipa::path(get, path = "/v1/sections/{id}", tag = "master data",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Section id")),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Section id")),
     responses(
         (status = 200, description = "The section and its line version", body = SectionDocument),
         problem::Unauthorized,

@@ -45,6 +45,7 @@ pub struct LoadsRequest {
     pub coefficients: Option<CoefficientSet>,
     /// Sampling step, s (default 0.01).
     #[serde(default)]
+    #[schema(exclusive_minimum = 0.0)]
     pub dt_s: Option<f64>,
 }
 
@@ -214,6 +215,7 @@ pub struct EncounterRequest {
     /// beyond that limit at the train's speed (`step_limit_s` of the result)
     /// is refused with 422 at `/dt_s`.
     #[serde(default)]
+    #[schema(exclusive_minimum = 0.0, maximum = 0.01)]
     pub dt_s: Option<f64>,
     /// Return the decimated time series of the pass (at most 2000 points).
     #[serde(default)]

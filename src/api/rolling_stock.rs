@@ -27,7 +27,7 @@ pub struct RollingStockDocument {
 /// new version. Replacing an existing type needs `If-Match`.
 #[utoipa::path(put, path = "/v1/rolling-stock/{id}", tag = "master data",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Rolling stock id (equal to the body's `id`)"),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Rolling stock id (equal to the body's `id`)"),
            ("If-Match" = Option<String>, Header, description = "ETag of the current version (required to replace)")),
     request_body = RollingStock,
     responses(
@@ -66,7 +66,7 @@ pub async fn put_rolling_stock(
 /// The current version of a rolling stock type.
 #[utoipa::path(get, path = "/v1/rolling-stock/{id}", tag = "master data",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Rolling stock id")),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Rolling stock id")),
     responses(
         (status = 200, description = "The current version", body = RollingStockDocument, headers(("ETag" = String))),
         problem::Unauthorized,

@@ -41,7 +41,7 @@ pub struct AtQuery {
 #[serde(deny_unknown_fields)]
 pub struct LineStatusQuery {
     /// Line id.
-    #[param(value_type = String)]
+    #[param(value_type = String, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub line: LineId,
     /// The time the status is for, RFC 3339; default now.
     #[serde(default, with = "time::serde::rfc3339::option")]
@@ -56,7 +56,7 @@ pub struct LineStatusQuery {
 /// The status of a section at a time: the most restrictive active decision.
 #[utoipa::path(get, path = "/v1/sections/{id}/status", tag = "decisions",
     security(("bearer" = [])),
-    params(("id" = String, Path, description = "Section id"), AtQuery),
+    params(("id" = String, Path, pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description = "Section id"), AtQuery),
     responses(
         (status = 200, description = "The status", body = SectionStatus),
         problem::BadQuery,
@@ -110,7 +110,8 @@ pub async fn get_line_status(
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReleaseRequest {
-    /// Why the decision is ended early (1–1000 characters).
+    /// Why the decision is ended early (1–1000 characters, not blank).
+    #[schema(max_length = 1000, pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
     pub reason: String,
 }
 
@@ -149,11 +150,20 @@ pub async fn release(
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct DecisionQuery {
+    /// Section id.
+    #[param(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub section: Option<String>,
+    /// Line id.
+    #[param(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub line: Option<String>,
+    /// Radar label (1–128 characters, not blank, no control character).
+    #[param(min_length = 1, max_length = 128, pattern = "^[^\\u0000-\\u001F\\u007F-\\u009F]*[^\\u0000-\\u0020\\u007F-\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000][^\\u0000-\\u001F\\u007F-\\u009F]*$")]
     pub radar: Option<String>,
+    /// Vortex label (the grammar of `radar`).
+    #[param(min_length = 1, max_length = 128, pattern = "^[^\\u0000-\\u001F\\u007F-\\u009F]*[^\\u0000-\\u0020\\u007F-\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000][^\\u0000-\\u001F\\u007F-\\u009F]*$")]
     pub vortex: Option<String>,
     /// STOP, RESTRICT, CONTINUE or RELEASE.
+    #[param(schema_with = verdict_names)]
     pub recommendation: Option<String>,
     /// Created at or after (RFC 3339).
     #[serde(default, with = "time::serde::rfc3339::option")]
@@ -166,7 +176,16 @@ pub struct DecisionQuery {
     /// The `next_cursor` of the previous page.
     pub cursor: Option<i64>,
     /// Page size, 1–500 (default 100).
+    #[param(minimum = 1, maximum = 500)]
     pub limit: Option<i64>,
+}
+
+/// The schema of the `recommendation` filter: a verdict's name.
+fn verdict_names() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::String)
+        .enum_values(Some(["STOP", "RESTRICT", "CONTINUE", "RELEASE"]))
+        .build()
 }
 
 /// Stored decisions in chain order, filtered (auditors, operators, dispatchers).

@@ -80,7 +80,8 @@ pub fn rfc3339(t: time::OffsetDateTime) -> String {
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NewTokenRequest {
-    /// A label saying who or what holds the token (1–200 characters).
+    /// A label saying who or what holds the token (1–200 characters, not blank).
+    #[schema(max_length = 200, pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
     pub name: String,
     pub role: Role,
 }
@@ -114,8 +115,10 @@ pub async fn create_token(
     ApiJson(request): ApiJson<NewTokenRequest>,
 ) -> Result<(StatusCode, Json<CreatedToken>), ApiError> {
     caller.require(&[Role::Admin])?;
+    // The length is of the name as sent (the contract's `maxLength`).
+    let too_long = request.name.chars().count() > 200;
     let name = request.name.trim();
-    if name.is_empty() || name.chars().count() > 200 {
+    if name.is_empty() || too_long {
         return Err(ApiError::validation(vec![FieldProblem {
             pointer: "/name".into(),
             detail: "must be 1 to 200 characters".into(),

@@ -39,10 +39,14 @@ pub enum FeatureTag {
 pub struct Line {
     #[serde(rename = "type")]
     pub kind: FeatureCollectionTag,
+    /// Not blank.
+    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
     pub name: String,
     /// True for demonstration data that describes no real line.
     #[serde(default)]
     pub fictional: bool,
+    /// At least one section.
+    #[schema(min_items = 1)]
     pub features: Vec<Section>,
 }
 
@@ -53,6 +57,7 @@ pub struct Section {
     #[serde(rename = "type")]
     pub kind: FeatureTag,
     /// Stable id given by the operator, unique over the network.
+    #[schema(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub id: String,
     pub geometry: LineString,
     pub properties: SectionProperties,
@@ -62,10 +67,16 @@ pub struct Section {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SectionProperties {
+    /// Not blank.
+    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
     pub name: String,
+    #[schema(minimum = 0.0, maximum = 10000.0)]
     pub km_start: f64,
+    /// Greater than `km_start`.
+    #[schema(minimum = 0.0, maximum = 10000.0)]
     pub km_end: f64,
     /// Highest permitted speed on the section.
+    #[schema(minimum = 1.0, maximum = 400.0)]
     pub line_speed_kmh: f64,
     pub structure: StructureSpec,
     /// A windbreak fence shelters the section (recorded; the shipped
@@ -76,7 +87,8 @@ pub struct SectionProperties {
     /// a km range covers the whole section.
     #[serde(default)]
     pub curves: Vec<CurvePiece>,
-    /// Ids of the rolling stock types that run on the section.
+    /// Ids of the rolling stock types that run on the section, each once.
+    #[schema(schema_with = rolling_stock_ids_schema)]
     pub rolling_stock: Vec<String>,
 }
 
@@ -84,10 +96,11 @@ pub struct SectionProperties {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StructureSpec {
-    #[schema(value_type = String, example = "bridge")]
+    #[schema(example = "bridge")]
     pub kind: Structure,
-    /// Height of an embankment or bridge above the surroundings.
+    /// Height of an embankment or bridge above the surroundings (required for them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 400.0)]
     pub height_m: Option<f64>,
 }
 
@@ -95,14 +108,48 @@ pub struct StructureSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CurvePiece {
+    /// Within the section's km range.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 10000.0)]
     pub km_start: Option<f64>,
+    /// Within the section's km range, greater than `km_start`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 10000.0)]
     pub km_end: Option<f64>,
-    /// Signed radius: positive = curve to the left in the km direction.
+    /// Signed radius: positive = curve to the left in the km direction;
+    /// 50 m ≤ |R| ≤ 100 km.
+    #[schema(schema_with = curve_radius_schema)]
     pub radius_m: f64,
     /// Cant (superelevation of the outer rail).
+    #[schema(minimum = 0.0, maximum = 0.25)]
     pub cant_m: f64,
+}
+
+/// The schema of a section's `rolling_stock`: ids (the grammar of
+/// [`valid_id`]), none listed twice.
+fn rolling_stock_ids_schema() -> utoipa::openapi::Schema {
+    json_schema(serde_json::json!({
+        "type": "array",
+        "uniqueItems": true,
+        "items": {"type": "string", "pattern": crate::ids::ID_PATTERN},
+    }))
+}
+
+/// The schema of a curve's signed `radius_m`: |R| within [`CURVE_RADIUS_M`].
+fn curve_radius_schema() -> utoipa::openapi::Schema {
+    let (min, max) = (CURVE_RADIUS_M.min, CURVE_RADIUS_M.max);
+    json_schema(serde_json::json!({
+        "description": "Signed radius: positive = curve to the left in the km direction; 50 m ≤ |R| ≤ 100 km.",
+        "oneOf": [
+            {"type": "number", "format": "double", "minimum": min, "maximum": max},
+            {"type": "number", "format": "double", "minimum": -max, "maximum": -min},
+        ],
+    }))
+}
+
+/// A schema written as JSON (for what utoipa's attributes cannot say).
+fn json_schema(value: serde_json::Value) -> utoipa::openapi::Schema {
+    serde_json::from_value(value).expect("a valid schema literal")
 }
 
 impl Line {
@@ -226,19 +273,7 @@ pub const KM_LENGTH_TOLERANCE: KmLengthTolerance = KmLengthTolerance {
     absolute_km: 0.2,
 };
 
-/// What [`valid_id`] admits, as an error message says it.
-pub const ID_RULE: &str =
-    "must be 1–64 characters of letters, digits, '-', '_' or '.', beginning with a letter or digit";
-
-/// Ids are path segments: keep them plain. The first character is a letter
-/// or digit, so that no id is `.`, `..` or hidden.
-pub fn valid_id(id: &str) -> bool {
-    (1..=64).contains(&id.len())
-        && id.starts_with(|c: char| c.is_ascii_alphanumeric())
-        && id
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
-}
+pub use crate::ids::{ID_RULE, valid_id};
 
 impl SectionProperties {
     fn validate(&self) -> Vec<FieldError> {

@@ -27,7 +27,9 @@ use utoipa::ToSchema;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Position {
+    #[schema(minimum = -90.0, maximum = 90.0)]
     pub lat_deg: f64,
+    #[schema(minimum = -180.0, maximum = 180.0)]
     pub lon_deg: f64,
 }
 
@@ -45,8 +47,10 @@ impl From<Position> for LatLon {
 #[serde(deny_unknown_fields)]
 pub struct Motion {
     /// Translation speed V_m.
+    #[schema(minimum = 0.0, maximum = 60.0)]
     pub speed_ms: f64,
     /// Direction of travel, degrees clockwise from north.
+    #[schema(minimum = 0.0, maximum = 360.0)]
     pub heading_deg: f64,
 }
 
@@ -58,7 +62,9 @@ pub struct PathPoint {
     #[serde(with = "time::serde::rfc3339")]
     #[schema(value_type = String, format = DateTime)]
     pub at: OffsetDateTime,
+    #[schema(minimum = -90.0, maximum = 90.0)]
     pub lat_deg: f64,
+    #[schema(minimum = -180.0, maximum = 180.0)]
     pub lon_deg: f64,
 }
 
@@ -76,10 +82,11 @@ pub enum TrackStatus {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VortexTrack {
-    #[schema(value_type = String)]
+    /// The radar's label: 1 to 128 characters, not blank, no control character.
+    #[schema(value_type = String, min_length = 1, max_length = 128, pattern = "^[^\\u0000-\\u001F\\u007F-\\u009F]*[^\\u0000-\\u0020\\u007F-\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000][^\\u0000-\\u001F\\u007F-\\u009F]*$")]
     pub radar_id: RadarId,
-    /// Stable across the scans of one vortex.
-    #[schema(value_type = String)]
+    /// Stable across the scans of one vortex; the grammar of `radar_id`.
+    #[schema(value_type = String, min_length = 1, max_length = 128, pattern = "^[^\\u0000-\\u001F\\u007F-\\u009F]*[^\\u0000-\\u0020\\u007F-\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000][^\\u0000-\\u001F\\u007F-\\u009F]*$")]
     pub vortex_id: VortexId,
     /// Scan time, RFC 3339 (stored to the millisecond).
     #[serde(with = "time::serde::rfc3339")]
@@ -90,12 +97,15 @@ pub struct VortexTrack {
     /// Predicted maximum wind speed V_max = max V_t + V_m. Missing: every
     /// section the track may reach is STOP, with that reason.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1.0, maximum = 150.0)]
     pub v_max_ms: Option<f64>,
     /// Upper bound of V_max; the design wind speed when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1.0, maximum = 150.0)]
     pub v_max_upper_ms: Option<f64>,
     /// Core radius estimate R_c.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1.0, maximum = 5000.0)]
     pub core_radius_m: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<VortexModel>,
@@ -131,22 +141,12 @@ fn check_position(errors: &mut Vec<FieldError>, at: &str, lat: f64, lon: f64) {
     }
 }
 
-/// What a radar or vortex label may be: 1 to 128 bytes of text, not only
-/// white space, with no control character (a NUL, for one, is stored by
-/// SQLite and refused by PostgreSQL, so the same track must be refused on
-/// both).
-pub const LABEL_RULE: &str =
-    "must be 1 to 128 bytes of text, not blank, without control characters";
+pub use crate::ids::{LABEL_RULE, valid_label};
 
 fn check_label(errors: &mut Vec<FieldError>, at: &str, v: &str) {
     if !valid_label(v) {
         errors.push(FieldError::new(at, LABEL_RULE));
     }
-}
-
-/// Whether `v` is a valid radar or vortex label ([`LABEL_RULE`]).
-pub fn valid_label(v: &str) -> bool {
-    !v.trim().is_empty() && v.len() <= 128 && !v.chars().any(char::is_control)
 }
 
 impl VortexTrack {
@@ -242,27 +242,6 @@ impl VortexTrack {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A label is text of 1 to 128 bytes, not blank, with no control
-    /// character (NUL, newline, escape, DEL, C1).
-    #[test]
-    fn labels_have_one_grammar() {
-        for ok in ["R", "KTLX", "radar 7", "Ümlaut-Radar", &"x".repeat(128)] {
-            assert!(valid_label(ok), "{ok}");
-        }
-        for bad in [
-            "",
-            "  ",
-            "R\u{0}",
-            "R\n1",
-            "\u{1b}[31m",
-            "R\u{7f}",
-            "R\u{85}",
-            &"x".repeat(129),
-        ] {
-            assert!(!valid_label(bad), "{bad:?}");
-        }
-    }
 
     fn track() -> VortexTrack {
         serde_json::from_value(serde_json::json!({

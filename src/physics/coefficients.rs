@@ -122,7 +122,8 @@ pub fn join_errors<E: ToString>(errors: &[E]) -> String {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoefficientSet {
-    /// Stable identifier, e.g. `commuter-lead-car-flat`.
+    /// Stable identifier, e.g. `commuter-lead-car-flat` (not blank).
+    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
     pub id: String,
     /// The vehicle the coefficients were measured (or estimated) on.
     pub vehicle: String,
@@ -130,12 +131,16 @@ pub struct CoefficientSet {
     pub structure: Structure,
     /// Height of the embankment or bridge, where it matters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0)]
     pub structure_height_m: Option<f64>,
     /// Reference length L (the body length).
+    #[schema(exclusive_minimum = 0.0)]
     pub reference_length_m: f64,
     /// Reference height H (the body height).
+    #[schema(exclusive_minimum = 0.0)]
     pub reference_height_m: f64,
     /// Reference area A = L·H.
+    #[schema(exclusive_minimum = 0.0)]
     pub reference_area_m2: f64,
     /// Height of the moment reference point above rail top, on the track centreline.
     pub moment_reference_height_m: f64,
@@ -144,6 +149,7 @@ pub struct CoefficientSet {
     /// `measured`, `representative` or `estimated` (`reference-data.md`).
     pub data_quality: DataQuality,
     /// Yaw angles of the table, strictly increasing from 0 to 90 or 180 degrees.
+    #[schema(min_items = 2)]
     pub yaw_deg: Vec<f64>,
     pub c_s: Vec<f64>,
     pub c_l: Vec<f64>,

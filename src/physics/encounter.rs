@@ -44,16 +44,21 @@ pub struct Encounter {
     /// Vortex tangential-velocity model.
     pub model: VortexModel,
     /// R_c, radius of the maximum tangential speed.
+    #[schema(exclusive_minimum = 0.0)]
     pub core_radius_m: f64,
     /// V_max = max V_t + V_m, the maximum wind speed the radar reports.
+    #[schema(minimum = 0.0)]
     pub v_max_ms: f64,
     /// c_t = V_m / V_max (give exactly one of `c_t` and `v_m_ms`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 1.0)]
     pub c_t: Option<f64>,
     /// V_m, travel speed of the vortex (give exactly one of `c_t` and `v_m_ms`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0)]
     pub v_m_ms: Option<f64>,
     /// V_v, running speed of the train.
+    #[schema(minimum = 0.0)]
     pub train_speed_kmh: f64,
     /// ψ, direction from which the vortex approaches, from the train's
     /// heading, positive toward the train's right.
@@ -62,15 +67,26 @@ pub struct Encounter {
     /// car's right.
     pub y_m: f64,
     /// σ: +1 counter-clockwise seen from above (default), −1 clockwise.
-    #[serde(default = "default_rotation")]
+    #[serde(default = "default_rotation", deserialize_with = "crate::physics::input::integral")]
+    #[schema(schema_with = rotation_schema)]
     pub rotation: i32,
     /// ρ, air density.
     #[serde(default = "default_air_density")]
+    #[schema(exclusive_minimum = 0.0)]
     pub air_density_kg_m3: f64,
 }
 
 fn default_rotation() -> i32 {
     1
+}
+
+/// The schema of `rotation`: +1 or -1 (what [`Encounter::validate`] admits).
+fn rotation_schema() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::Integer)
+        .enum_values(Some([1, -1]))
+        .default(Some(1.into()))
+        .build()
 }
 
 fn default_air_density() -> f64 {

@@ -84,3 +84,51 @@ impl InputError {
         self.error.under(root(self.input))
     }
 }
+
+/// Deserialise an integer field from any JSON number with an integral value
+/// (`4` or `4.0`): JSON Schema's `integer` is a mathematical integer, so the
+/// OpenAPI document's `"type": "integer"` admits `4.0`, and the server must
+/// read what its contract admits. A fraction or a value outside `T` is
+/// refused, naming the field.
+pub fn integral<'de, D, T>(deserializer: D) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: TryFrom<i64>,
+{
+    use serde::Deserialize;
+    use serde::de::Error;
+    let number = serde_json::Number::deserialize(deserializer)?;
+    let whole = match (number.as_i64(), number.as_f64()) {
+        (Some(i), _) => Some(i),
+        (None, Some(f)) if f.fract() == 0.0 && f.abs() < 9.0e15 => Some(f as i64),
+        _ => None,
+    };
+    whole
+        .and_then(|i| T::try_from(i).ok())
+        .ok_or_else(|| D::Error::custom(format!("invalid value: {number}, expected an integer in range")))
+}
+
+#[cfg(test)]
+mod integral_tests {
+    #[derive(serde::Deserialize)]
+    struct N {
+        #[serde(deserialize_with = "super::integral")]
+        n: u32,
+    }
+
+    fn read(json: &str) -> Option<u32> {
+        serde_json::from_str::<N>(json).ok().map(|v| v.n)
+    }
+
+    /// `4` and `4.0` are the same JSON Schema integer; `4.5`, `-1` and
+    /// 2³² are not a u32.
+    #[test]
+    fn integral_numbers_read_as_integers() {
+        assert_eq!(read(r#"{"n": 4}"#), Some(4));
+        assert_eq!(read(r#"{"n": 4.0}"#), Some(4));
+        assert_eq!(read(r#"{"n": 4.5}"#), None);
+        assert_eq!(read(r#"{"n": -1}"#), None);
+        assert_eq!(read(r#"{"n": 4294967296}"#), None);
+        assert_eq!(read(r#"{"n": "4"}"#), None);
+    }
+}

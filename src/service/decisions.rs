@@ -4,7 +4,7 @@
 use crate::access::Role;
 use crate::audit::{GENESIS_HASH, StoredDecision, VerdictName, verify_links};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
-use crate::ops::line::{ID_RULE, valid_id};
+use crate::ids::{ID_RULE, LABEL_RULE, valid_id, valid_label};
 use crate::physics::coefficients::FieldError;
 use crate::service::actor::Actor;
 use crate::service::app::Service;
@@ -103,6 +103,15 @@ impl DecisionQuery {
         for (pointer, id) in ids {
             if id.is_some_and(|id| !valid_id(id)) {
                 problems.push(FieldError::new(pointer, ID_RULE));
+            }
+        }
+        let labels = [
+            ("/radar", self.radar.as_ref().map(|id| id.as_str())),
+            ("/vortex", self.vortex.as_ref().map(|id| id.as_str())),
+        ];
+        for (pointer, label) in labels {
+            if label.is_some_and(|label| !valid_label(label)) {
+                problems.push(FieldError::new(pointer, LABEL_RULE));
             }
         }
         if !problems.is_empty() {

@@ -24,8 +24,11 @@ impl Service {
         reason: &str,
     ) -> Result<DecisionView, ServiceError> {
         actor.require(&[Role::Dispatcher])?;
+        // The length is of the text as sent (what the contract's `maxLength`
+        // counts); the reason is kept without its surrounding white space.
+        let too_long = reason.chars().count() > MAX_REASON_CHARS;
         let reason = reason.trim();
-        if reason.is_empty() || reason.chars().count() > MAX_REASON_CHARS {
+        if reason.is_empty() || too_long {
             return Err(ServiceError::invalid(
                 "/reason",
                 format!("must be 1 to {MAX_REASON_CHARS} characters"),

@@ -40,22 +40,28 @@ pub struct RtriRequest {
     #[serde(default)]
     pub curve_radius_m: Option<f64>,
     #[serde(default)]
+    #[schema(minimum = 0.0)]
     pub cant_m: f64,
     /// U, m/s.
+    #[schema(minimum = 0.0, maximum = 150.0)]
     pub wind_speed_ms: f64,
     /// V, km/h.
+    #[schema(minimum = 0.0, maximum = 1000.0)]
     pub train_speed_kmh: f64,
     /// β, degrees in [0, 180] from the heading (90: pure crosswind); 90 by
     /// default. Not together with `worst_direction`.
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 180.0)]
     pub direction_deg: Option<f64>,
     /// Evaluate D at the direction that maximises it.
     #[serde(default)]
     pub worst_direction: bool,
     /// D_lim for the critical wind speed; 1 (windward wheel unloaded).
     #[serde(default = "default_d_limit")]
+    #[schema(exclusive_minimum = 0.0, maximum = 1.0)]
     pub d_limit: f64,
     #[serde(default = "default_air_density")]
+    #[schema(exclusive_minimum = 0.0, maximum = 2.0)]
     pub air_density_kg_m3: f64,
 }
 
@@ -69,13 +75,17 @@ pub struct CurveRequest {
     #[serde(default)]
     pub curve_radius_m: Option<f64>,
     #[serde(default)]
+    #[schema(minimum = 0.0)]
     pub cant_m: f64,
     #[serde(default = "default_d_limit")]
+    #[schema(exclusive_minimum = 0.0, maximum = 1.0)]
     pub d_limit: f64,
     #[serde(default = "default_air_density")]
+    #[schema(exclusive_minimum = 0.0, maximum = 2.0)]
     pub air_density_kg_m3: f64,
     /// Speed step of the curve, km/h (the vehicle's maximum speed is always included).
     #[serde(default = "default_step_kmh")]
+    #[schema(minimum = 1.0, maximum = 100.0)]
     pub step_kmh: f64,
 }
 
