@@ -38,17 +38,42 @@ pub enum LineStringTag {
 /// `[lon, lat, altitude_m]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(from = "WireLineString", into = "WireLineString")]
+#[serde(deny_unknown_fields)]
 pub struct LineString {
     #[serde(rename = "type")]
     pub kind: LineStringTag,
     /// Positions `[lon, lat]` (degrees), optionally with a third number, the
     /// altitude in metres (RFC 7946 §3.1.1), kept as sent.
-    #[schema(value_type = Vec<Vec<f64>>)]
+    #[schema(schema_with = positions_schema)]
     pub coordinates: Vec<[f64; 2]>,
     /// The altitude of each position that has one (by index; missing or
     /// `None`: the position was sent as `[lon, lat]`).
     #[serde(skip)]
     pub altitudes_m: Vec<Option<f64>>,
+}
+
+/// The schema of `coordinates`: at least two positions, each `[lon, lat]`
+/// or `[lon, lat, altitude_m]` with lon in [-180, 180] and lat in [-90, 90]
+/// degrees (what [`LineString::validate`] and the wire format admit; that two
+/// of them differ and that the line does not cross itself, no schema says).
+fn positions_schema() -> utoipa::openapi::Schema {
+    serde_json::from_value(serde_json::json!({
+        "type": "array",
+        "minItems": 2,
+        "description": "Positions `[lon, lat]` (degrees), optionally with a third number, the altitude in metres (RFC 7946 §3.1.1), kept as sent; at least two distinct, the line not crossing itself.",
+        "items": {
+            "type": "array",
+            "minItems": 2,
+            "maxItems": 3,
+            "prefixItems": [
+                {"type": "number", "minimum": -180.0, "maximum": 180.0},
+                {"type": "number", "minimum": -90.0, "maximum": 90.0},
+                {"type": "number"},
+            ],
+            "items": false,
+        },
+    }))
+    .expect("a valid schema literal")
 }
 
 /// The LineString as it is on the wire.

@@ -44,10 +44,10 @@ pub struct Encounter {
     /// Vortex tangential-velocity model.
     pub model: VortexModel,
     /// R_c, radius of the maximum tangential speed.
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 5000.0)]
     pub core_radius_m: f64,
     /// V_max = max V_t + V_m, the maximum wind speed the radar reports.
-    #[schema(minimum = 0.0)]
+    #[schema(minimum = 0.0, maximum = 150.0)]
     pub v_max_ms: f64,
     /// c_t = V_m / V_max (give exactly one of `c_t` and `v_m_ms`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -58,13 +58,15 @@ pub struct Encounter {
     #[schema(minimum = 0.0)]
     pub v_m_ms: Option<f64>,
     /// V_v, running speed of the train.
-    #[schema(minimum = 0.0)]
+    #[schema(minimum = 0.0, maximum = 400.0)]
     pub train_speed_kmh: f64,
     /// ψ, direction from which the vortex approaches, from the train's
     /// heading, positive toward the train's right.
+    #[schema(minimum = -360.0, maximum = 360.0)]
     pub psi_deg: f64,
     /// y, passing distance: positive when the vortex centre passes on the
     /// car's right.
+    #[schema(minimum = -10000.0, maximum = 10000.0)]
     pub y_m: f64,
     /// σ: +1 counter-clockwise seen from above (default), −1 clockwise.
     #[serde(default = "default_rotation", deserialize_with = "crate::physics::input::integral")]
@@ -72,13 +74,23 @@ pub struct Encounter {
     pub rotation: i32,
     /// ρ, air density.
     #[serde(default = "default_air_density")]
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 2.0)]
     pub air_density_kg_m3: f64,
 }
 
 fn default_rotation() -> i32 {
     1
 }
+
+/// The largest core radius, m (`plausible::CORE_RADIUS_M`, El Reno 2013).
+const MAX_CORE_RADIUS_M: f64 = crate::physics::plausible::CORE_RADIUS_M.max;
+/// The largest V_max, m/s (`plausible::V_MAX_MS`, the highest measured tornado wind).
+const MAX_V_MAX_MS: f64 = crate::physics::plausible::V_MAX_MS.max;
+/// The fastest train, km/h (`plausible::MAX_SPEED_KMH`).
+const MAX_TRAIN_SPEED_KMH: f64 = crate::physics::plausible::MAX_SPEED_KMH.max;
+/// The farthest passing distance, m: twice the widest core radius; the
+/// paper's cases are within a few R_c.
+const MAX_PASSING_DISTANCE_M: f64 = 10_000.0;
 
 /// The schema of `rotation`: +1 or -1 (what [`Encounter::validate`] admits).
 fn rotation_schema() -> utoipa::openapi::Object {
@@ -102,25 +114,32 @@ impl Encounter {
                 errors.push(FieldError::new(pointer, message));
             }
         };
-        let finite = |v: f64| v.is_finite();
-        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        let within = |v: f64, lo: f64, hi: f64| v.is_finite() && (lo..=hi).contains(&v);
         check(
             "/core_radius_m",
-            self.core_radius_m.is_finite() && self.core_radius_m > 0.0,
-            "must be a finite number > 0",
+            self.core_radius_m > 0.0 && within(self.core_radius_m, 0.0, MAX_CORE_RADIUS_M),
+            "must be a finite number in (0, 5000] m",
         );
         check(
             "/v_max_ms",
-            non_negative(self.v_max_ms),
-            "must be a finite number >= 0",
+            within(self.v_max_ms, 0.0, MAX_V_MAX_MS),
+            "must be a finite number in [0, 150] m/s",
         );
         check(
             "/train_speed_kmh",
-            non_negative(self.train_speed_kmh),
-            "must be a finite number >= 0",
+            within(self.train_speed_kmh, 0.0, MAX_TRAIN_SPEED_KMH),
+            "must be a finite number in [0, 400] km/h",
         );
-        check("/psi_deg", finite(self.psi_deg), "must be finite");
-        check("/y_m", finite(self.y_m), "must be finite");
+        check(
+            "/psi_deg",
+            within(self.psi_deg, -360.0, 360.0),
+            "must be a finite number in [-360, 360] degrees",
+        );
+        check(
+            "/y_m",
+            within(self.y_m, -MAX_PASSING_DISTANCE_M, MAX_PASSING_DISTANCE_M),
+            "must be a finite number in [-10000, 10000] m",
+        );
         check(
             "/rotation",
             self.rotation == 1 || self.rotation == -1,
@@ -128,8 +147,8 @@ impl Encounter {
         );
         check(
             "/air_density_kg_m3",
-            self.air_density_kg_m3.is_finite() && self.air_density_kg_m3 > 0.0,
-            "must be a finite number > 0",
+            self.air_density_kg_m3 > 0.0 && within(self.air_density_kg_m3, 0.0, 2.0),
+            "must be a finite number in (0, 2] kg/m³",
         );
         self.validate_translation(&mut errors);
         if errors.is_empty() {

@@ -23,32 +23,26 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct SecondarySuspension {
     /// n₂, air springs per car.
+    #[serde(deserialize_with = "crate::physics::input::integral")]
     #[schema(minimum = 1, maximum = 64)]
-
     pub count: u32,
     /// k_y2 per spring.
     #[schema(minimum = 1000.0, maximum = 100000000.0)]
-
     pub lateral_stiffness_n_per_m: f64,
     /// k_z2 per spring.
     #[schema(minimum = 1000.0, maximum = 100000000.0)]
-
     pub vertical_stiffness_n_per_m: f64,
     /// b₂, half the lateral spacing of the springs.
     #[schema(minimum = 0.2, maximum = 1.5)]
-
     pub half_spacing_m: f64,
     /// h₂ above rail top.
     #[schema(minimum = 0.0, maximum = 2.5)]
-
     pub height_m: f64,
     /// δ_s, lateral bump-stop free clearance.
     #[schema(minimum = 0.0, maximum = 0.2)]
-
     pub stopper_clearance_m: f64,
     /// k_stop, bump-stop stiffness (per car).
     #[schema(minimum = 10000.0, maximum = 10000000000.0)]
-
     pub stopper_stiffness_n_per_m: f64,
 }
 
@@ -57,24 +51,20 @@ pub struct SecondarySuspension {
 #[serde(deny_unknown_fields)]
 pub struct PrimarySuspension {
     /// n₁, axle-box springs per car.
+    #[serde(deserialize_with = "crate::physics::input::integral")]
     #[schema(minimum = 1, maximum = 64)]
-
     pub count: u32,
     /// k_y1 per spring.
     #[schema(minimum = 10000.0, maximum = 1000000000.0)]
-
     pub lateral_stiffness_n_per_m: f64,
     /// k_z1 per spring.
     #[schema(minimum = 10000.0, maximum = 1000000000.0)]
-
     pub vertical_stiffness_n_per_m: f64,
     /// b₁, half the lateral spacing of the springs.
     #[schema(minimum = 0.2, maximum = 1.5)]
-
     pub half_spacing_m: f64,
     /// h₁ above rail top.
     #[schema(minimum = 0.0, maximum = 2.5)]
-
     pub height_m: f64,
 }
 
@@ -83,10 +73,8 @@ pub struct PrimarySuspension {
 #[serde(deny_unknown_fields)]
 pub struct Vibration {
     #[schema(minimum = 0.0, maximum = 0.5)]
-
     pub alpha0: f64,
     #[schema(minimum = 0.0, maximum = 0.01)]
-
     pub alpha1_per_kmh: f64,
 }
 
@@ -110,48 +98,35 @@ pub struct RollingStock {
     pub data_quality: DataQuality,
     /// m_B.
     #[schema(minimum = 1000.0, maximum = 100000.0)]
-
     pub body_mass_kg: f64,
     /// m_T, one bogie frame including its two wheelsets.
     #[schema(minimum = 300.0, maximum = 20000.0)]
-
     pub bogie_mass_kg: f64,
     /// Part of `bogie_mass_kg` carried by each wheelset.
     #[schema(minimum = 100.0, maximum = 5000.0)]
-
     pub wheelset_mass_kg: f64,
     /// h_B above rail top.
     #[schema(minimum = 0.3, maximum = 4.0)]
-
     pub body_cg_height_m: f64,
     /// h_T above rail top (frame and wheelsets).
     #[schema(minimum = 0.1, maximum = 1.5)]
-
     pub bogie_cg_height_m: f64,
     /// b, half the lateral distance between the wheel–rail contact points.
     #[schema(minimum = 0.3, maximum = 0.9)]
-
     pub contact_half_distance_m: f64,
     #[schema(minimum = 0.2, maximum = 0.7)]
-
     pub wheel_radius_m: f64,
     #[schema(minimum = 2.0, maximum = 35.0)]
-
     pub bogie_centre_distance_m: f64,
     #[schema(minimum = 1.0, maximum = 4.5)]
-
     pub wheelbase_m: f64,
     #[schema(minimum = 3.0, maximum = 40.0)]
-
     pub body_length_m: f64,
     #[schema(minimum = 1.5, maximum = 4.0)]
-
     pub body_width_m: f64,
     #[schema(minimum = 1.5, maximum = 5.0)]
-
     pub body_height_m: f64,
     #[schema(minimum = 10.0, maximum = 400.0)]
-
     pub max_speed_kmh: f64,
     pub secondary: SecondarySuspension,
     pub primary: PrimarySuspension,
