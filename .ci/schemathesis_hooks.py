@@ -60,6 +60,10 @@ CROSS_FIELD_RULES = [
     (r"/features/\d+/properties/structure/height_m", "required for an embankment or a bridge"),
     (r"/features/\d+/id", "duplicate section id in this line"),
     (r"/features/\d+/properties/rolling_stock/\d+", "no rolling stock `"),  # stored state
+    # Audit proofs (service/checkpoint.rs): tree sizes against each other and the chain.
+    (r"/query/(to|tree_size)", "the chain has "),
+    (r"/query/to", "must be at least `from`"),
+    (r"/query/tree_size", "decision "),  # the decision is a later entry than the tree's size
     # Vortex tracks (ops/track.rs, service/submit.rs).
     (r"/observed_at", ""),  # within max_clock_skew_s of the server clock; millisecond precision
     (r"/motion/speed_ms", "exceeds v_max_ms"),

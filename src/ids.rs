@@ -100,8 +100,7 @@ pub fn valid_id(id: &str) -> bool {
 /// Schema `pattern`: it contains a character outside Unicode `White_Space`
 /// (the set `char::is_whitespace` tests, spelled out because ECMA-262 `\s`
 /// also counts U+FEFF).
-pub const NON_BLANK_PATTERN: &str =
-    "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]";
+pub const NON_BLANK_PATTERN: &str = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]";
 
 /// What a radar or vortex label may be, as an error message says it.
 pub const LABEL_RULE: &str =
@@ -128,7 +127,15 @@ mod tests {
     /// character (NUL, newline, escape, DEL, C1).
     #[test]
     fn labels_have_one_grammar() {
-        for ok in ["R", "KTLX", "radar 7", "Ümlaut-Radar", &"x".repeat(128), &"é".repeat(128), "\u{feff}"] {
+        for ok in [
+            "R",
+            "KTLX",
+            "radar 7",
+            "Ümlaut-Radar",
+            &"x".repeat(128),
+            &"é".repeat(128),
+            "\u{feff}",
+        ] {
             assert!(valid_label(ok), "{ok:?}");
         }
         for bad in [
@@ -151,7 +158,17 @@ mod tests {
         for ok in ["coastal", "CL-05", "a", "a.b_c-d", &"x".repeat(64)] {
             assert!(valid_id(ok), "{ok}");
         }
-        for bad in ["", ".", "..", ".hidden", "-x", "a b", "a/b", "é", &"x".repeat(65)] {
+        for bad in [
+            "",
+            ".",
+            "..",
+            ".hidden",
+            "-x",
+            "a b",
+            "a/b",
+            "é",
+            &"x".repeat(65),
+        ] {
             assert!(!valid_id(bad), "{bad}");
         }
     }

@@ -81,7 +81,10 @@ pub fn rfc3339(t: time::OffsetDateTime) -> String {
 #[serde(deny_unknown_fields)]
 pub struct NewTokenRequest {
     /// A label saying who or what holds the token (1–200 characters, not blank).
-    #[schema(max_length = 200, pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
+    #[schema(
+        max_length = 200,
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub name: String,
     pub role: Role,
 }

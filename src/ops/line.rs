@@ -40,7 +40,9 @@ pub struct Line {
     #[serde(rename = "type")]
     pub kind: FeatureCollectionTag,
     /// Not blank.
-    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
+    #[schema(
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub name: String,
     /// True for demonstration data that describes no real line.
     #[serde(default)]
@@ -68,7 +70,9 @@ pub struct Section {
 #[serde(deny_unknown_fields)]
 pub struct SectionProperties {
     /// Not blank.
-    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
+    #[schema(
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub name: String,
     #[schema(minimum = 0.0, maximum = 10000.0)]
     pub km_start: f64,

@@ -123,7 +123,9 @@ pub fn join_errors<E: ToString>(errors: &[E]) -> String {
 #[serde(deny_unknown_fields)]
 pub struct CoefficientSet {
     /// Stable identifier, e.g. `commuter-lead-car-flat` (not blank).
-    #[schema(pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]")]
+    #[schema(
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub id: String,
     /// The vehicle the coefficients were measured (or estimated) on.
     pub vehicle: String,

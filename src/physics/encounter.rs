@@ -69,7 +69,10 @@ pub struct Encounter {
     #[schema(minimum = -10000.0, maximum = 10000.0)]
     pub y_m: f64,
     /// σ: +1 counter-clockwise seen from above (default), −1 clockwise.
-    #[serde(default = "default_rotation", deserialize_with = "crate::physics::input::integral")]
+    #[serde(
+        default = "default_rotation",
+        deserialize_with = "crate::physics::input::integral"
+    )]
     #[schema(schema_with = rotation_schema)]
     pub rotation: i32,
     /// ρ, air density.

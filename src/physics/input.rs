@@ -103,9 +103,11 @@ where
         (None, Some(f)) if f.fract() == 0.0 && f.abs() < 9.0e15 => Some(f as i64),
         _ => None,
     };
-    whole
-        .and_then(|i| T::try_from(i).ok())
-        .ok_or_else(|| D::Error::custom(format!("invalid value: {number}, expected an integer in range")))
+    whole.and_then(|i| T::try_from(i).ok()).ok_or_else(|| {
+        D::Error::custom(format!(
+            "invalid value: {number}, expected an integer in range"
+        ))
+    })
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 
 use crate::access::Role;
 use crate::audit::{GENESIS_HASH, StoredDecision, VerdictName, verify_links};
-use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ids::{ID_RULE, LABEL_RULE, valid_id, valid_label};
+use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::physics::coefficients::FieldError;
 use crate::service::actor::Actor;
 use crate::service::app::Service;
