@@ -444,9 +444,11 @@ proptest! {
     /// validation.md §2: scaling every speed (V_max, V_m through c_t, V_v) by
     /// λ at fixed geometry scales every load by λ² when time is scaled by 1/λ
     /// (V_a scales with λ, ψ_a is unchanged; C depends on ψ_a only).
+    /// The speeds stay within what an encounter admits after scaling
+    /// (λ·V_max ≤ 150 m/s, λ·V_v ≤ 400 km/h for λ ≤ 4).
     #[test]
     fn loads_scale_with_v_max_squared(model in any_model(), rc in 10.0..100.0f64,
-            v_max in 5.0..60.0f64, c_t in 0.0..1.0f64, v_v in 0.0..200.0f64,
+            v_max in 5.0..37.0f64, c_t in 0.0..1.0f64, v_v in 0.0..100.0f64,
             psi in -180.0..180.0f64, y_rc in -3.0..3.0f64, t in -4.0..4.0f64,
             lambda in 0.25..4.0f64) {
         let set = flat();
