@@ -133,18 +133,19 @@ pub struct CoefficientSet {
     pub structure: Structure,
     /// Height of the embankment or bridge, where it matters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(minimum = 0.0)]
+    #[schema(minimum = 0.0, maximum = 400.0)]
     pub structure_height_m: Option<f64>,
     /// Reference length L (the body length).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(minimum = 1.0, maximum = 50.0)]
     pub reference_length_m: f64,
     /// Reference height H (the body height).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(minimum = 0.5, maximum = 6.0)]
     pub reference_height_m: f64,
     /// Reference area A = L·H.
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(minimum = 0.5, maximum = 300.0)]
     pub reference_area_m2: f64,
     /// Height of the moment reference point above rail top, on the track centreline.
+    #[schema(minimum = -10.0, maximum = 10.0)]
     pub moment_reference_height_m: f64,
     /// Where the numbers come from.
     pub source: String,
@@ -153,9 +154,27 @@ pub struct CoefficientSet {
     /// Yaw angles of the table, strictly increasing from 0 to 90 or 180 degrees.
     #[schema(min_items = 2)]
     pub yaw_deg: Vec<f64>,
+    #[schema(schema_with = c_s_schema)]
     pub c_s: Vec<f64>,
+    #[schema(schema_with = c_l_schema)]
     pub c_l: Vec<f64>,
+    #[schema(schema_with = c_m_schema)]
     pub c_m: Vec<f64>,
+}
+
+fn c_s_schema() -> utoipa::openapi::Schema {
+    crate::physics::plausible::AERO_COEFFICIENT
+        .numbers_schema("Side-force coefficient C_S at each yaw angle of `yaw_deg`.")
+}
+
+fn c_l_schema() -> utoipa::openapi::Schema {
+    crate::physics::plausible::AERO_COEFFICIENT
+        .numbers_schema("Lift coefficient C_L at each yaw angle of `yaw_deg`.")
+}
+
+fn c_m_schema() -> utoipa::openapi::Schema {
+    crate::physics::plausible::AERO_COEFFICIENT
+        .numbers_schema("Rolling-moment coefficient C_M (about the moment reference point) at each yaw angle of `yaw_deg`.")
 }
 
 impl CoefficientSet {

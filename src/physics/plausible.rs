@@ -33,6 +33,35 @@ impl Plausible {
     }
 }
 
+impl Plausible {
+    /// This range as the JSON Schema of an array of numbers each in it, for
+    /// the OpenAPI document: the contract states the very bounds the server
+    /// checks.
+    pub fn numbers_schema(&self, description: &str) -> utoipa::openapi::Schema {
+        schema_literal(serde_json::json!({
+            "type": "array", "description": description,
+            "items": {"type": "number", "minimum": self.min, "maximum": self.max},
+        }))
+    }
+
+    /// Three principal moments of inertia (`xx_kg_m2`, `yy_kg_m2`,
+    /// `zz_kg_m2`), each in this range (the triangle inequality between
+    /// them is a rule JSON Schema cannot state).
+    pub fn inertia_schema(&self, description: &str) -> utoipa::openapi::Schema {
+        let moment =
+            serde_json::json!({"type": "number", "minimum": self.min, "maximum": self.max});
+        schema_literal(serde_json::json!({
+            "type": "object", "description": description, "additionalProperties": false,
+            "required": ["xx_kg_m2", "yy_kg_m2", "zz_kg_m2"],
+            "properties": {"xx_kg_m2": moment, "yy_kg_m2": moment, "zz_kg_m2": moment},
+        }))
+    }
+}
+
+fn schema_literal(value: serde_json::Value) -> utoipa::openapi::Schema {
+    serde_json::from_value(value).expect("a valid schema literal")
+}
+
 macro_rules! ranges {
     ($($name:ident: $field:literal in [$min:expr, $max:expr], $why:literal;)*) => {
         $(

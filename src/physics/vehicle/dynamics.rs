@@ -23,24 +23,34 @@ pub struct Inertia {
 #[serde(deny_unknown_fields, default)]
 pub struct ContactParameters {
     /// k_H, linearised normal (Hertz) stiffness per wheel.
+    #[schema(minimum = 1.0e7, maximum = 1.0e11)]
     pub normal_stiffness_n_per_m: f64,
     /// c_H, normal damping per wheel.
+    #[schema(minimum = 0.0, maximum = 1.0e7)]
     pub normal_damping_n_s_per_m: f64,
     /// μ, friction coefficient (creep saturation).
+    #[schema(minimum = 0.01, maximum = 1.0)]
     pub friction: f64,
     /// f₁₁, longitudinal Kalker creep coefficient per wheel at the static load.
+    #[schema(minimum = 1.0e5, maximum = 1.0e8)]
     pub longitudinal_creep_n: f64,
     /// f₂₂, lateral Kalker creep coefficient per wheel at the static load.
+    #[schema(minimum = 1.0e5, maximum = 1.0e8)]
     pub lateral_creep_n: f64,
     /// Friction-limited tangential spring per wheel used below the regularisation speed.
+    #[schema(minimum = 0.0, maximum = 1.0e9)]
     pub tangential_stiffness_n_per_m: f64,
     /// Below this speed the creep law is regularised (creep damping f/V capped, tangential spring on).
+    #[schema(minimum = 0.01, maximum = 10.0)]
     pub regularisation_speed_m_per_s: f64,
     /// λ, tread conicity (narrow gauge 1/40).
+    #[schema(minimum = 0.0, maximum = 0.5)]
     pub conicity: f64,
     /// Flangeway clearance: free lateral wheelset play before flange contact.
+    #[schema(minimum = 0.001, maximum = 0.03)]
     pub flangeway_clearance_m: f64,
     /// Flange contact spring beyond the clearance.
+    #[schema(minimum = 1.0e5, maximum = 1.0e10)]
     pub flange_stiffness_n_per_m: f64,
 }
 
@@ -66,21 +76,30 @@ impl Default for ContactParameters {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicParameters {
+    #[schema(schema_with = body_inertia_schema)]
     pub body_inertia: Inertia,
+    #[schema(schema_with = frame_inertia_schema)]
     pub frame_inertia: Inertia,
     /// Wheelset inertia (I_xx = I_zz, I_yy about the axle).
+    #[schema(schema_with = wheelset_inertia_schema)]
     pub wheelset_inertia: Inertia,
     /// Axle-box longitudinal stiffness k_x1, per box.
+    #[schema(minimum = 1.0e4, maximum = 1.0e9)]
     pub primary_longitudinal_stiffness_n_per_m: f64,
     /// Axle-box vertical damper, per box.
+    #[schema(minimum = 0.0, maximum = 1.0e6)]
     pub primary_vertical_damping_n_s_per_m: f64,
     /// Air-spring longitudinal stiffness k_x2, per spring.
+    #[schema(minimum = 1.0e3, maximum = 1.0e8)]
     pub secondary_longitudinal_stiffness_n_per_m: f64,
     /// Air-spring vertical damping, per spring.
+    #[schema(minimum = 0.0, maximum = 1.0e6)]
     pub secondary_vertical_damping_n_s_per_m: f64,
     /// Secondary lateral damper, per air spring.
+    #[schema(minimum = 0.0, maximum = 1.0e6)]
     pub secondary_lateral_damping_n_s_per_m: f64,
     /// Anti-roll bar torsional stiffness per bogie (0: none).
+    #[schema(minimum = 0.0, maximum = 1.0e8)]
     pub anti_roll_stiffness_n_m_per_rad: f64,
     pub contact: ContactParameters,
 }
@@ -113,6 +132,18 @@ impl Default for DynamicParameters {
             contact: ContactParameters::default(),
         }
     }
+}
+
+fn body_inertia_schema() -> utoipa::openapi::Schema {
+    p::BODY_INERTIA_KG_M2.inertia_schema("Principal moments of inertia of the car body.")
+}
+
+fn frame_inertia_schema() -> utoipa::openapi::Schema {
+    p::FRAME_INERTIA_KG_M2.inertia_schema("Principal moments of inertia of a bogie frame.")
+}
+
+fn wheelset_inertia_schema() -> utoipa::openapi::Schema {
+    p::WHEELSET_INERTIA_KG_M2.inertia_schema("Wheelset inertia (I_xx = I_zz, I_yy about the axle).")
 }
 
 /// Pushes a [`FieldError`] under `prefix` for each value outside its range.
