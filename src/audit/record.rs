@@ -23,7 +23,7 @@
 //! as the service wrote them before this type existed.
 
 use crate::access::Role;
-use crate::ids::{LineId, RadarId, SectionId, VortexId};
+use crate::ids::{LineId, RadarId, RollingStockId, SectionId, VortexId};
 use crate::ops::assess::{CorridorReport, DataVersion, SectionAssessment};
 use crate::ops::config::DecisionConfig;
 use crate::ops::dynamic::SectionCheck;
@@ -518,6 +518,18 @@ impl DecisionRecord {
         }
     }
 
+    /// What a status shows of this recommendation or escalation besides
+    /// its indexed columns; None for a release.
+    pub fn status_display(&self) -> Option<StatusDisplay> {
+        (self.kind() != DecisionKind::Release).then(|| StatusDisplay {
+            governing_rolling_stock: self
+                .section_assessment()
+                .and_then(|s| s.evaluation.governing_rolling_stock.as_deref())
+                .map(RollingStockId::from),
+            reasons: self.reasons().to_vec(),
+        })
+    }
+
     /// The record's `assessment` as JSON (what a replay compares).
     pub fn assessment_json(&self) -> Value {
         match &self.body {
@@ -557,4 +569,28 @@ impl DecisionRecord {
 /// finite numbers from validated inputs).
 fn to_value<T: Serialize>(value: &T) -> Value {
     serde_json::to_value(value).expect("decision records serialise")
+}
+
+/// What a section's status shows of a recommendation or escalation besides
+/// the indexed columns of its chain entry: the governing rolling stock and
+/// the reasons. The store keeps it beside the entry (`status_display`,
+/// with the entry's hash) so that a status read need not parse the record
+/// (docs/storage.md, "Status reads").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StatusDisplay {
+    pub governing_rolling_stock: Option<RollingStockId>,
+    pub reasons: Vec<String>,
+}
+
+impl StatusDisplay {
+    /// The stored form.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a status display serialises")
+    }
+
+    /// A stored form read back (None: not one).
+    pub fn from_json(text: &str) -> Option<Self> {
+        serde_json::from_str(text).ok()
+    }
 }

@@ -29,6 +29,7 @@
 pub mod actor;
 pub mod app;
 pub mod checkpoint;
+pub mod current_status;
 pub mod decisions;
 pub mod dynamic;
 pub mod error;

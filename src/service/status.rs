@@ -13,6 +13,7 @@ use crate::ops::line::Line;
 use crate::ops::status::{CoveringDecision, SectionStatus, StaleTrack, governing};
 use crate::service::actor::Actor;
 use crate::service::app::Service;
+use crate::service::current_status::current_statuses;
 use crate::service::error::ServiceError;
 use crate::service::network::parse_master;
 use crate::store::{MasterKind, Store, now_utc_millis};
@@ -78,10 +79,26 @@ impl Service {
             .section_line(section_id)
             .await?
             .ok_or_else(|| ServiceError::NotFound(format!("no section `{section_id}`")))?;
+        if when.as_of.is_none()
+            && let Some(mut one) = current_statuses(
+                self.store.as_ref(),
+                std::slice::from_ref(section_id),
+                &line_id,
+                when.at,
+                self.config.stale_after_s,
+            )
+            .await?
+            && let Some(status) = one.pop()
+        {
+            return Ok(status);
+        }
         self.status_of(section_id, &line_id, when).await
     }
 
-    /// The status of every section of a line, in km order.
+    /// The status of every section of a line, in km order: with everything
+    /// stored, read in one query where it can be
+    /// ([`crate::service::current_status`]); as known at `as_of`, or where
+    /// that cannot vouch for a decision, recomputed.
     pub async fn line_status(
         &self,
         actor: &Actor,
@@ -89,6 +106,64 @@ impl Service {
         when: When,
     ) -> Result<LineStatus, ServiceError> {
         actor.require(&STATUS_READERS)?;
+        if when.as_of.is_none()
+            && let Some(sections) = self.current_line_sections(line_id).await
+            && let Some(sections) = current_statuses(
+                self.store.as_ref(),
+                &sections,
+                line_id,
+                when.at,
+                self.config.stale_after_s,
+            )
+            .await?
+        {
+            return Ok(LineStatus {
+                line_id: line_id.clone(),
+                at: when.at,
+                as_of: None,
+                sections,
+            });
+        }
+        self.recompute_line_status(line_id, when).await
+    }
+
+    /// The status of every section of a line recomputed from the covering
+    /// decisions, their releases and the newest scans, section by section:
+    /// the reference the one-query read is held to
+    /// (`tests/status_projection.rs`), and what `as_of` always uses.
+    pub async fn line_status_recomputed(
+        &self,
+        actor: &Actor,
+        line_id: &LineId,
+        when: When,
+    ) -> Result<LineStatus, ServiceError> {
+        actor.require(&STATUS_READERS)?;
+        self.recompute_line_status(line_id, when).await
+    }
+
+    /// The sections of the current version of a line, in km order, from the
+    /// cached network; None when it has no such line or cannot be loaded
+    /// (the caller then reads the line itself).
+    async fn current_line_sections(&self, line_id: &LineId) -> Option<Vec<SectionId>> {
+        let network = self.networks.current(self.store.as_ref()).await.ok()?;
+        let line = network
+            .lines
+            .iter()
+            .find(|l| l.version.id == line_id.as_str())?;
+        Some(
+            line.line
+                .features
+                .iter()
+                .map(|s| SectionId::from(s.id.as_str()))
+                .collect(),
+        )
+    }
+
+    async fn recompute_line_status(
+        &self,
+        line_id: &LineId,
+        when: When,
+    ) -> Result<LineStatus, ServiceError> {
         let record = self
             .store
             .current_master(MasterKind::Line, line_id.as_str())

@@ -167,6 +167,19 @@ pub trait Store: Send + Sync + 'static {
         at: OffsetDateTime,
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
+    /// The recommendations and escalations of any of `sections` whose
+    /// window covers `at` (as [`Store::section_decisions_covering`]), each
+    /// with the first newer and the newest track entry of its vortex, its
+    /// first release, the first release of the decision it amends (an
+    /// escalation) and its status display row: in one statement over the
+    /// chain's indexed columns, in chain order (docs/storage.md, "Status
+    /// reads").
+    async fn status_rows(
+        &self,
+        sections: &[SectionId],
+        at: OffsetDateTime,
+    ) -> Result<Vec<StatusRow>, StoreError>;
+
     /// The release of a decision, if any.
     async fn release_of(
         &self,

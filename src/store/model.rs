@@ -204,6 +204,35 @@ pub struct TrackReceipt {
     pub received_at: OffsetDateTime,
 }
 
+/// A release as a status needs it: its id and when it was made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReleaseFact {
+    pub id: Uuid,
+    pub created_at: OffsetDateTime,
+}
+
+/// A recommendation or escalation whose window covers a time, with the
+/// facts its status depends on, as [`crate::store::Store::status_rows`]
+/// reads them from the chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatusRow {
+    pub seq: i64,
+    /// The chain entry's indexed columns.
+    pub index: crate::audit::DecisionIndex,
+    /// The earliest observation time among the track entries of its vortex
+    /// newer than its own (it is superseded from then on).
+    pub superseded_from: Option<OffsetDateTime>,
+    /// The newest observation time among the track entries of its vortex.
+    pub newest_scan: Option<OffsetDateTime>,
+    /// Its first release, in chain order.
+    pub release: Option<ReleaseFact>,
+    /// For an escalation, the first release of the decision it amends.
+    pub amended_release: Option<ReleaseFact>,
+    /// Its `status_display` row ([`crate::audit::record::StatusDisplay`]
+    /// as JSON) when one with its chain hash is stored.
+    pub display: Option<String>,
+}
+
 /// A vortex unseen since its newest scan whose decisions are still in
 /// force ([`crate::store::Store::unseen_vortices`]).
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]

@@ -55,10 +55,12 @@ pub(super) fn check_precondition(
     }
 }
 
-/// A chain entry ready to append: its index and its canonical form.
+/// A chain entry ready to append: its index, its canonical form and, for a
+/// recommendation or escalation, its status display (JSON).
 pub(super) struct PreparedEntry {
     index: EntryIndex,
     canonical: String,
+    display: Option<String>,
 }
 
 /// Index and canonical JSON of each record, in parallel (rayon): the
@@ -70,6 +72,7 @@ pub(super) fn prepare_decisions(records: &[DecisionRecord]) -> Vec<PreparedEntry
         .map(|record| PreparedEntry {
             index: crate::audit::DecisionIndex::from(record).into(),
             canonical: record.canonical(),
+            display: record.status_display().map(|d| d.to_json()),
         })
         .collect()
 }
@@ -79,8 +82,93 @@ pub(super) fn prepare_entry(entry: &ChainEntry) -> PreparedEntry {
     PreparedEntry {
         index: EntryIndex::from(entry),
         canonical: entry.canonical(),
+        display: match entry {
+            ChainEntry::Decision(record) => record.status_display().map(|d| d.to_json()),
+            _ => None,
+        },
     }
 }
+
+/// The status displays of `prepared`, in order, taken out before linking.
+pub(super) fn take_displays(prepared: &mut [PreparedEntry]) -> Vec<Option<String>> {
+    prepared.iter_mut().map(|p| p.display.take()).collect()
+}
+
+/// A `status_display` row: a decision's seq, its chain hash and its
+/// display (JSON).
+pub(super) struct StatusDisplayRow {
+    pub(super) seq: i64,
+    pub(super) hash: String,
+    pub(super) display: String,
+}
+
+impl StatusDisplayRow {
+    /// The rows of stored `(seq, hash, record)` triples; a record that does
+    /// not read as a decision record gets none (a status of its section is
+    /// then computed the reference way, which reports it).
+    pub(super) fn from_records(page: Vec<(i64, String, String)>) -> Vec<StatusDisplayRow> {
+        use rayon::prelude::*;
+        page.into_par_iter()
+            .filter_map(|(seq, hash, record)| {
+                let display = DecisionRecord::from_stored(&record)
+                    .ok()?
+                    .status_display()?;
+                Some(StatusDisplayRow {
+                    seq,
+                    hash,
+                    display: display.to_json(),
+                })
+            })
+            .collect()
+    }
+}
+
+/// The display rows of entries just linked (`displays` in their order).
+pub(super) fn display_rows(
+    stored: &[StoredEntry],
+    displays: Vec<Option<String>>,
+) -> Vec<StatusDisplayRow> {
+    stored
+        .iter()
+        .zip(displays)
+        .filter_map(|(e, display)| {
+            Some(StatusDisplayRow {
+                seq: e.seq,
+                hash: e.hash.clone(),
+                display: display?,
+            })
+        })
+        .collect()
+}
+
+/// The statement of `Store::status_rows`, in four parts around the list of
+/// sections and the two binds of the time. The covering recommendations
+/// and escalations (window_start ≤ at < window_end, or no window_end), by
+/// `decisions_by_section`; for each, the first newer and the newest track
+/// entry of its vortex, by the partial index `decisions_one_track_entry`;
+/// its first release and an escalation's amended decision's first release,
+/// by `decisions_by_amends`; its display row, only when it carries the
+/// entry's hash. Both dialects read it alike.
+pub(super) const STATUS_ROWS_SQL: (&str, &str, &str, &str) = (
+    "WITH c AS (SELECT d.seq, d.id, d.kind, d.section_id, d.line_id, d.radar_id, d.vortex_id, \
+     d.observed_at, d.recommendation, d.speed_kmh, d.window_start, d.window_end, d.amends, \
+     d.created_at, d.document, d.hash, \
+     (SELECT MIN(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
+      AND t.vortex_id = d.vortex_id AND t.observed_at > d.observed_at) AS superseded_from, \
+     (SELECT MAX(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
+      AND t.vortex_id = d.vortex_id) AS newest_scan, \
+     (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id) AS release_seq, \
+     (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND d.kind = 'escalation' \
+      AND r.amends = d.amends) AS amended_release_seq \
+     FROM decisions d WHERE d.kind IN ('recommendation', 'escalation') AND d.section_id IN (",
+    ") AND d.window_start <= ",
+    " AND (d.window_end IS NULL OR d.window_end > ",
+    ")) SELECT c.*, r.id AS release_id, r.created_at AS release_at, a.id AS amended_release_id, \
+     a.created_at AS amended_release_at, s.display FROM c \
+     LEFT JOIN decisions r ON r.seq = c.release_seq \
+     LEFT JOIN decisions a ON a.seq = c.amended_release_seq \
+     LEFT JOIN status_display s ON s.seq = c.seq AND s.hash = c.hash ORDER BY c.seq",
+);
 
 /// Rows per INSERT statement when appending entries (18 parameters a
 /// row, well inside both databases' limits on bound parameters).

@@ -10,8 +10,9 @@ use crate::store::model::{
     CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decision_of,
-    decisions_of, link_entries, lost_key, parse_verdict, prepare_entry, verified_master,
+    APPEND_BATCH, PreparedEntry, StatusDisplayRow, backfill_entries, check_masters,
+    check_receipt_page, decision_of, decisions_of, display_rows, link_entries, lost_key,
+    parse_verdict, prepare_entry, take_displays, verified_master,
 };
 use sqlx::{PgConnection, Row};
 use time::OffsetDateTime;
@@ -23,33 +24,38 @@ pub(super) const DECISION_COLUMNS: &str = "seq, id, kind, section_id, line_id, r
 const CHAIN_LOCK: i64 = 0x0074_6763_6861_696e; // "tgchain"
 
 pub(super) fn entry_from_row(row: &sqlx::postgres::PgRow) -> Result<StoredEntry, StoreError> {
-    let kind: String = row.try_get("kind")?;
     Ok(StoredEntry {
         seq: row.try_get("seq")?,
-        index: EntryIndex {
-            id: row.try_get("id")?,
-            kind: EntryKind::parse(&kind)
-                .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
-            section_id: row.try_get("section_id")?,
-            line_id: row.try_get("line_id")?,
-            radar_id: row.try_get("radar_id")?,
-            vortex_id: row.try_get("vortex_id")?,
-            observed_at: row.try_get("observed_at")?,
-            recommendation: row
-                .try_get::<Option<String>, _>("recommendation")?
-                .as_deref()
-                .map(parse_verdict)
-                .transpose()?,
-            speed_kmh: row.try_get("speed_kmh")?,
-            window_start: row.try_get("window_start")?,
-            window_end: row.try_get("window_end")?,
-            amends: row.try_get("amends")?,
-            created_at: row.try_get("created_at")?,
-            document: row.try_get("document")?,
-        },
+        index: index_from_row(row)?,
         record: row.try_get("record")?,
         prev_hash: row.try_get("prev_hash")?,
         hash: row.try_get("hash")?,
+    })
+}
+
+/// The indexed columns of a chain entry row.
+pub(super) fn index_from_row(row: &sqlx::postgres::PgRow) -> Result<EntryIndex, StoreError> {
+    let kind: String = row.try_get("kind")?;
+    Ok(EntryIndex {
+        id: row.try_get("id")?,
+        kind: EntryKind::parse(&kind)
+            .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
+        section_id: row.try_get("section_id")?,
+        line_id: row.try_get("line_id")?,
+        radar_id: row.try_get("radar_id")?,
+        vortex_id: row.try_get("vortex_id")?,
+        observed_at: row.try_get("observed_at")?,
+        recommendation: row
+            .try_get::<Option<String>, _>("recommendation")?
+            .as_deref()
+            .map(parse_verdict)
+            .transpose()?,
+        speed_kmh: row.try_get("speed_kmh")?,
+        window_start: row.try_get("window_start")?,
+        window_end: row.try_get("window_end")?,
+        amends: row.try_get("amends")?,
+        created_at: row.try_get("created_at")?,
+        document: row.try_get("document")?,
     })
 }
 
@@ -93,8 +99,9 @@ pub(super) async fn lock_chain(conn: &mut PgConnection) -> Result<(), StoreError
 /// transaction that holds the chain's lock ([`lock_chain`]).
 pub(super) async fn append_entries(
     conn: &mut PgConnection,
-    prepared: Vec<PreparedEntry>,
+    mut prepared: Vec<PreparedEntry>,
 ) -> Result<Vec<StoredEntry>, StoreError> {
+    let displays = take_displays(&mut prepared);
     let last: Option<(i64, String)> =
         sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
             .fetch_optional(&mut *conn)
@@ -126,8 +133,11 @@ pub(super) async fn append_entries(
                 .push_bind(&d.hash)
                 .push_bind(&i.document);
         });
-        q.build().execute(&mut *conn).await?;
+        // Not kept in the connection's statement cache: a batch's text
+        // varies with its size (see docs/storage.md, "Memory").
+        q.build().persistent(false).execute(&mut *conn).await?;
     }
+    insert_displays(conn, &stored, displays).await?;
     Ok(stored)
 }
 
@@ -366,4 +376,35 @@ pub(super) async fn checked_master(
     let versions = std::iter::once((record.id.as_str(), record.version));
     let entries = master_entries(conn, kind, versions).await?;
     verified_master(kind, record, entries.first())
+}
+
+/// Write the display rows of the recommendations and escalations among
+/// `stored` (just appended, `displays` in the same order) on `conn`.
+async fn insert_displays(
+    conn: &mut PgConnection,
+    stored: &[StoredEntry],
+    displays: Vec<Option<String>>,
+) -> Result<(), StoreError> {
+    for batch in display_rows(stored, displays).chunks(APPEND_BATCH) {
+        insert_display_rows(conn, batch).await?;
+    }
+    Ok(())
+}
+
+/// INSERT `rows` (at most [`APPEND_BATCH`]) into `status_display`.
+pub(super) async fn insert_display_rows(
+    conn: &mut PgConnection,
+    rows: &[StatusDisplayRow],
+) -> Result<(), StoreError> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let mut q = sqlx::QueryBuilder::<sqlx::Postgres>::new(
+        "INSERT INTO status_display (seq, hash, display) ",
+    );
+    q.push_values(rows, |mut b, r| {
+        b.push_bind(r.seq).push_bind(&r.hash).push_bind(&r.display);
+    });
+    q.build().persistent(false).execute(&mut *conn).await?;
+    Ok(())
 }

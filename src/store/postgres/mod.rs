@@ -15,8 +15,8 @@ use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
-    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError, TokenRecord, TrackReceipt,
-    UnseenVortex,
+    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StatusRow, StoreError, TokenRecord,
+    TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
@@ -33,6 +33,7 @@ use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod status;
 
 use chain::{
     DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
@@ -153,6 +154,7 @@ impl Store for PostgresStore {
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.pool.begin().await?;
         let attested = chain::backfill(&mut tx).await?;
+        status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {
             tracing::warn!(
@@ -579,6 +581,14 @@ impl Store for PostgresStore {
         .iter()
         .map(decision_from_row)
         .collect()
+    }
+
+    async fn status_rows(
+        &self,
+        sections: &[SectionId],
+        at: OffsetDateTime,
+    ) -> Result<Vec<StatusRow>, StoreError> {
+        status::status_rows(&self.pool, sections, at).await
     }
 
     async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {

@@ -9,8 +9,9 @@ use crate::store::model::{
     CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
 };
 use crate::store::shared::{
-    APPEND_BATCH, PreparedEntry, backfill_entries, check_masters, check_receipt_page, decisions_of,
-    link_entries, lost_key, prepare_entry, verified_master,
+    APPEND_BATCH, PreparedEntry, StatusDisplayRow, backfill_entries, check_masters,
+    check_receipt_page, decisions_of, display_rows, link_entries, lost_key, prepare_entry,
+    take_displays, verified_master,
 };
 use crate::store::sqlite::rows::{
     CURRENT_MASTER, DECISION_COLUMNS, SortableTime, entry_from_row, master_from_row,
@@ -24,8 +25,9 @@ use time::OffsetDateTime;
 /// serialises appends).
 pub(super) async fn append_entries(
     conn: &mut SqliteConnection,
-    prepared: Vec<PreparedEntry>,
+    mut prepared: Vec<PreparedEntry>,
 ) -> Result<Vec<StoredEntry>, StoreError> {
+    let displays = take_displays(&mut prepared);
     let last: Option<(i64, String)> =
         sqlx::query_as("SELECT seq, hash FROM decisions ORDER BY seq DESC LIMIT 1")
             .fetch_optional(&mut *conn)
@@ -57,8 +59,11 @@ pub(super) async fn append_entries(
                 .push_bind(&d.hash)
                 .push_bind(&i.document);
         });
-        q.build().execute(&mut *conn).await?;
+        // Not kept in the connection's statement cache: a batch's text
+        // varies with its size (see docs/storage.md, "Memory").
+        q.build().persistent(false).execute(&mut *conn).await?;
     }
+    insert_displays(conn, &stored, displays).await?;
     Ok(stored)
 }
 
@@ -99,7 +104,7 @@ pub(super) async fn master_entries(
             list.push_bind(key);
         }
         q.push(")");
-        for row in q.build().fetch_all(&mut *conn).await? {
+        for row in q.build().persistent(false).fetch_all(&mut *conn).await? {
             found.push(entry_from_row(&row)?);
         }
     }
@@ -321,4 +326,34 @@ pub(super) async fn checked_master(
     let versions = std::iter::once((record.id.as_str(), record.version));
     let entries = master_entries(conn, kind, versions).await?;
     verified_master(kind, record, entries.first())
+}
+
+/// Write the display rows of the recommendations and escalations among
+/// `stored` (just appended, `displays` in the same order) on `conn`.
+async fn insert_displays(
+    conn: &mut SqliteConnection,
+    stored: &[StoredEntry],
+    displays: Vec<Option<String>>,
+) -> Result<(), StoreError> {
+    for batch in display_rows(stored, displays).chunks(APPEND_BATCH) {
+        insert_display_rows(conn, batch).await?;
+    }
+    Ok(())
+}
+
+/// INSERT `rows` (at most [`APPEND_BATCH`]) into `status_display`.
+pub(super) async fn insert_display_rows(
+    conn: &mut SqliteConnection,
+    rows: &[StatusDisplayRow],
+) -> Result<(), StoreError> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let mut q =
+        sqlx::QueryBuilder::<sqlx::Sqlite>::new("INSERT INTO status_display (seq, hash, display) ");
+    q.push_values(rows, |mut b, r| {
+        b.push_bind(r.seq).push_bind(&r.hash).push_bind(&r.display);
+    });
+    q.build().persistent(false).execute(&mut *conn).await?;
+    Ok(())
 }

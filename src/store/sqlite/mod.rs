@@ -32,8 +32,8 @@ use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, MasterKind, MasterPut, MasterRecord,
-    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError, TokenRecord, TrackReceipt,
-    UnseenVortex,
+    MasterVersion, MasterWrite, MigrationState, ReceiptKey, StatusRow, StoreError, TokenRecord,
+    TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
@@ -51,6 +51,7 @@ use uuid::Uuid;
 mod chain;
 mod checks;
 mod rows;
+mod status;
 
 use rows::{
     DECISION_COLUMNS, SortableTime, decision_from_row, entry_from_row, master_from_row,
@@ -130,6 +131,7 @@ impl Store for SqliteStore {
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.write_tx().await?;
         let attested = chain::backfill(&mut tx).await?;
+        status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {
             tracing::warn!(
@@ -563,6 +565,14 @@ impl Store for SqliteStore {
         .collect()
     }
 
+    async fn status_rows(
+        &self,
+        sections: &[SectionId],
+        at: OffsetDateTime,
+    ) -> Result<Vec<StatusRow>, StoreError> {
+        status::status_rows(&self.pool, sections, at).await
+    }
+
     async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends = ? ORDER BY seq LIMIT 1"
@@ -587,6 +597,7 @@ impl Store for SqliteStore {
         }
         q.push(") ORDER BY seq");
         q.build()
+            .persistent(false)
             .fetch_all(&self.pool)
             .await?
             .iter()

@@ -73,38 +73,43 @@ pub(super) fn master_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<MasterRec
 }
 
 pub(super) fn entry_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<StoredEntry, StoreError> {
-    let parse_uuid =
-        |s: String| Uuid::parse_str(&s).map_err(|e| StoreError::Internal(e.to_string()));
-    let kind: String = row.try_get("kind")?;
     Ok(StoredEntry {
         seq: row.try_get("seq")?,
-        index: EntryIndex {
-            id: parse_uuid(row.try_get("id")?)?,
-            kind: EntryKind::parse(&kind)
-                .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
-            section_id: row.try_get("section_id")?,
-            line_id: row.try_get("line_id")?,
-            radar_id: row.try_get("radar_id")?,
-            vortex_id: row.try_get("vortex_id")?,
-            observed_at: row.try_get("observed_at")?,
-            recommendation: row
-                .try_get::<Option<String>, _>("recommendation")?
-                .as_deref()
-                .map(parse_verdict)
-                .transpose()?,
-            speed_kmh: row.try_get("speed_kmh")?,
-            window_start: row.try_get("window_start")?,
-            window_end: row.try_get("window_end")?,
-            amends: row
-                .try_get::<Option<String>, _>("amends")?
-                .map(parse_uuid)
-                .transpose()?,
-            created_at: row.try_get("created_at")?,
-            document: row.try_get("document")?,
-        },
+        index: index_from_row(row)?,
         record: row.try_get("record")?,
         prev_hash: row.try_get("prev_hash")?,
         hash: row.try_get("hash")?,
+    })
+}
+
+/// The indexed columns of a chain entry row.
+pub(super) fn index_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<EntryIndex, StoreError> {
+    let parse_uuid =
+        |s: String| Uuid::parse_str(&s).map_err(|e| StoreError::Internal(e.to_string()));
+    let kind: String = row.try_get("kind")?;
+    Ok(EntryIndex {
+        id: parse_uuid(row.try_get("id")?)?,
+        kind: EntryKind::parse(&kind)
+            .ok_or_else(|| StoreError::Internal(format!("unknown entry kind `{kind}`")))?,
+        section_id: row.try_get("section_id")?,
+        line_id: row.try_get("line_id")?,
+        radar_id: row.try_get("radar_id")?,
+        vortex_id: row.try_get("vortex_id")?,
+        observed_at: row.try_get("observed_at")?,
+        recommendation: row
+            .try_get::<Option<String>, _>("recommendation")?
+            .as_deref()
+            .map(parse_verdict)
+            .transpose()?,
+        speed_kmh: row.try_get("speed_kmh")?,
+        window_start: row.try_get("window_start")?,
+        window_end: row.try_get("window_end")?,
+        amends: row
+            .try_get::<Option<String>, _>("amends")?
+            .map(parse_uuid)
+            .transpose()?,
+        created_at: row.try_get("created_at")?,
+        document: row.try_get("document")?,
     })
 }
 
