@@ -188,3 +188,63 @@ async fn a_retry_of_an_old_track_gets_the_stored_answer() {
         .unwrap();
     assert_eq!(section["audit_hash"], first.hash);
 }
+
+/// The status display rows of the old decisions are written when the
+/// service migrates (they predate migration 20261219000100), and the
+/// one-query status read served from them equals the recomputation
+/// (`line_status_recomputed`, the reference) at the window start of each
+/// old decision.
+#[tokio::test]
+async fn old_statuses_are_read_in_one_query_as_recomputed() {
+    use tornado_guard::ids::{LineId, SectionId};
+    use tornado_guard::service::current_status::current_statuses;
+    use tornado_guard::service::status::When;
+    use tornado_guard::service::{Actor, Service};
+    let db = fixture();
+    let app = TestApp::spawn(&db).await;
+    let config = DecisionConfig::default();
+    let stale_after_s = config.stale_after_s;
+    let service = Service::new(app.store.clone(), config);
+    let auditor = Actor {
+        token_id: uuid::Uuid::nil(),
+        role: Role::Auditor,
+        request_id: None,
+    };
+    let all = common::stored_decisions(app.store.as_ref(), 0, 10_000).await;
+    let mut times: Vec<_> = all
+        .iter()
+        .filter(|d| d.index.kind != DecisionKind::Release)
+        .map(|d| {
+            (
+                d.index.line_id.clone().unwrap(),
+                d.index.window_start.unwrap(),
+            )
+        })
+        .collect();
+    times.dedup();
+    assert!(!times.is_empty());
+    for (line, at) in times.into_iter().take(20) {
+        let line = LineId::from(line.as_str());
+        let when = When::new(Some(at), None);
+        let reference = service
+            .line_status_recomputed(&auditor, &line, when)
+            .await
+            .unwrap()
+            .sections;
+        let sections: Vec<SectionId> = reference.iter().map(|s| s.section_id.clone()).collect();
+        let mut fast = current_statuses(app.store.as_ref(), &sections, &line, at, stale_after_s)
+            .await
+            .unwrap()
+            .expect("served from the display rows written at migrate");
+        // The stale tracks' ages are taken at "now", which moves between
+        // the reads: equal within a minute, then set aside.
+        for (s, r) in fast.iter_mut().zip(&reference) {
+            for (t, u) in s.stale_tracks.iter_mut().zip(&r.stale_tracks) {
+                assert!((t.age_s - u.age_s).abs() < 60.0);
+                t.age_s = u.age_s;
+            }
+        }
+        assert_eq!(fast, reference, "line {line} at {at}");
+        assert!(reference.iter().any(|s| !s.covering.is_empty()));
+    }
+}

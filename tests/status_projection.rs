@@ -365,3 +365,77 @@ async fn the_one_query_read_answers_as_the_reference(db: &TestDb) {
     );
     eprintln!("compared {} section statuses: {seen:?}", seen.compared);
 }
+
+on_both_backends!(a_tampered_display_row_is_not_served_and_verify_names_it);
+
+/// The display rows are derived data beside the chain: a row whose hash is
+/// not its entry's, or that is missing, is not used (the status is
+/// recomputed from the records: the same STOP), and chain verification
+/// names a changed or missing row. Tampering bypasses the append-only
+/// triggers as a database owner could.
+async fn a_tampered_display_row_is_not_served_and_verify_names_it(db: &TestDb) {
+    let store = tornado_guard::store::connect(db.url()).await.unwrap();
+    store.migrate().await.unwrap();
+    tornado_guard::demo::load(store.as_ref()).await.unwrap();
+    let service = Service::new(store.clone(), DecisionConfig::default());
+    let mut stop = DecisionRecord::from_stored(GOLDEN_RECOMMENDATION.trim_end()).unwrap();
+    stop.subject.section_id = Some("CL-01".into());
+    stop.subject.line_id = Some("coastal".into());
+    stop.verdict = Verdict::Recommends(Recommendation::Stop);
+    let at = stop.window_start.unwrap();
+    store.append_decisions(&[stop], None).await.unwrap();
+    let line = LineId::from("coastal");
+    let sections = [SectionId::from("CL-01")];
+    let read = || current_statuses(store.as_ref(), &sections, &line, at, 180.0);
+    let served = read().await.unwrap().expect("an intact row is used");
+    assert_eq!(served[0].recommendation, Some(RecommendationName::Stop));
+    let auditor = actor();
+    let faults = || async {
+        service
+            .verify_chain(&auditor)
+            .await
+            .unwrap()
+            .coverage_faults
+    };
+    assert_eq!(faults().await, Vec::<String>::new());
+
+    let unlock = match db {
+        TestDb::Sqlite { .. } => {
+            "DROP TRIGGER status_display_no_update; DROP TRIGGER status_display_no_delete;"
+        }
+        TestDb::Postgres { .. } => "ALTER TABLE status_display DISABLE TRIGGER USER;",
+    };
+    common::raw_execute(db, unlock).await.unwrap();
+    common::raw_execute(
+        db,
+        "UPDATE status_display SET display = replace(display, 'e', 'E')",
+    )
+    .await
+    .unwrap();
+    let f = faults().await;
+    assert!(
+        f.iter().any(|f| f.contains("differs from its chain entry")),
+        "{f:?}"
+    );
+    common::raw_execute(db, "UPDATE status_display SET hash = 'x'")
+        .await
+        .unwrap();
+    assert!(
+        read().await.unwrap().is_none(),
+        "a row without its entry's hash is not used"
+    );
+    common::raw_execute(db, "DELETE FROM status_display")
+        .await
+        .unwrap();
+    assert!(
+        read().await.unwrap().is_none(),
+        "a missing row is not vouched for"
+    );
+    let f = faults().await;
+    assert!(f.iter().any(|f| f.ends_with(": missing")), "{f:?}");
+    let status = service
+        .section_status(&auditor, &sections[0], When::new(Some(at), None))
+        .await
+        .unwrap();
+    assert_eq!(status.recommendation, Some(RecommendationName::Stop));
+}

@@ -2,7 +2,10 @@
 //! whole hash chain (`operations.md` §6).
 
 use crate::access::Role;
-use crate::audit::{GENESIS_HASH, StoredDecision, VerdictName, verify_links};
+use crate::audit::record::StatusDisplay;
+use crate::audit::{
+    ChainEntry, GENESIS_HASH, StoredDecision, StoredEntry, VerdictName, verify_links,
+};
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::ops::line::{ID_RULE, valid_id};
 use crate::physics::coefficients::FieldError;
@@ -11,6 +14,7 @@ use crate::service::app::Service;
 use crate::service::error::ServiceError;
 use crate::store::{CoverageCheck, DecisionFilter};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use time::OffsetDateTime;
 use utoipa::ToSchema;
 use uuid::Uuid;
@@ -219,11 +223,13 @@ impl Service {
         actor.require(&[Role::Auditor])?;
         let mut last = (0i64, GENESIS_HASH.to_string());
         let mut first_broken = None;
+        let mut display_faults = Vec::new();
         loop {
             let page = self.store.entries_after(last.0, VERIFY_PAGE).await?;
             if page.is_empty() {
                 break;
             }
+            display_faults.extend(self.check_displays(&page).await?);
             if let Err(broken) = verify_links(&mut last, &page) {
                 tracing::error!(seq = broken.seq, reason = %broken.reason, "audit chain broken");
                 first_broken = Some(BrokenLinkView {
@@ -236,6 +242,7 @@ impl Service {
         let (receipts, masters) = self.check_coverage().await?;
         let mut coverage_faults = masters.faults;
         coverage_faults.extend(receipts.faults);
+        coverage_faults.extend(display_faults);
         coverage_faults.truncate(MAX_FAULTS);
         for fault in &coverage_faults {
             tracing::error!(fault = %fault, "stored data differs from the audit chain");
@@ -254,6 +261,45 @@ impl Service {
             master_versions_checked: masters.checked,
             coverage_faults,
         })
+    }
+
+    /// The status display rows of a page of chain entries checked against
+    /// the entries: one for each recommendation and escalation, carrying
+    /// its hash and what its record shows, and none for another entry
+    /// (docs/storage.md, "Status reads"); the faults, named.
+    async fn check_displays(&self, page: &[StoredEntry]) -> Result<Vec<String>, ServiceError> {
+        let (Some(first), Some(last)) = (page.first(), page.last()) else {
+            return Ok(Vec::new());
+        };
+        let stored: BTreeMap<i64, (String, String)> = self
+            .store
+            .status_displays(first.seq - 1, last.seq)
+            .await?
+            .into_iter()
+            .map(|(seq, hash, display)| (seq, (hash, display)))
+            .collect();
+        let mut faults = Vec::new();
+        for e in page {
+            let expected = match e.read() {
+                Ok(ChainEntry::Decision(r)) => r.status_display(),
+                _ => None,
+            };
+            let fault = match (expected, stored.get(&e.seq)) {
+                (None, None) => continue,
+                (Some(x), Some((hash, d)))
+                    if *hash == e.hash && StatusDisplay::from_json(d).as_ref() == Some(&x) =>
+                {
+                    continue;
+                }
+                (Some(_), None) => "missing",
+                (_, Some(_)) => "differs from its chain entry",
+            };
+            faults.push(format!(
+                "status display row of chain entry {}: {fault}",
+                e.seq
+            ));
+        }
+        Ok(faults)
     }
 
     /// Check every receipt (page by page) and every master-data version

@@ -180,6 +180,14 @@ pub trait Store: Send + Sync + 'static {
         at: OffsetDateTime,
     ) -> Result<Vec<StatusRow>, StoreError>;
 
+    /// The `status_display` rows `(seq, hash, display)` with `after` < seq
+    /// ≤ `up_to`, in seq order (chain verification checks them).
+    async fn status_displays(
+        &self,
+        after: i64,
+        up_to: i64,
+    ) -> Result<Vec<(i64, String, String)>, StoreError>;
+
     /// The release of a decision, if any.
     async fn release_of(
         &self,

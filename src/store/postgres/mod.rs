@@ -33,6 +33,7 @@ use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod durability;
 mod status;
 
 use chain::{
@@ -59,31 +60,12 @@ impl PostgresStore {
             .acquire_timeout(Duration::from_secs(5))
             .connect_with(options)
             .await?;
-        warn_unless_durable(&pool).await?;
+        durability::warn_unless_durable(&pool).await?;
         Ok(Self {
             pool,
             instance_id: Uuid::new_v4(),
         })
     }
-}
-
-/// Log an error when the server's settings void the durability of a commit.
-async fn warn_unless_durable(pool: &PgPool) -> Result<(), StoreError> {
-    let settings: Vec<(String, String)> = sqlx::query_as(
-        "SELECT name, setting FROM pg_settings \
-         WHERE name IN ('fsync', 'full_page_writes', 'synchronous_commit')",
-    )
-    .fetch_all(pool)
-    .await?;
-    for (name, setting) in settings.iter().filter(|(_, v)| v != "on") {
-        tracing::error!(
-            setting = %name,
-            value = %setting,
-            "PostgreSQL is not durable: a stored recommendation may be lost on power loss; \
-             set it to `on` on the server"
-        );
-    }
-    Ok(())
 }
 
 fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError> {
@@ -589,6 +571,14 @@ impl Store for PostgresStore {
         at: OffsetDateTime,
     ) -> Result<Vec<StatusRow>, StoreError> {
         status::status_rows(&self.pool, sections, at).await
+    }
+
+    async fn status_displays(
+        &self,
+        after: i64,
+        up_to: i64,
+    ) -> Result<Vec<(i64, String, String)>, StoreError> {
+        status::status_displays(&self.pool, after, up_to).await
     }
 
     async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {

@@ -573,6 +573,14 @@ impl Store for SqliteStore {
         status::status_rows(&self.pool, sections, at).await
     }
 
+    async fn status_displays(
+        &self,
+        after: i64,
+        up_to: i64,
+    ) -> Result<Vec<(i64, String, String)>, StoreError> {
+        status::status_displays(&self.pool, after, up_to).await
+    }
+
     async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
         sqlx::query(sqlx::AssertSqlSafe(format!(
             "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'release' AND amends = ? ORDER BY seq LIMIT 1"

@@ -94,3 +94,18 @@ pub(super) async fn backfill_displays(conn: &mut SqliteConnection) -> Result<usi
         written += rows.len();
     }
 }
+
+/// The `status_display` rows with `after` < seq ≤ `up_to`, in seq order.
+pub(super) async fn status_displays(
+    pool: &sqlx::SqlitePool,
+    after: i64,
+    up_to: i64,
+) -> Result<Vec<(i64, String, String)>, StoreError> {
+    Ok(sqlx::query_as(
+        "SELECT seq, hash, display FROM status_display WHERE seq > ? AND seq <= ? ORDER BY seq",
+    )
+    .bind(after)
+    .bind(up_to)
+    .fetch_all(pool)
+    .await?)
+}
