@@ -74,7 +74,7 @@ impl Server {
         let mut process = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
             .args(["serve", "--listen", "127.0.0.1:0", "--log-format", "json"])
             .env("DATABASE_URL", url)
-            .env("RUST_LOG", "warn,tornado_guard::server=info")
+            .env("RUST_LOG", "warn,tornado_guard::cli::serve=info")
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
