@@ -385,6 +385,15 @@ async fn truncation_is_detected(db: &TestDb) {
 /// and every hash and prev_hash from there on is recomputed with the
 /// crate's own `link_hash`, so that every link holds again.
 async fn rewrite_from(app: &TestApp, db: &TestDb, seq: i64) {
+    // The derived status display rows carry their entry's hash: the
+    // attacker keeps them in step too (docs/storage.md, "Status reads").
+    let lift = match db {
+        TestDb::Sqlite { .. } => "DROP TRIGGER status_display_no_update",
+        TestDb::Postgres { .. } => {
+            "ALTER TABLE status_display DISABLE TRIGGER status_display_append_only"
+        }
+    };
+    raw_execute(db, lift).await.unwrap();
     let rows = decisions_after(app, seq - 1, 1000).await;
     let mut prev = rows[0].prev_hash.clone();
     for (i, d) in rows.iter().enumerate() {
@@ -406,6 +415,11 @@ async fn rewrite_from(app: &TestApp, db: &TestDb, seq: i64) {
             d.seq
         );
         assert_eq!(raw_execute(db, &sql).await.unwrap(), 1);
+        let sql = format!(
+            "UPDATE status_display SET hash = '{hash}' WHERE seq = {}",
+            d.seq
+        );
+        raw_execute(db, &sql).await.unwrap();
         prev = hash;
     }
 }

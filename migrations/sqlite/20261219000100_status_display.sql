@@ -9,9 +9,10 @@
 -- rows of decisions stored before this migration are written by the
 -- service when it migrates. Derived data: a read uses a row only when its
 -- hash is the decision's chain hash (and parses the record otherwise), and
--- chain verification compares every row with its record.
+-- chain verification compares every row with its record. No foreign key:
+-- derived data does not hold the chain's rows in place.
 CREATE TABLE status_display (
-    seq      INTEGER PRIMARY KEY NOT NULL REFERENCES decisions (seq),
+    seq      INTEGER PRIMARY KEY NOT NULL,
     hash     TEXT NOT NULL,
     display  TEXT NOT NULL
 );
