@@ -15,8 +15,8 @@ use crate::ids::{LineId, RadarId, SectionId, VortexId};
 use crate::store::contract::Store;
 use crate::store::model::{
     Backend, CoverageCheck, DecisionFilter, DynamicCheckRow, DynamicCheckState, MasterKind,
-    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StoreError,
-    TokenRecord, TrackReceipt, UnseenVortex,
+    MasterPut, MasterRecord, MasterVersion, MasterWrite, MigrationState, ReceiptKey, StatusRow,
+    StoreError, TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
@@ -33,6 +33,8 @@ use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod durability;
+mod status;
 
 use chain::{
     DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
@@ -58,31 +60,12 @@ impl PostgresStore {
             .acquire_timeout(Duration::from_secs(5))
             .connect_with(options)
             .await?;
-        warn_unless_durable(&pool).await?;
+        durability::warn_unless_durable(&pool).await?;
         Ok(Self {
             pool,
             instance_id: Uuid::new_v4(),
         })
     }
-}
-
-/// Log an error when the server's settings void the durability of a commit.
-async fn warn_unless_durable(pool: &PgPool) -> Result<(), StoreError> {
-    let settings: Vec<(String, String)> = sqlx::query_as(
-        "SELECT name, setting FROM pg_settings \
-         WHERE name IN ('fsync', 'full_page_writes', 'synchronous_commit')",
-    )
-    .fetch_all(pool)
-    .await?;
-    for (name, setting) in settings.iter().filter(|(_, v)| v != "on") {
-        tracing::error!(
-            setting = %name,
-            value = %setting,
-            "PostgreSQL is not durable: a stored recommendation may be lost on power loss; \
-             set it to `on` on the server"
-        );
-    }
-    Ok(())
 }
 
 fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError> {
@@ -153,6 +136,7 @@ impl Store for PostgresStore {
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.pool.begin().await?;
         let attested = chain::backfill(&mut tx).await?;
+        status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {
             tracing::warn!(
@@ -579,6 +563,22 @@ impl Store for PostgresStore {
         .iter()
         .map(decision_from_row)
         .collect()
+    }
+
+    async fn status_rows(
+        &self,
+        sections: &[SectionId],
+        at: OffsetDateTime,
+    ) -> Result<Vec<StatusRow>, StoreError> {
+        status::status_rows(&self.pool, sections, at).await
+    }
+
+    async fn status_displays(
+        &self,
+        after: i64,
+        up_to: i64,
+    ) -> Result<Vec<(i64, String, String)>, StoreError> {
+        status::status_displays(&self.pool, after, up_to).await
     }
 
     async fn release_of(&self, decision_id: Uuid) -> Result<Option<StoredDecision>, StoreError> {
