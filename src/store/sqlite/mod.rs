@@ -36,8 +36,8 @@ use crate::store::model::{
     StoreError, TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
-    DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
-    prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
+    DECISION_KINDS, HEARTBEAT_KEPT, decisions_of, in_force_sql, prepare_decisions, prepare_entry,
+    sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -50,6 +50,7 @@ use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod master;
 mod rows;
 mod status;
 
@@ -212,72 +213,9 @@ impl Store for SqliteStore {
 
     async fn put_master(&self, write: &MasterWrite<'_>) -> Result<MasterPut, StoreError> {
         let mut tx = self.write_tx().await?;
-        let current = chain::current_master_on(&mut tx, write.kind, write.id).await?;
-        check_precondition(current.as_ref(), write)?;
-        if let Some(c) = current
-            .as_ref()
-            .filter(|c| c.content_hash == write.content_hash)
-        {
-            return Ok(MasterPut::Unchanged(c.clone()));
-        }
-        for section in write.section_ids {
-            let owner: Option<String> = sqlx::query_scalar(
-                "SELECT line_id FROM section_owner WHERE section_id = ? AND line_id <> ?",
-            )
-            .bind(section)
-            .bind(write.id)
-            .fetch_optional(&mut *tx)
-            .await?;
-            if let Some(owner) = owner {
-                return Err(StoreError::Conflict(format!(
-                    "section `{section}` belongs to line `{owner}`"
-                )));
-            }
-        }
-        let record = MasterRecord {
-            id: write.id.to_string(),
-            version: current.as_ref().map_or(1, |c| c.version + 1),
-            content_hash: write.content_hash.to_string(),
-            body: write.body.to_string(),
-            created_at: write.created_at,
-            created_by: write.created_by,
-        };
-        sqlx::query(
-            "INSERT INTO master_data (kind, id, version, content_hash, body, created_at, created_by) \
-             VALUES (?, ?, ?, ?, ?, ?, ?)",
-        )
-        .bind(write.kind.as_str())
-        .bind(&record.id)
-        .bind(record.version)
-        .bind(&record.content_hash)
-        .bind(&record.body)
-        .bind(SortableTime(record.created_at))
-        .bind(record.created_by.to_string())
-        .execute(&mut *tx)
-        .await?;
-        chain::append_entries(
-            &mut tx,
-            vec![prepare_entry(&master_entry(write, record.version))],
-        )
-        .await?;
-        if write.kind == MasterKind::Line {
-            sqlx::query("DELETE FROM section_owner WHERE line_id = ?")
-                .bind(write.id)
-                .execute(&mut *tx)
-                .await?;
-            for section in write.section_ids {
-                sqlx::query("INSERT INTO section_owner (section_id, line_id) VALUES (?, ?)")
-                    .bind(section)
-                    .bind(write.id)
-                    .execute(&mut *tx)
-                    .await?;
-            }
-        }
+        let put = master::put_on(&mut tx, write).await?;
         tx.commit().await?;
-        Ok(match current {
-            None => MasterPut::Created(record),
-            Some(_) => MasterPut::Updated(record),
-        })
+        Ok(put)
     }
 
     async fn current_master(
