@@ -98,7 +98,12 @@ pub struct SectionProperties {
     /// Track gauge, mm. When stated, a rolling stock type of another gauge
     /// (or of no stated gauge) is STOP on the section, never evaluated as if
     /// it fitted.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::physics::input::integral_option"
+    )]
+    #[schema(minimum = 300, maximum = 1800)]
     pub gauge_mm: Option<u32>,
     /// Where the values come from when they were derived, not surveyed;
     /// absent for surveyed data.

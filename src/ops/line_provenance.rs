@@ -27,7 +27,10 @@ use utoipa::ToSchema;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Provenance {
-    /// The data set, with its licence (e.g. OpenStreetMap, ODbL 1.0).
+    /// The data set, with its licence (e.g. OpenStreetMap, ODbL 1.0); not blank.
+    #[schema(
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub source: String,
     /// The elements of the source the section was built from (`way/ID` for
     /// OpenStreetMap).
@@ -54,11 +57,25 @@ pub enum Basis {
 #[serde(deny_unknown_fields)]
 pub struct DerivedValue {
     /// JSON pointer of the value within the section's `properties`.
-    #[schema(example = "/curves")]
+    #[schema(schema_with = derivable_schema)]
     pub pointer: String,
     pub basis: Basis,
-    /// The rule that gave the value, in words.
+    /// The rule that gave the value, in words; not blank.
+    #[schema(
+        pattern = "[^\\u0009-\\u000D\\u0020\\u0085\\u00A0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    )]
     pub rule: String,
+}
+
+/// The schema of [`DerivedValue::pointer`]: one of [`DERIVABLE`].
+fn derivable_schema() -> utoipa::openapi::Schema {
+    serde_json::from_value(serde_json::json!({
+        "type": "string",
+        "description": "JSON pointer of the value within the section's `properties`.",
+        "enum": DERIVABLE,
+        "example": "/curves",
+    }))
+    .expect("a valid schema literal")
 }
 
 /// The properties a [`DerivedValue`] may name.

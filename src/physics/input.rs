@@ -110,12 +110,41 @@ where
     })
 }
 
+/// [`integral`] for an optional field (`null` or absent is `None`).
+pub fn integral_option<'de, D, T>(deserializer: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: TryFrom<i64>,
+{
+    use serde::Deserialize;
+    #[derive(Deserialize)]
+    struct Whole<T: TryFrom<i64>>(#[serde(deserialize_with = "integral")] T);
+    Ok(Option::<Whole<T>>::deserialize(deserializer)?.map(|Whole(v)| v))
+}
+
 #[cfg(test)]
 mod integral_tests {
     #[derive(serde::Deserialize)]
     struct N {
         #[serde(deserialize_with = "super::integral")]
         n: u32,
+    }
+
+    #[derive(serde::Deserialize)]
+    struct O {
+        #[serde(default, deserialize_with = "super::integral_option")]
+        n: Option<u32>,
+    }
+
+    /// The optional form: absent and `null` are None, `1435.0` is 1435,
+    /// a fraction is refused.
+    #[test]
+    fn optional_integral_numbers() {
+        let read = |json: &str| serde_json::from_str::<O>(json).ok().map(|v| v.n);
+        assert_eq!(read("{}"), Some(None));
+        assert_eq!(read(r#"{"n": null}"#), Some(None));
+        assert_eq!(read(r#"{"n": 1435.0}"#), Some(Some(1435)));
+        assert_eq!(read(r#"{"n": 1435.5}"#), None);
     }
 
     fn read(json: &str) -> Option<u32> {

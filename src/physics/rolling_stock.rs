@@ -135,7 +135,12 @@ pub struct RollingStock {
     /// unknown, never "standard" (a 1067 mm car evaluated on 1435 mm track
     /// would be computed with the wrong contact geometry). Optional so that
     /// descriptions written before it still load.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::physics::input::integral_option"
+    )]
+    #[schema(minimum = 300, maximum = 1800)]
     pub gauge_mm: Option<u32>,
     pub secondary: SecondarySuspension,
     pub primary: PrimarySuspension,
