@@ -28,6 +28,8 @@ CROSS_FIELD_RULES = [
     (r"(/vehicle)?/wheelset_mass_kg", "two wheelsets must weigh less than `bogie_mass_kg`"),
     (r"(/vehicle)?/bogie_centre_distance_m", "must be shorter than the body"),
     (r"(/vehicle)?/wheelbase_m", "must be shorter than `bogie_centre_distance_m`"),
+    (r"(/vehicle)?/gauge_mm", "contradicts contact_half_distance_m"),  # 2b within [gauge, gauge + 0.15 m]
+    (r"(/vehicle)?/dynamics/(body|frame|wheelset)_inertia/(xx|yy|zz)_kg_m2", "...exceeds the sum of the other two principal moments"),  # triangle inequality; the detail starts with the value
     (r"(/vehicle)?/aerodynamics/[a-z]+/structure", "is `"),  # filed under another structure
     (r"/id", "must equal the id in the path"),  # PUT /v1/rolling-stock/{id}
     # Coefficient tables (physics/coefficients.rs), in a vehicle or alone.
@@ -85,7 +87,11 @@ def _is_cross_field(label, pointer, detail):
     for pattern, prefix in _COMPILED:
         if not pattern.match(pointer):
             continue
-        if prefix:
+        if prefix.startswith("..."):
+            # A detail that starts with the offending value: matched by its rest.
+            if prefix[3:] in detail:
+                return True
+        elif prefix:
             if detail.startswith(prefix):
                 return True
         elif label in POINTER_ONLY.get(pattern.pattern[:-2], ()):
