@@ -147,7 +147,7 @@ pub struct CurvePiece {
 /// The schema of a section's `rolling_stock`: ids (the grammar of
 /// [`valid_id`]), none listed twice.
 fn rolling_stock_ids_schema() -> utoipa::openapi::Schema {
-    json_schema(serde_json::json!({
+    crate::physics::plausible::schema_literal(serde_json::json!({
         "type": "array",
         "uniqueItems": true,
         "items": {"type": "string", "pattern": crate::ids::ID_PATTERN},
@@ -157,18 +157,13 @@ fn rolling_stock_ids_schema() -> utoipa::openapi::Schema {
 /// The schema of a curve's signed `radius_m`: |R| within [`CURVE_RADIUS_M`].
 fn curve_radius_schema() -> utoipa::openapi::Schema {
     let (min, max) = (CURVE_RADIUS_M.min, CURVE_RADIUS_M.max);
-    json_schema(serde_json::json!({
+    crate::physics::plausible::schema_literal(serde_json::json!({
         "description": "Signed radius: positive = curve to the left in the km direction; 50 m ≤ |R| ≤ 100 km.",
         "oneOf": [
             {"type": "number", "format": "double", "minimum": min, "maximum": max},
             {"type": "number", "format": "double", "minimum": -max, "maximum": -min},
         ],
     }))
-}
-
-/// A schema written as JSON (for what utoipa's attributes cannot say).
-fn json_schema(value: serde_json::Value) -> utoipa::openapi::Schema {
-    serde_json::from_value(value).expect("a valid schema literal")
 }
 
 impl Line {

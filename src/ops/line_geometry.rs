@@ -57,7 +57,7 @@ pub struct LineString {
 /// degrees (what [`LineString::validate`] and the wire format admit; that two
 /// of them differ and that the line does not cross itself, no schema says).
 fn positions_schema() -> utoipa::openapi::Schema {
-    serde_json::from_value(serde_json::json!({
+    crate::physics::plausible::schema_literal(serde_json::json!({
         "type": "array",
         "minItems": 2,
         "description": "Positions `[lon, lat]` (degrees), optionally with a third number, the altitude in metres (RFC 7946 §3.1.1), kept as sent; at least two distinct, the line not crossing itself.",
@@ -73,7 +73,6 @@ fn positions_schema() -> utoipa::openapi::Schema {
             "items": false,
         },
     }))
-    .expect("a valid schema literal")
 }
 
 /// The LineString as it is on the wire.

@@ -69,13 +69,12 @@ pub struct DerivedValue {
 
 /// The schema of [`DerivedValue::pointer`]: one of [`DERIVABLE`].
 fn derivable_schema() -> utoipa::openapi::Schema {
-    serde_json::from_value(serde_json::json!({
+    crate::physics::plausible::schema_literal(serde_json::json!({
         "type": "string",
         "description": "JSON pointer of the value within the section's `properties`.",
         "enum": DERIVABLE,
         "example": "/curves",
     }))
-    .expect("a valid schema literal")
 }
 
 /// The properties a [`DerivedValue`] may name.

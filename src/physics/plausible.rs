@@ -58,7 +58,10 @@ impl Plausible {
     }
 }
 
-fn schema_literal(value: serde_json::Value) -> utoipa::openapi::Schema {
+/// A JSON Schema literal as a utoipa schema, for the `schema_with` functions
+/// that state what a derive cannot (bounds from a [`Plausible`], enums,
+/// tuples).
+pub fn schema_literal(value: serde_json::Value) -> utoipa::openapi::Schema {
     serde_json::from_value(value).expect("a valid schema literal")
 }
 

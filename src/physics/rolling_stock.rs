@@ -165,14 +165,13 @@ fn vehicle_data_quality() -> utoipa::openapi::Object {
 /// The schema of `aerodynamics`: coefficient sets keyed by structure, at
 /// least one (what [`RollingStock::validate`] admits).
 fn aerodynamics_schema() -> utoipa::openapi::Schema {
-    serde_json::from_value(serde_json::json!({
+    crate::physics::plausible::schema_literal(serde_json::json!({
         "type": "object",
         "description": "Aerodynamic coefficient sets keyed by structure (at least one).",
         "minProperties": 1,
         "propertyNames": {"type": "string", "enum": ["flat", "embankment", "bridge", "cutting", "tunnel"]},
         "additionalProperties": {"$ref": "#/components/schemas/CoefficientSet"},
     }))
-    .expect("a valid schema literal")
 }
 
 /// Why a rolling stock file could not be used.
