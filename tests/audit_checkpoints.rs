@@ -23,7 +23,8 @@ on_both_backends!(
     proofs_verify_with_the_pure_verifier,
     bad_proof_queries_name_the_parameter,
     truncation_is_detected,
-    rewriting_is_detected
+    rewriting_is_detected,
+    proofs_over_cached_blocks_equal_the_whole_tree
 );
 
 /// The test's signing key (a fixed seed: the test is about the chain).
@@ -191,6 +192,106 @@ async fn proofs_verify_with_the_pure_verifier(db: &TestDb) {
     )
     .await;
     assert_eq!(status, 200);
+}
+
+/// Checkpoints and proofs over more than one block of 1 024 entries
+/// (`service::chain_tree`): the cached roots give the root computed here
+/// from every stored row, every proof verifies with the pure verifier
+/// against the signed roots, and an entry lost or changed under a cached
+/// block is a conflict, never a proof.
+async fn proofs_over_cached_blocks_equal_the_whole_tree(db: &TestDb) {
+    let app = spawn_signing(db).await;
+    let auditor = app.token(Role::Auditor).await;
+    append(&app, 1500).await;
+    let first = take_checkpoint(&app, &auditor).await;
+    let first_v = first.verify(&public_key()).unwrap();
+    assert_eq!(first_v.tree_size(), 1500);
+    assert_eq!(*first_v.root(), stored_root(&app, 1500).await);
+    append(&app, 1100).await;
+    let second = take_checkpoint(&app, &auditor).await;
+    let second_v = second.verify(&public_key()).unwrap();
+    assert_eq!(second_v.tree_size(), 2600);
+    assert_eq!(*second_v.root(), stored_root(&app, 2600).await);
+
+    for from in [1, 1000, 1024, 1025, 1500, 2048, 2600] {
+        let path = format!("/v1/audit/proof/consistency?from={from}&to=2600");
+        let (status, c) = get_json(&app, &auditor, &path).await;
+        assert_eq!(status, 200, "{c}");
+        assert_eq!(
+            hash(&c["from_root"]),
+            stored_root(&app, from).await,
+            "{from}"
+        );
+        let proof = hashes(&c["proof"]);
+        merkle::verify_consistency(
+            from as u64,
+            2600,
+            &hash(&c["from_root"]),
+            second_v.root(),
+            &proof,
+        )
+        .unwrap();
+    }
+    let rows = decisions_after(&app, 0, 2600).await;
+    for (index, v) in [
+        (0, &second_v),
+        (1023, &second_v),
+        (1024, &first_v),
+        (2599, &second_v),
+    ] {
+        let d = &rows[index];
+        let path = format!(
+            "/v1/audit/proof/inclusion?decision={}&tree_size={}",
+            d.index.id,
+            v.tree_size()
+        );
+        let (status, p) = get_json(&app, &auditor, &path).await;
+        assert_eq!(status, 200, "{p}");
+        let leaf = merkle::leaf_hash(&hex::decode(&d.hash).unwrap());
+        assert_eq!(hash(&p["leaf_hash"]), leaf);
+        let proof = hashes(&p["proof"]);
+        merkle::verify_inclusion(&leaf, index as u64, v.tree_size(), &proof, v.root()).unwrap();
+    }
+
+    // An entry of the first block changed in place: its block is a conflict.
+    let lift = match db {
+        TestDb::Sqlite { .. } => "DROP TRIGGER decisions_no_update",
+        TestDb::Postgres { .. } => "ALTER TABLE decisions DISABLE TRIGGER decisions_append_only",
+    };
+    raw_execute(db, lift).await.unwrap();
+    let sql = format!(
+        "UPDATE decisions SET hash = '{}' WHERE seq = 7",
+        "ab".repeat(32)
+    );
+    assert_eq!(raw_execute(db, &sql).await.unwrap(), 1);
+    let path = format!(
+        "/v1/audit/proof/inclusion?decision={}&tree_size=2600",
+        rows[9].index.id
+    );
+    let (status, problem) = get_json(&app, &auditor, &path).await;
+    assert_eq!(status, 409, "{problem}");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("entries 1..=1024"),
+        "{problem}"
+    );
+    // Entries deleted below the cached blocks: the head is a conflict too.
+    if let TestDb::Sqlite { .. } = db {
+        raw_execute(db, "DROP TRIGGER decisions_no_delete")
+            .await
+            .unwrap();
+    }
+    raw_execute(db, "DELETE FROM decisions WHERE seq > 1000")
+        .await
+        .unwrap();
+    let (status, problem) = get_json(&app, &auditor, "/v1/audit/checkpoint").await;
+    assert_eq!(status, 409, "{problem}");
+    assert!(
+        problem["detail"].as_str().unwrap().contains("entry 2048"),
+        "{problem}"
+    );
 }
 
 async fn bad_proof_queries_name_the_parameter(db: &TestDb) {

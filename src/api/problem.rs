@@ -373,7 +373,7 @@ problem_responses! {
     /// The decision is released already, or is not a recommendation.
     AlreadyReleased = 409, "Already released, or not a recommendation";
     /// The stored chain has a gap or a malformed hash: no tree is built over it.
-    ChainHasHole = 409, "The stored chain has a gap or a malformed hash";
+    ChainHasHole = 409, "The stored chain has a gap or a malformed hash, or lost or changed entries this instance had read";
     /// A release cannot be replayed.
     ReplayOfRelease = 409, "A release (it has nothing to re-evaluate)";
 

@@ -25,7 +25,9 @@
 //! `digest` 0.11 (this crate is on `sha2` 0.10). The code here is small,
 //! pure and tested against the published Certificate Transparency vectors.
 //! Building a root or a proof over n leaves hashes each node once: O(n)
-//! hashes, recursion depth ⌈log₂ n⌉.
+//! hashes, recursion depth ⌈log₂ n⌉. The proofs are written over
+//! [`Subtrees`], so that [`blocks`] can answer them from the cached roots of
+//! complete blocks of leaves, which an append-only chain never changes.
 
 use sha2::{Digest, Sha256};
 
@@ -83,42 +85,89 @@ pub enum ProofError {
     WrongLength,
     #[error("the proof does not lead to the given root")]
     RootMismatch,
+    #[error("the subtree of {len} leaves from leaf {start} is not available")]
+    Unavailable { start: usize, len: usize },
+}
+
+/// Where the roots of a tree's subtrees come from: all the leaves in memory
+/// (`[Hash]`, O(n) a root), or cached roots of complete blocks
+/// ([`blocks::BlockTree`], O(n / block) a root).
+pub trait Subtrees {
+    /// MTH of the `len` ≥ 1 leaves from leaf `start`. Every range the
+    /// functions below ask for is a subtree of the RFC's tree: `start` is a
+    /// multiple of the smallest power of two ≥ `len`.
+    fn range_root(&self, start: usize, len: usize) -> Result<Hash, ProofError>;
+}
+
+impl Subtrees for [Hash] {
+    fn range_root(&self, start: usize, len: usize) -> Result<Hash, ProofError> {
+        start
+            .checked_add(len)
+            .and_then(|end| self.get(start..end))
+            .map(root)
+            .ok_or(ProofError::Unavailable { start, len })
+    }
 }
 
 /// The inclusion proof of leaf `index` in the tree over `leaves`:
 /// PATH(m, D[n]) of RFC 9162 §2.1.3.1, the deepest sibling first.
 pub fn inclusion_proof(leaves: &[Hash], index: usize) -> Result<Vec<Hash>, ProofError> {
-    if index >= leaves.len() {
+    inclusion_proof_in(leaves, leaves.len(), index)
+}
+
+/// The inclusion proof of leaf `index` in the tree of size `size` whose
+/// subtree roots `tree` gives.
+pub fn inclusion_proof_in<S: Subtrees + ?Sized>(
+    tree: &S,
+    size: usize,
+    index: usize,
+) -> Result<Vec<Hash>, ProofError> {
+    if index >= size {
         return Err(ProofError::IndexOutOfRange {
             index: index as u64,
-            size: leaves.len() as u64,
+            size: size as u64,
         });
     }
     let mut proof = Vec::new();
-    path(index, leaves, &mut proof);
+    path(tree, index, 0, size, &mut proof)?;
     Ok(proof)
 }
 
-/// PATH(m, D[n]), appended to `out`.
-fn path(m: usize, leaves: &[Hash], out: &mut Vec<Hash>) {
-    let n = leaves.len();
+/// PATH(m, D[start:start+n]), appended to `out`.
+fn path<S: Subtrees + ?Sized>(
+    tree: &S,
+    m: usize,
+    start: usize,
+    n: usize,
+    out: &mut Vec<Hash>,
+) -> Result<(), ProofError> {
     if n <= 1 {
-        return;
+        return Ok(());
     }
     let k = split(n);
     if m < k {
-        path(m, &leaves[..k], out);
-        out.push(root(&leaves[k..]));
+        path(tree, m, start, k, out)?;
+        out.push(tree.range_root(start + k, n - k)?);
     } else {
-        path(m - k, &leaves[k..], out);
-        out.push(root(&leaves[..k]));
+        path(tree, m - k, start + k, n - k, out)?;
+        out.push(tree.range_root(start, k)?);
     }
+    Ok(())
 }
 
 /// The consistency proof from the tree of size `from` to the tree over
 /// `leaves`: PROOF(m, D[n]) of RFC 9162 §2.1.4.1 (empty when m = 0 or m = n).
 pub fn consistency_proof(leaves: &[Hash], from: usize) -> Result<Vec<Hash>, ProofError> {
-    let to = leaves.len();
+    consistency_proof_in(leaves, leaves.len(), from)
+}
+
+/// The consistency proof from the tree of size `from` to the tree of size
+/// `to` whose subtree roots `tree` gives.
+pub fn consistency_proof_in<S: Subtrees + ?Sized>(
+    tree: &S,
+    to: usize,
+    from: usize,
+) -> Result<Vec<Hash>, ProofError> {
     if from > to {
         return Err(ProofError::SizesOutOfOrder {
             from: from as u64,
@@ -127,28 +176,43 @@ pub fn consistency_proof(leaves: &[Hash], from: usize) -> Result<Vec<Hash>, Proo
     }
     let mut proof = Vec::new();
     if from > 0 {
-        subproof(from, leaves, true, &mut proof);
+        subproof(tree, from, 0, to, true, &mut proof)?;
     }
     Ok(proof)
 }
 
-/// SUBPROOF(m, D[n], b), appended to `out`.
-fn subproof(m: usize, leaves: &[Hash], whole: bool, out: &mut Vec<Hash>) {
-    let n = leaves.len();
+/// SUBPROOF(m, D[start:start+n], b), appended to `out`.
+fn subproof<S: Subtrees + ?Sized>(
+    tree: &S,
+    m: usize,
+    start: usize,
+    n: usize,
+    whole: bool,
+    out: &mut Vec<Hash>,
+) -> Result<(), ProofError> {
     if m == n {
         if !whole {
-            out.push(root(leaves));
+            out.push(tree.range_root(start, n)?);
         }
-        return;
+        return Ok(());
     }
     let k = split(n);
     if m <= k {
-        subproof(m, &leaves[..k], whole, out);
-        out.push(root(&leaves[k..]));
+        subproof(tree, m, start, k, whole, out)?;
+        out.push(tree.range_root(start + k, n - k)?);
     } else {
-        subproof(m - k, &leaves[k..], false, out);
-        out.push(root(&leaves[..k]));
+        subproof(tree, m - k, start + k, n - k, false, out)?;
+        out.push(tree.range_root(start, k)?);
     }
+    Ok(())
+}
+
+/// MTH of the tree of size `size` whose subtree roots `tree` gives.
+pub fn root_in<S: Subtrees + ?Sized>(tree: &S, size: usize) -> Result<Hash, ProofError> {
+    if size == 0 {
+        return Ok(empty_root());
+    }
+    tree.range_root(0, size)
 }
 
 /// Verify that `leaf` (a leaf hash) is leaf `index` of the tree of size
@@ -262,6 +326,8 @@ pub fn verify_consistency(
     }
     Ok(())
 }
+
+pub mod blocks;
 
 #[cfg(test)]
 mod tests;

@@ -5,8 +5,12 @@
 //! an auditor kept.
 //!
 //! The leaves are the chain entries in seq order (every row of the chain,
-//! whatever its kind), read as their hash column only: building the tree
-//! of size n reads n hashes and computes about 2n SHA-256 (`BENCHMARKS.md`).
+//! whatever its kind), read as their hash column only. Checkpoints and
+//! proofs use the cached roots of complete blocks
+//! ([`crate::service::chain_tree`]): after the first, a call reads the new
+//! entries and at most two blocks, and hashes about n / 1 024 nodes
+//! (`BENCHMARKS.md`, "Audit checkpoints"); matching a kept checkpoint reads
+//! and hashes every entry.
 //! The chain's links and records are checked by
 //! [`Service::verify_chain`]; a checkpoint only needs the entries 1..=n to
 //! be there, each with a well-formed hash.
@@ -16,6 +20,7 @@ use crate::audit::checkpoint::{Checkpoint, CheckpointSigner, VerifiedCheckpoint}
 use crate::audit::merkle::{self, Hash};
 use crate::service::actor::Actor;
 use crate::service::app::Service;
+use crate::service::chain_tree::ChainTree;
 use crate::service::error::ServiceError;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -70,39 +75,7 @@ fn hex_proof(proof: &[Hash]) -> Vec<String> {
     proof.iter().map(hex::encode).collect()
 }
 
-fn size_of(leaves: &[Hash]) -> u64 {
-    leaves.len() as u64
-}
-
 impl Service {
-    /// The leaf hashes of the chain's first `up_to` entries (all of them
-    /// when the chain is shorter). A missing seq or a malformed hash is a
-    /// conflict naming it: no tree is built over a chain with a hole.
-    async fn chain_leaves(&self, up_to: u64) -> Result<Vec<Hash>, ServiceError> {
-        let rows = self
-            .store
-            .chain_hashes(i64::try_from(up_to).unwrap_or(i64::MAX))
-            .await?;
-        let mut leaves = Vec::with_capacity(rows.len());
-        for (expected, (seq, hash)) in (1i64..).zip(rows) {
-            if seq != expected {
-                return Err(ServiceError::Conflict(format!(
-                    "the audit chain has a gap: entry {expected} is missing (next is {seq})"
-                )));
-            }
-            let bytes: Hash = hex::decode(&hash)
-                .ok()
-                .and_then(|b| b.try_into().ok())
-                .ok_or_else(|| {
-                    ServiceError::Conflict(format!(
-                        "the audit chain's entry {seq} has a malformed hash"
-                    ))
-                })?;
-            leaves.push(merkle::leaf_hash(&bytes));
-        }
-        Ok(leaves)
-    }
-
     /// The signer, or why there is none.
     fn signer(&self) -> Result<&CheckpointSigner, ServiceError> {
         self.checkpoints.as_deref().ok_or_else(|| {
@@ -118,12 +91,10 @@ impl Service {
     pub async fn checkpoint(&self, actor: &Actor) -> Result<Checkpoint, ServiceError> {
         actor.require(&CHECKPOINT_READERS)?;
         let signer = self.signer()?;
-        let leaves = self.chain_leaves(u64::MAX).await?;
-        let checkpoint = signer.sign(
-            size_of(&leaves),
-            &merkle::root(&leaves),
-            crate::store::now_utc_millis(),
-        );
+        let chain = self.chain_tree(u64::MAX, &[]).await?;
+        let root =
+            merkle::root_in(&chain.tree, chain.size as usize).map_err(ServiceError::internal)?;
+        let checkpoint = signer.sign(chain.size, &root, crate::store::now_utc_millis());
         tracing::info!(
             tree_size = checkpoint.tree_size,
             root_hash = %checkpoint.root_hash,
@@ -149,7 +120,6 @@ impl Service {
             .decision(decision)
             .await?
             .ok_or_else(|| ServiceError::NotFound(format!("no decision {decision}")))?;
-        let leaves = self.tree_of_size(tree_size, "/tree_size").await?;
         let index = u64::try_from(d.seq - 1).map_err(ServiceError::internal)?;
         if index >= tree_size {
             return Err(ServiceError::invalid(
@@ -160,16 +130,19 @@ impl Service {
                 ),
             ));
         }
-        let proof =
-            merkle::inclusion_proof(&leaves, index as usize).map_err(ServiceError::internal)?;
+        let chain = self.tree_of_size(tree_size, &[index], "/tree_size").await?;
+        let size = tree_size as usize;
+        let proof = merkle::inclusion_proof_in(&chain.tree, size, index as usize)
+            .map_err(ServiceError::internal)?;
+        let root = merkle::root_in(&chain.tree, size).map_err(ServiceError::internal)?;
         Ok(InclusionProofView {
             decision,
             seq: d.seq,
             leaf_index: index,
             tree_size,
-            leaf_hash: hex::encode(leaves[index as usize]),
+            leaf_hash: hex::encode(chain.leaf(index)?),
             chain_hash: d.hash,
-            root_hash: hex::encode(merkle::root(&leaves)),
+            root_hash: hex::encode(root),
             proof: hex_proof(&proof),
         })
     }
@@ -192,29 +165,39 @@ impl Service {
                 format!("must be at least `from` ({from})"),
             ));
         }
-        let leaves = self.tree_of_size(to, "/to").await?;
-        let proof =
-            merkle::consistency_proof(&leaves, from as usize).map_err(ServiceError::internal)?;
+        let chain = self.tree_of_size(to, &[from - 1], "/to").await?;
+        let proof = merkle::consistency_proof_in(&chain.tree, to as usize, from as usize)
+            .map_err(ServiceError::internal)?;
+        let root = |size: u64| {
+            merkle::root_in(&chain.tree, size as usize)
+                .map(hex::encode)
+                .map_err(ServiceError::internal)
+        };
         Ok(ConsistencyProofView {
             from,
             to,
-            from_root: hex::encode(merkle::root(&leaves[..from as usize])),
-            to_root: hex::encode(merkle::root(&leaves)),
+            from_root: root(from)?,
+            to_root: root(to)?,
             proof: hex_proof(&proof),
         })
     }
 
-    /// The leaves of the tree of size `size`, or an invalid `pointer` when
-    /// the chain is shorter.
-    async fn tree_of_size(&self, size: u64, pointer: &str) -> Result<Vec<Hash>, ServiceError> {
-        let leaves = self.chain_leaves(size).await?;
-        if size_of(&leaves) < size {
+    /// The tree of size `size` with the blocks of `leaf_indices` loaded, or
+    /// an invalid `pointer` when the chain is shorter.
+    async fn tree_of_size(
+        &self,
+        size: u64,
+        leaf_indices: &[u64],
+        pointer: &str,
+    ) -> Result<ChainTree, ServiceError> {
+        let chain = self.chain_tree(size, leaf_indices).await?;
+        if chain.size < size {
             return Err(ServiceError::invalid(
                 pointer,
-                format!("the chain has {} entries, fewer than {size}", leaves.len()),
+                format!("the chain has {} entries, fewer than {size}", chain.size),
             ));
         }
-        Ok(leaves)
+        Ok(chain)
     }
 
     /// Compare the stored chain with a checkpoint whose signature the
@@ -225,8 +208,13 @@ impl Service {
         checkpoint: &VerifiedCheckpoint,
     ) -> Result<CheckpointMatch, ServiceError> {
         actor.require(&CHECKPOINT_READERS)?;
-        let leaves = self.chain_leaves(u64::MAX).await?;
-        let chain_size = size_of(&leaves);
+        let leaves: Vec<Hash> = self
+            .chain_entries(0, u64::MAX)
+            .await?
+            .iter()
+            .map(|e| merkle::leaf_hash(e))
+            .collect();
+        let chain_size = leaves.len() as u64;
         let tree_size = checkpoint.tree_size();
         if chain_size < tree_size {
             return Ok(CheckpointMatch::Truncated {

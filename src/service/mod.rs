@@ -28,6 +28,7 @@
 
 pub mod actor;
 pub mod app;
+pub mod chain_tree;
 pub mod checkpoint;
 pub mod current_status;
 pub mod decisions;

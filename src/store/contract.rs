@@ -142,10 +142,10 @@ pub trait Store: Send + Sync + 'static {
     /// chain order.
     async fn entries_after(&self, after: i64, limit: i64) -> Result<Vec<StoredEntry>, StoreError>;
 
-    /// The `(seq, hash)` of every chain entry with seq ≤ `up_to`, in chain
-    /// order: the hash column only, for the Merkle tree of the chain
-    /// ([`crate::audit::merkle`]).
-    async fn chain_hashes(&self, up_to: i64) -> Result<Vec<(i64, String)>, StoreError>;
+    /// The `(seq, hash)` of every chain entry with `after` < seq ≤ `up_to`,
+    /// in chain order: the hash column only, for the Merkle tree of the
+    /// chain ([`crate::audit::merkle`]).
+    async fn chain_hashes(&self, after: i64, up_to: i64) -> Result<Vec<(i64, String)>, StoreError>;
 
     /// The newest observation time among a vortex's track entries, observed at or
     /// before `observed_by` and received at or before `received_by` (None:

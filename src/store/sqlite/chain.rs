@@ -357,3 +357,19 @@ pub(super) async fn insert_display_rows(
     q.build().persistent(false).execute(&mut *conn).await?;
     Ok(())
 }
+
+/// The `(seq, hash)` of the chain entries with `after` < seq ≤ `up_to`, in
+/// chain order.
+pub(super) async fn hashes(
+    pool: &sqlx::SqlitePool,
+    after: i64,
+    up_to: i64,
+) -> Result<Vec<(i64, String)>, StoreError> {
+    Ok(
+        sqlx::query_as("SELECT seq, hash FROM decisions WHERE seq > ? AND seq <= ? ORDER BY seq")
+            .bind(after)
+            .bind(up_to)
+            .fetch_all(pool)
+            .await?,
+    )
+}

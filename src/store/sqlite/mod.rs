@@ -463,13 +463,8 @@ impl Store for SqliteStore {
         .collect()
     }
 
-    async fn chain_hashes(&self, up_to: i64) -> Result<Vec<(i64, String)>, StoreError> {
-        Ok(
-            sqlx::query_as("SELECT seq, hash FROM decisions WHERE seq <= ? ORDER BY seq")
-                .bind(up_to)
-                .fetch_all(&self.pool)
-                .await?,
-        )
+    async fn chain_hashes(&self, after: i64, up_to: i64) -> Result<Vec<(i64, String)>, StoreError> {
+        chain::hashes(&self.pool, after, up_to).await
     }
 
     async fn newest_scan(
