@@ -2,7 +2,7 @@
 
 use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
-use crate::service::chain_tree::ChainBlocks;
+use crate::service::block_cache::ChainBlocks;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
 use crate::service::vortex_watch::VortexWatch;

@@ -16,29 +16,9 @@
 use crate::audit::merkle::blocks::{BLOCK_LEAVES, BlockTree, block_root};
 use crate::audit::merkle::{Hash, Subtrees, leaf_hash};
 use crate::service::app::Service;
+use crate::service::block_cache::CachedBlocks;
 use crate::service::error::ServiceError;
 use std::collections::BTreeSet;
-use tokio::sync::Mutex;
-
-/// The roots of the chain's complete blocks this instance has read.
-#[derive(Debug, Default)]
-pub struct ChainBlocks {
-    inner: Mutex<CachedBlocks>,
-}
-
-#[derive(Debug, Default)]
-struct CachedBlocks {
-    /// Root of block i: the leaves of the entries i·B + 1 ..= (i+1)·B.
-    roots: Vec<Hash>,
-    /// The chain hash of the last entry of the last cached block.
-    last_entry: Option<Hash>,
-}
-
-impl CachedBlocks {
-    fn covered(&self) -> u64 {
-        (self.roots.len() * BLOCK_LEAVES) as u64
-    }
-}
 
 /// The tree of the chain's first `size` entries, with the blocks a call
 /// asked for loaded.
@@ -98,7 +78,7 @@ impl Service {
         leaf_indices: &[u64],
     ) -> Result<ChainTree, ServiceError> {
         let (size, roots) = {
-            let mut cache = self.chain_blocks.inner.lock().await;
+            let mut cache = self.chain_blocks.lock().await;
             let size = if up_to <= cache.covered() {
                 up_to
             } else {

@@ -28,6 +28,7 @@
 
 pub mod actor;
 pub mod app;
+pub mod block_cache;
 pub mod chain_tree;
 pub mod checkpoint;
 pub mod current_status;
