@@ -448,6 +448,31 @@ pub(super) fn check_masters(
     check
 }
 
+/// Each receipt of a page with the track entry of its identity (None when
+/// the chain has none): the entries of the whole page are read in one
+/// statement, over the page's key range, and paired here.
+pub(super) fn pair_receipts(
+    receipts: Vec<TrackReceipt>,
+    entries: Vec<StoredEntry>,
+) -> Vec<(TrackReceipt, Option<StoredEntry>)> {
+    let mut by_key: std::collections::HashMap<_, StoredEntry> = entries
+        .into_iter()
+        .filter_map(|e| {
+            let i = &e.index;
+            let key = (i.radar_id.clone()?, i.vortex_id.clone()?, i.observed_at?);
+            Some((key, e))
+        })
+        .collect();
+    receipts
+        .into_iter()
+        .map(|r| {
+            let key = (r.radar_id.clone(), r.vortex_id.clone(), r.observed_at);
+            let entry = by_key.remove(&key);
+            (r, entry)
+        })
+        .collect()
+}
+
 /// Check a page of receipts, each with its entry; `limit` tells whether
 /// the page was full (so there may be more).
 pub(super) fn check_receipt_page(

@@ -10,8 +10,8 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     APPEND_BATCH, PreparedEntry, StatusDisplayRow, backfill_entries, check_masters,
-    check_receipt_page, decisions_of, display_rows, link_entries, lost_key, prepare_entry,
-    take_displays, verified_master,
+    check_receipt_page, decisions_of, display_rows, link_entries, lost_key, pair_receipts,
+    prepare_entry, take_displays, verified_master,
 };
 use crate::store::sqlite::rows::{
     CURRENT_MASTER, DECISION_COLUMNS, SortableTime, entry_from_row, master_from_row,
@@ -187,17 +187,44 @@ pub(super) async fn check_receipts(
     .bind(limit)
     .fetch_all(&mut *conn)
     .await?;
-    let mut page = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let receipt = receipt_from_row(row)?;
-        let entry = track_entry(conn, &receipt).await?;
-        page.push((receipt, entry));
-    }
-    let mut check = check_receipt_page(page, limit);
+    let receipts = rows
+        .iter()
+        .map(receipt_from_row)
+        .collect::<Result<Vec<_>, _>>()?;
+    let entries = match (receipts.first(), receipts.last()) {
+        (Some(first), Some(last)) => track_entries_between(conn, first, last).await?,
+        _ => Vec::new(),
+    };
+    let mut check = check_receipt_page(pair_receipts(receipts, entries), limit);
     if after.is_none() {
         check.faults.extend(receipts_missing(conn).await?);
     }
     Ok(check)
+}
+
+/// The track entries whose identity lies between those of `first` and
+/// `last` (inclusive, in identity order): a page of receipts' entries.
+async fn track_entries_between(
+    conn: &mut SqliteConnection,
+    first: &TrackReceipt,
+    last: &TrackReceipt,
+) -> Result<Vec<StoredEntry>, StoreError> {
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'track' \
+         AND (radar_id, vortex_id, observed_at) >= (?, ?, ?) \
+         AND (radar_id, vortex_id, observed_at) <= (?, ?, ?)"
+    )))
+    .bind(&first.radar_id)
+    .bind(&first.vortex_id)
+    .bind(SortableTime(first.observed_at))
+    .bind(&last.radar_id)
+    .bind(&last.vortex_id)
+    .bind(SortableTime(last.observed_at))
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(entry_from_row)
+    .collect()
 }
 
 /// Track entries whose receipt is no longer stored, named.
