@@ -4,10 +4,12 @@
 //! response) → tracing span → problem details → metrics → body limit →
 //! timeout (`request_timeout_s`; for replay, at least `dynamic_budget_s`,
 //! since replaying an escalation re-runs its simulations) → routes. Health endpoints and the OpenAPI document need no token;
-//! everything else does.
+//! everything else does; nor do the console's page and assets, which hold
+//! no data ([`console`]).
 
 pub mod audit;
 pub mod auth;
+pub mod console;
 pub mod dynamic;
 pub mod extract;
 pub mod health;
@@ -60,6 +62,7 @@ use utoipa_axum::routes;
         (name = "audit", description = "Stored decisions and the hash chain"),
         (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
+        (name = "console", description = "The operator console: a page and its assets, no data (docs/console.md)"),
     )
 )]
 pub struct ApiDoc;
@@ -109,7 +112,15 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(status::release))
         .routes(routes!(status::list_decisions))
         .routes(routes!(metrics_text))
-        .routes(routes!(openapi_json));
+        .routes(routes!(openapi_json))
+        .routes(routes!(console::page))
+        .routes(routes!(console::style))
+        .routes(routes!(console::api_js))
+        .routes(routes!(console::live_js))
+        .routes(routes!(console::map_js))
+        .routes(routes!(console::table_js))
+        .routes(routes!(console::panel_js))
+        .routes(routes!(console::app_js));
     let long_routes = OpenApiRouter::default().routes(routes!(replay::replay));
     (routes, long_routes)
 }
