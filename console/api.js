@@ -25,6 +25,9 @@ export function forgetToken() {
   sessionStorage.removeItem(KEY);
 }
 
+/** A request not answered within this is failed (the page shows the loss). */
+const TIMEOUT_MS = 10000;
+
 /** `fetch` with the bearer token; JSON in and out; throws ApiError. */
 export async function call(path, { method = 'GET', body, headers = {}, signal } = {}) {
   const token = storedToken();
@@ -35,7 +38,7 @@ export async function call(path, { method = 'GET', body, headers = {}, signal } 
     method,
     headers: h,
     body: body === undefined ? undefined : JSON.stringify(body),
-    signal,
+    signal: signal || AbortSignal.timeout(TIMEOUT_MS),
     cache: 'no-store',
   });
   const text = await response.text();

@@ -69,16 +69,18 @@ async function refresh() {
         const key = JSON.stringify([s.recommendation, s.speed_kmh, s.governing, s.covering, s.stale_tracks.map((t) => t.vortex_id)]);
         const before = state.shown.get(s.section_id);
         if (before && before.key === key) continue;
-        state.shown.set(s.section_id, { key, status: s });
-        changed.push(s);
+        changed.push({ key, status: s });
       }
     }
-    await showVortices(at);
-    for (const s of changed) {
+    // A section counts as shown only once it is drawn: a failure here is
+    // drawn again on the next refresh.
+    for (const { key, status: s } of changed) {
       state.map.setStatus(s.section_id, s, await standingSafe(s));
       state.table.setStatus(s.section_id, s);
+      state.shown.set(s.section_id, { key, status: s });
     }
-    if (changed.some((s) => s.section_id === state.selected)) await select(state.selected);
+    await showVortices(at);
+    if (changed.some((c) => c.status.section_id === state.selected)) await select(state.selected);
   })();
   try { await state.refreshing; } finally { state.refreshing = null; }
 }
@@ -91,30 +93,44 @@ async function record(id) {
 
 /** Whether the governing decision says a standing train is safe there. */
 async function standingSafe(s) {
-  if (!s.governing || s.governing.kind !== 'recommendation') return false;
+  if (!s.governing || s.governing.kind === 'release') return false;
   const r = await record(s.governing.decision_id);
-  return Boolean(r.record.assessment && r.record.assessment.section.evaluation.standing_safe);
+  // Only a quasi-static evaluation says so (a lost-vortex record has none).
+  return Boolean(r.record.assessment?.section?.evaluation?.standing_safe);
 }
 
-/** The vortices of the decisions covering any section: newest scan each. */
+/**
+ * The vortices of the decisions covering any section, each drawn from the
+ * newest of its decisions whose record has a corridor (a recommendation's;
+ * a lost-vortex record has none).
+ */
 async function showVortices(at) {
-  const newest = new Map();
+  const byVortex = new Map();
   for (const { status } of state.shown.values()) {
     for (const c of status.covering) {
       if (c.kind === 'release') continue;
       const key = `${c.radar_id}\u0000${c.vortex_id}`;
-      const had = newest.get(key);
-      if (!had || had.observed_at < c.observed_at) newest.set(key, c);
+      if (!byVortex.has(key)) byVortex.set(key, new Map());
+      byVortex.get(key).set(c.decision_id, c);
     }
   }
   const vortices = [];
-  for (const c of newest.values()) {
-    const r = await record(c.decision_id);
-    const inputs = r.record.inputs;
-    const corridor = r.record.assessment && r.record.assessment.corridor;
-    if (inputs && inputs.track && corridor) vortices.push({ track: inputs.track, corridor });
+  for (const decisions of byVortex.values()) {
+    const newestFirst = [...decisions.values()].sort((a, b) => (a.observed_at < b.observed_at ? 1 : -1));
+    for (const c of newestFirst) {
+      const r = await record(c.decision_id);
+      const track = r.record.inputs?.track;
+      const corridor = r.record.assessment?.corridor;
+      if (track && corridor) {
+        vortices.push({ track, corridor });
+        break;
+      }
+    }
   }
-  const key = JSON.stringify([vortices.map((v) => [v.track.vortex_id, v.track.observed_at]), at && at.getTime()]);
+  // Redrawn when the vortices or the time shown change, and every 10 s
+  // while the time shown is now (the vortex moves on).
+  const when = at ? at.getTime() : Math.floor(Date.now() / 10000);
+  const key = JSON.stringify([vortices.map((v) => [v.track.vortex_id, v.track.observed_at]), when]);
   if (key !== state.vortexKey) {
     state.vortexKey = key;
     state.map.setVortices(vortices, at);

@@ -90,6 +90,7 @@ export class SectionPanel {
     this.sectionId = null;
     this.governing = null;
     $('panel-close').addEventListener('click', () => this.close());
+    $('panel').addEventListener('keydown', (e) => { if (e.key === 'Escape') this.close(); });
     $('release').addEventListener('click', () => this.askRelease());
     $('replay').addEventListener('click', () => this.replay());
     $('confirm-cancel').addEventListener('click', () => $('confirm').close('cancel'));
@@ -147,7 +148,7 @@ export class SectionPanel {
       ['Governing rolling stock', g.governing_rolling_stock || '—'],
       ['Vortex', `${g.vortex_id} (radar ${g.radar_id}), observed ${time(g.observed_at)}`],
       ['Decision', node('code', g.decision_id, { id: 'decision-id' })],
-      ['Kind', g.kind + (g.amends ? ` (amends ${g.amends})` : '')],
+      ['Kind', (record ? record.record.kind : g.kind) + (g.amends ? ` (amends ${g.amends})` : '')],
       ['Audit hash', node('code', record ? record.hash : '—', { id: 'audit-hash', class: 'hash' })],
     ]));
     if (status.stale_tracks && status.stale_tracks.length) {

@@ -9,6 +9,8 @@
 //! `GET /v1/sections/{id}/status`), never from the page.
 //! `CONSOLE_SCREENSHOTS=docs/console` writes the screenshots into the docs.
 
+#[path = "console_browser/assets.rs"]
+mod assets;
 #[path = "console_browser/browser.rs"]
 mod browser;
 mod common;
@@ -173,15 +175,17 @@ async fn section_panel(b: &Browser, answer: &Value) {
 /// Move the slider past the earliest window end: that section is clear
 /// there (the service's `status?at=` says so too), and again at "now".
 async fn time_slider(b: &Browser, s: &Scene, answer: &Value) {
+    let now = OffsetDateTime::now_utc();
     let sec = answer["sections"]
         .as_array()
         .unwrap()
         .iter()
+        .filter(|x| time_of(&x["window"]["start"]) <= now)
         .min_by_key(|x| time_of(&x["window"]["end"]))
         .unwrap();
     let id = sec["section_id"].as_str().unwrap();
     let end = time_of(&sec["window"]["end"]);
-    let minutes = ((end - OffsetDateTime::now_utc()).whole_seconds() / 60 + 2) as u64;
+    let minutes = ((end - now).whole_seconds() / 60 + 2) as u64;
     assert!(
         minutes <= 60,
         "the window ends beyond the slider: {minutes} min"
@@ -313,12 +317,13 @@ async fn scene(db: &TestDb) -> Scene {
     }
 }
 
-async fn console_scenario(db: &TestDb) {
-    let Some(b) = Browser::start().await else {
+async fn console_scenario(db: &TestDb, screenshots: bool) {
+    let Some(b) = Browser::start(screenshots).await else {
         return;
     };
     let mut s = scene(db).await;
     b.client.goto(&s.app.url("/console")).await.unwrap();
+    b.viewport(1280, 800).await;
     b.wait_text("#signin-title", |t| t == "Sign in").await;
     b.shot("sign-in").await;
     sign_in(&b, &s.dispatcher, "dispatcher").await;
@@ -331,10 +336,10 @@ async fn console_scenario(db: &TestDb) {
     b.shot("released").await;
     operator_view(&b, &s, &answer).await;
     auditor_view(&b, &s, &answer).await;
-    b.client.set_window_size(820, 1180).await.unwrap();
+    b.viewport(820, 1180).await;
     b.wait_text("#live", |t| t.starts_with("live")).await;
     b.shot("tablet").await;
-    b.client.set_window_size(1280, 800).await.unwrap();
+    b.viewport(1280, 800).await;
     s.app.shutdown().await;
     b.wait_text("#live", |t| t.starts_with("connection lost"))
         .await;
@@ -342,7 +347,24 @@ async fn console_scenario(db: &TestDb) {
     b.close().await;
 }
 
+/// The scenario on SQLite (with screenshots), then on PostgreSQL when
+/// configured: one after the other, one browser at a time.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn console_in_chromium() {
+    eprintln!("console scenario on SQLite");
+    console_scenario(&TestDb::sqlite(), true).await;
+    if let Some(db) = TestDb::postgres().await {
+        eprintln!("console scenario on PostgreSQL");
+        console_scenario(&db, false).await;
+    }
+}
+
 #[tokio::test]
-async fn console_in_chromium_sqlite() {
-    console_scenario(&TestDb::sqlite()).await;
+async fn console_assets_are_served_as_declared() {
+    assets::served_as_declared().await;
+}
+
+#[test]
+fn console_calls_only_declared_endpoints() {
+    assets::calls_only_declared_endpoints();
 }

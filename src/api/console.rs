@@ -113,8 +113,8 @@ fn serve(name: &str, headers: &HeaderMap) -> Response {
 }
 
 /// The console page (no token needed: it holds no data; sign in on the page).
-#[utoipa::path(get, path = "/console", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console", tag = "console", operation_id = "console_page",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "The page", body = String, content_type = "text/html"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -124,8 +124,8 @@ pub async fn page(headers: HeaderMap) -> Response {
 }
 
 /// The console's style sheet.
-#[utoipa::path(get, path = "/console/console.css", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/console.css", tag = "console", operation_id = "console_css",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "The style sheet", body = String, content_type = "text/css"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -135,8 +135,8 @@ pub async fn style(headers: HeaderMap) -> Response {
 }
 
 /// The console's API client: every request with the session's bearer token.
-#[utoipa::path(get, path = "/console/api.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/api.js", tag = "console", operation_id = "console_api_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -147,8 +147,8 @@ pub async fn api_js(headers: HeaderMap) -> Response {
 
 /// The console's live updates: the event stream when the service has one,
 /// else polling.
-#[utoipa::path(get, path = "/console/live.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/live.js", tag = "console", operation_id = "console_live_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -158,8 +158,8 @@ pub async fn live_js(headers: HeaderMap) -> Response {
 }
 
 /// The console's map: line GeoJSON, vortices and corridors drawn as SVG.
-#[utoipa::path(get, path = "/console/map.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/map.js", tag = "console", operation_id = "console_map_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -169,8 +169,8 @@ pub async fn map_js(headers: HeaderMap) -> Response {
 }
 
 /// The console's section table.
-#[utoipa::path(get, path = "/console/table.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/table.js", tag = "console", operation_id = "console_table_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -180,8 +180,8 @@ pub async fn table_js(headers: HeaderMap) -> Response {
 }
 
 /// The console's section panel: decision, reasons, history, release, replay.
-#[utoipa::path(get, path = "/console/panel.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/panel.js", tag = "console", operation_id = "console_panel_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),
@@ -191,8 +191,8 @@ pub async fn panel_js(headers: HeaderMap) -> Response {
 }
 
 /// The console's entry module: sign-in, refresh, wiring.
-#[utoipa::path(get, path = "/console/app.js", tag = "console",
-    params(("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier answer")),
+#[utoipa::path(get, path = "/console/app.js", tag = "console", operation_id = "console_app_js",
+    params(("If-None-Match" = Option<String>, Header, nullable = false, description = "An ETag of an earlier answer")),
     responses(
         (status = 200, description = "An ES module", body = String, content_type = "text/javascript"),
         (status = 304, description = "Unchanged since the ETag given"),

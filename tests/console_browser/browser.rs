@@ -24,15 +24,17 @@ fn binary(env: &str, candidates: &[&str]) -> Option<PathBuf> {
 pub struct Browser {
     driver: std::process::Child,
     pub client: Client,
-    shots: PathBuf,
+    /// Where screenshots go; None: none are taken.
+    shots: Option<PathBuf>,
     _temp: Option<tempfile::TempDir>,
 }
 
 impl Browser {
     /// Start chromedriver and a headless Chromium at 1280×800, or None
     /// (saying why) when they are not installed and `CI` is unset. Under CI
-    /// a missing browser is a failure.
-    pub async fn start() -> Option<Browser> {
+    /// a missing browser is a failure. `screenshots`: whether
+    /// [`Browser::shot`] saves them.
+    pub async fn start(screenshots: bool) -> Option<Browser> {
         let chromium = binary(
             "CHROMIUM",
             &["/usr/bin/chromium", "/usr/bin/chromium-browser"],
@@ -77,19 +79,36 @@ impl Browser {
             .await
             .expect("a Chromium session");
         let (shots, temp) = match std::env::var_os("CONSOLE_SCREENSHOTS") {
-            Some(dir) => (PathBuf::from(dir), None),
+            _ if !screenshots => (None, None),
+            Some(dir) => (Some(PathBuf::from(dir)), None),
             None => {
                 let t = tempfile::tempdir().unwrap();
-                (t.path().to_path_buf(), Some(t))
+                (Some(t.path().to_path_buf()), Some(t))
             }
         };
-        std::fs::create_dir_all(&shots).unwrap();
+        if let Some(dir) = &shots {
+            std::fs::create_dir_all(dir).unwrap();
+        }
         Some(Browser {
             driver: process,
             client,
             shots,
             _temp: temp,
         })
+    }
+
+    /// Size the window so that the page's viewport is `width`×`height`
+    /// (the window adds the browser's own frame to the viewport).
+    pub async fn viewport(&self, width: u32, height: u32) {
+        let frame = self
+            .js("return [window.outerWidth - window.innerWidth, window.outerHeight - window.innerHeight];", vec![])
+            .await;
+        let dw = frame[0].as_u64().unwrap() as u32;
+        let dh = frame[1].as_u64().unwrap() as u32;
+        self.client
+            .set_window_size(width + dw, height + dh)
+            .await
+            .unwrap();
     }
 
     /// Run `script` (a function body; `arguments` holds `args`).
@@ -160,8 +179,11 @@ impl Browser {
 
     /// Save a screenshot of the viewport as `name`.png.
     pub async fn shot(&self, name: &str) {
+        let Some(dir) = &self.shots else {
+            return;
+        };
         let png = self.client.screenshot().await.expect("screenshot");
-        let path = self.shots.join(format!("{name}.png"));
+        let path = dir.join(format!("{name}.png"));
         std::fs::write(&path, png).unwrap();
         eprintln!("  screenshot {}", path.display());
     }
