@@ -119,6 +119,7 @@ export class LineMap {
   /** Draw the vortices: position now, predicted path and corridor at `at`. */
   setVortices(vortices, at) {
     this.vortexLayer.replaceChildren();
+    for (const t of this.labels.querySelectorAll('.vortex-label')) t.remove();
     for (const v of vortices) this.drawVortex(v, at);
     this.place();
   }

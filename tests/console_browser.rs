@@ -135,6 +135,43 @@ async fn live_update(b: &Browser, s: &Scene) -> Value {
     answer
 }
 
+/// Filter the table by status, then sort it by status: the rows shown are
+/// those the answer made STOP, and STOP sorts first.
+async fn table_filter_and_sort(b: &Browser, answer: &Value) {
+    // Active now: re-read at every poll (a window may open meanwhile).
+    let stops = || -> Vec<String> {
+        let now = OffsetDateTime::now_utc();
+        answer["sections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x["evaluation"]["recommendation"] == "STOP")
+            .filter(|x| time_of(&x["window"]["start"]) <= now)
+            .map(|x| x["section_id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let visible = "return [...document.querySelectorAll('#sections tbody tr')]\
+        .filter((tr) => !tr.hidden).map((tr) => tr.dataset.section);";
+    let filter = b
+        .client
+        .find(fantoccini::Locator::Css("#filter-status"))
+        .await
+        .unwrap();
+    filter.select_by_value("STOP").await.unwrap();
+    b.wait_for("the STOP rows only", visible, |v| v == &json!(stops()))
+        .await;
+    filter.select_by_value("").await.unwrap();
+    b.wait_for("every row again", visible, |v| {
+        v.as_array().is_some_and(|rows| rows.len() == 20)
+    })
+    .await;
+    b.click("th button[data-sort=\"status\"]").await;
+    let first = "return document.querySelector('#sections tbody tr').dataset.status;";
+    b.wait_for("STOP sorted first", first, |v| v == "STOP")
+        .await;
+    b.click("th button[data-sort=\"km\"]").await;
+}
+
 /// The first active section of the answer recommending `verdict`.
 fn first<'a>(answer: &'a Value, verdict: &str) -> &'a Value {
     let now = OffsetDateTime::now_utc();
@@ -329,6 +366,7 @@ async fn console_scenario(db: &TestDb, screenshots: bool) {
     sign_in(&b, &s.dispatcher, "dispatcher").await;
     let answer = live_update(&b, &s).await;
     b.shot("live-stop-restrict").await;
+    table_filter_and_sort(&b, &answer).await;
     section_panel(&b, &answer).await;
     b.shot("section-panel").await;
     time_slider(&b, &s, &answer).await;
