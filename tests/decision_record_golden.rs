@@ -79,6 +79,7 @@ fn the_recommendation_constructor_writes_the_stored_bytes() {
         author: &stored.actor,
         request_id: stored.request_id.as_deref(),
         at: stored.created_at,
+        radar: inputs.radar.as_ref(),
     };
     let built = DecisionRecord::recommendation(stored.id, &assessment.section, &ctx);
     assert_eq!(built.canonical(), RECOMMENDATION.trim_end());

@@ -61,7 +61,7 @@ fn unsupported_media_type() -> ApiError {
     e
 }
 
-fn body_rejection(rejection: BytesRejection) -> ApiError {
+pub(crate) fn body_rejection(rejection: BytesRejection) -> ApiError {
     let status = rejection.status();
     if status == StatusCode::PAYLOAD_TOO_LARGE {
         let mut e = ApiError::bad_request("the request body exceeds the configured limit");

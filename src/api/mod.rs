@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod physics;
 pub mod problem;
+pub mod radar;
 pub mod replay;
 pub mod rolling_stock;
 pub mod state;
@@ -103,6 +104,7 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(physics::rtri_curve))
         .routes(routes!(physics::encounters))
         .routes(routes!(tracks::submit_track))
+        .routes(routes!(radar::submit_product))
         .routes(routes!(dynamic::get_dynamic_check))
         .routes(routes!(status::get_section_status))
         .routes(routes!(status::get_line_status))

@@ -390,6 +390,8 @@ problem_responses! {
     BodyTooLarge = 413, "Body too large";
     /// The body is not `application/json`.
     NotJson = 415, "Not application/json";
+    /// The body is not `application/octet-stream`.
+    NotOctetStream = 415, "Not application/octet-stream";
 
     // 422: well-formed, but invalid values.
     /// Invalid fields.
@@ -400,6 +402,9 @@ problem_responses! {
     InvalidEncounter = 422, "Invalid fields, or a numerical failure of the model";
     /// An invalid query parameter of a Merkle proof.
     InvalidProofQuery = 422, "Invalid query parameter (named by `/query/NAME`)";
+    /// A radar product that does not decode (the block and byte offset
+    /// named) or map to tracks, or a track of it that is invalid.
+    InvalidProduct = 422, "Not a readable Level-III vortex product (block and byte offset named), or an invalid track of it";
     /// An invalid filter of the decision list.
     InvalidFilter = 422, "Invalid filter";
 

@@ -23,6 +23,7 @@
 //! as the service wrote them before this type existed.
 
 use crate::access::Role;
+use crate::audit::radar_source::RadarSource;
 use crate::ids::{LineId, RadarId, RollingStockId, SectionId, VortexId};
 use crate::ops::assess::{CorridorReport, DataVersion, SectionAssessment};
 use crate::ops::config::DecisionConfig;
@@ -197,8 +198,9 @@ impl ModelVersions {
 }
 
 /// Who made a decision: a token's holder, the dynamic check acting on
-/// behalf of the author of the decision it amends, or the lost-vortex
-/// watch of a service instance (the id it logs when it starts).
+/// behalf of the author of the decision it amends, the lost-vortex
+/// watch of a service instance (the id it logs when it starts), or its
+/// radar spool.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Author {
@@ -212,6 +214,12 @@ pub enum Author {
     },
     LostVortexWatch {
         lost_vortex_watch: Uuid,
+    },
+    /// The radar spool of a service instance (`serve --radar-spool`, the id
+    /// it logs when it starts): a product a radar feed wrote to the spool
+    /// directory.
+    RadarSpool {
+        radar_spool: Uuid,
     },
 }
 
@@ -258,6 +266,10 @@ pub struct DecisionInputs {
     pub line: DataVersion,
     pub rolling_stock: Vec<DataVersion>,
     pub config: DecisionConfig,
+    /// The radar product the track was mapped from; absent for a track
+    /// submitted as JSON (and in every record stored before products were).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radar: Option<RadarSource>,
 }
 
 /// What a lost-vortex decision was computed from beyond its track.
@@ -317,6 +329,8 @@ pub struct TrackContext<'a> {
     pub author: &'a Author,
     pub request_id: Option<&'a str>,
     pub at: OffsetDateTime,
+    /// The radar product the track was mapped from, if it was.
+    pub radar: Option<&'a RadarSource>,
 }
 
 /// Why a stored record cannot be read as a [`DecisionRecord`].
@@ -352,6 +366,7 @@ impl DecisionRecord {
                     line: section.line.clone(),
                     rolling_stock: section.rolling_stock.clone(),
                     config: ctx.config.clone(),
+                    radar: ctx.radar.cloned(),
                 },
                 assessment: QuasiStaticAssessment {
                     design_wind_speed_ms: ctx.design_wind_speed_ms,
@@ -442,6 +457,7 @@ impl DecisionRecord {
                     line: line.clone(),
                     rolling_stock,
                     config: ctx.config.clone(),
+                    radar: None,
                 },
                 lost,
                 assessment,

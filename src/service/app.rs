@@ -2,6 +2,7 @@
 
 use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
+use crate::radar::tracks::config::RadarTrackConfig;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
 use crate::service::vortex_watch::VortexWatch;
@@ -22,6 +23,8 @@ pub struct Service {
     pub(super) checkpoints: Option<Arc<CheckpointSigner>>,
     /// The stale-track alarm and lost-vortex watch of this instance.
     pub watch: Arc<VortexWatch>,
+    /// The parameters of the mapping of radar products to tracks.
+    pub radar_mapping: Arc<RadarTrackConfig>,
 }
 
 impl Service {
@@ -36,6 +39,7 @@ impl Service {
             networks: Arc::default(),
             checkpoints: None,
             watch: Arc::default(),
+            radar_mapping: Arc::default(),
         }
     }
 

@@ -37,6 +37,7 @@ pub mod lost;
 pub mod master;
 pub mod network;
 pub mod pool;
+pub mod radar;
 pub mod release;
 pub mod replay;
 pub mod status;

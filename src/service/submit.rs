@@ -10,7 +10,8 @@
 
 use crate::access::Role;
 use crate::audit::entry::TrackEntry;
-use crate::audit::record::{DecisionRecord, TrackContext};
+use crate::audit::radar_source::RadarSource;
+use crate::audit::record::{Author, DecisionRecord, TrackContext};
 use crate::audit::record_time;
 use crate::canonical::{canonical_json, sha256_hex};
 use crate::ids::{RadarId, VortexId};
@@ -77,6 +78,31 @@ pub struct TrackResponse {
     /// later, never relax them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic_check: Option<DynamicCheckRef>,
+    /// The radar product the track was mapped from (a track of
+    /// `POST /v1/radar/nexrad-level3` or the radar spool); absent for a
+    /// track posted as JSON.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radar: Option<RadarSource>,
+}
+
+/// Who submits a track, and from what: the author and request its
+/// decisions record, and the radar product it was mapped from, if any.
+#[derive(Debug, Clone)]
+pub struct Origin {
+    pub author: Author,
+    pub request_id: Option<String>,
+    pub radar: Option<RadarSource>,
+}
+
+impl Origin {
+    /// A caller's own submission.
+    pub fn of(actor: &Actor) -> Self {
+        Origin {
+            author: actor.author(),
+            request_id: actor.request_id.clone(),
+            radar: None,
+        }
+    }
 }
 
 /// What submitting a track did.
@@ -113,12 +139,21 @@ impl Service {
         track: VortexTrack,
     ) -> Result<Submitted, ServiceError> {
         actor.require(&[Role::Dispatcher])?;
+        self.submit_from(&Origin::of(actor), track).await
+    }
+
+    /// Submit a track on behalf of `origin` (its role already checked).
+    pub(crate) async fn submit_from(
+        &self,
+        origin: &Origin,
+        track: VortexTrack,
+    ) -> Result<Submitted, ServiceError> {
         let received = receive(track, &self.config)?;
         if let Some(answer) = stored_answer(self.store.as_ref(), &received).await? {
             return Ok(Submitted::Retry(answer));
         }
         let network = self.networks.current(self.store.as_ref()).await?;
-        let decided = self.decide(actor, &received, network.clone()).await?;
+        let decided = self.decide(origin, &received, network.clone()).await?;
         let Decided {
             assessment,
             records,
@@ -129,7 +164,7 @@ impl Service {
             self.store.insert_dynamic_check(row).await?;
         }
         let hashes = match self
-            .store_decisions(actor, &received, &records, &response)
+            .store_decisions(origin, &received, &records, &response)
             .await
         {
             Ok(hashes) => hashes,
@@ -159,7 +194,7 @@ impl Service {
     /// Assess a received track and build its decisions and answer.
     async fn decide(
         &self,
-        actor: &Actor,
+        origin: &Origin,
         received: &Received,
         network: Arc<CachedNetwork>,
     ) -> Result<Decided, ServiceError> {
@@ -175,23 +210,24 @@ impl Service {
         };
         let dynamic = (track.dynamic_check == Some(true) || self.config.dynamic_check)
             .then(|| crate::service::dynamic::register(track, &self.config, received.at));
-        let author = actor.author();
         let ctx = TrackContext {
             track,
             track_hash: &received.hash,
             design_wind_speed_ms: assessment.design_wind_speed_ms,
             corridor: &assessment.corridor,
             config: &self.config,
-            author: &author,
-            request_id: actor.request_id.as_deref(),
+            author: &origin.author,
+            request_id: origin.request_id.as_deref(),
             at: received.at,
+            radar: origin.radar.as_ref(),
         };
         let records: Vec<DecisionRecord> = assessment
             .sections
             .iter()
             .map(|s| DecisionRecord::recommendation(Uuid::new_v4(), s, &ctx))
             .collect();
-        let response = answer(received, older, &assessment, &records, dynamic.as_ref());
+        let mut response = answer(received, older, &assessment, &records, dynamic.as_ref());
+        response.radar = origin.radar.clone();
         Ok(Decided {
             assessment,
             records,
@@ -204,7 +240,7 @@ impl Service {
     /// one transaction; the decisions' chain hashes.
     async fn store_decisions(
         &self,
-        actor: &Actor,
+        origin: &Origin,
         received: &Received,
         records: &[DecisionRecord],
         response: &TrackResponse,
@@ -221,8 +257,8 @@ impl Service {
             track_hash: received.hash.clone(),
             response_hash: sha256_hex(&response),
             decisions: records.iter().map(|r| r.id).collect(),
-            actor: Some(actor.author()),
-            request_id: actor.request_id.clone(),
+            actor: Some(origin.author.clone()),
+            request_id: origin.request_id.clone(),
             backfilled: false,
         };
         let receipt = TrackReceipt {
@@ -300,7 +336,7 @@ fn to_utc(mut track: VortexTrack) -> VortexTrack {
 }
 
 /// `operations.md` §5: a track far from the server clock is rejected.
-fn check_clock(
+pub(crate) fn check_clock(
     track: &VortexTrack,
     now: OffsetDateTime,
     config: &DecisionConfig,
@@ -353,6 +389,27 @@ fn answer(
         holding_places: assessment.holding_places.clone(),
         data_issues: assessment.data_issues.clone(),
         dynamic_check: dynamic.map(crate::service::dynamic::reference),
+        radar: None,
+    }
+}
+
+impl Service {
+    /// The stored answer to `track` if it was received before (a conflict
+    /// when a different track has its identity), whatever the clock says
+    /// now: a product received again is answered from storage.
+    pub(crate) async fn stored_track_answer(
+        &self,
+        track: VortexTrack,
+    ) -> Result<Option<TrackResponse>, ServiceError> {
+        let track = to_utc(track);
+        let body = canonical_json(&track).map_err(ServiceError::internal)?;
+        let received = Received {
+            hash: sha256_hex(&body),
+            body,
+            track,
+            at: now_utc_millis(),
+        };
+        stored_answer(self.store.as_ref(), &received).await
     }
 }
 

@@ -9,18 +9,21 @@
 //! - [`model`]: what the store keeps and returns (tokens, master data,
 //!   receipts, dynamic checks, errors).
 //! - [`contract`]: the [`Store`] trait.
+//! - [`radar`]: stored NEXRAD products ([`RadarProducts`], a part of every store).
 //! - `shared`: what both dialects compute the same way (chain links,
 //!   preconditions, stored names).
 
 pub mod contract;
 pub mod model;
 mod postgres;
+pub mod radar;
 mod shared;
 mod sqlite;
 
 pub use contract::Store;
 pub use model::*;
 pub use postgres::PostgresStore;
+pub use radar::{RadarProductRow, RadarProducts};
 pub use sqlite::SqliteStore;
 
 use std::sync::Arc;

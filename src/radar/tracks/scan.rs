@@ -22,7 +22,7 @@ pub struct Scan {
 }
 
 /// A circulation the threshold left out, and why.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct Dropped {
     pub circulation_id: String,
     pub strength_rank: u8,

@@ -34,6 +34,7 @@ use uuid::Uuid;
 mod chain;
 mod checks;
 mod durability;
+mod radar;
 mod status;
 
 use chain::{

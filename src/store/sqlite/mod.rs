@@ -51,6 +51,7 @@ use uuid::Uuid;
 mod chain;
 mod checks;
 mod master;
+mod radar;
 mod rows;
 mod status;
 
