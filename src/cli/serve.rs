@@ -15,6 +15,16 @@ pub struct ServeArgs {
     /// a token per role and print how to submit the sample tracks.
     #[arg(long)]
     pub demo: bool,
+    /// Ingest the NEXRAD Level-III products a radar feed writes into this
+    /// directory; each is moved to `done/` or `failed/` (`docs/radar.md`).
+    #[arg(long, env = "TG_RADAR_SPOOL")]
+    pub radar_spool: Option<std::path::PathBuf>,
+    /// Retime every spooled product to now (historic products, drills).
+    #[arg(long, env = "TG_RADAR_SPOOL_RETIME")]
+    pub radar_spool_retime: bool,
+    /// Seconds between two passes over the spool directory.
+    #[arg(long, env = "TG_RADAR_SPOOL_POLL_S", default_value_t = 1.0)]
+    pub radar_spool_poll_s: f64,
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
@@ -37,6 +47,18 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         tracing::info!(address = %address, "listening");
         let store = state.store.clone();
         let watch = crate::server::spawn_vortex_watch(state.service.clone());
+        let spool = match args.radar_spool {
+            Some(dir) => Some(crate::radar::spool::spawn(
+                state.service.clone(),
+                crate::radar::spool::Spool {
+                    dir,
+                    retime: args.radar_spool_retime,
+                    poll: std::time::Duration::from_secs_f64(args.radar_spool_poll_s.max(0.01)),
+                    id: uuid::Uuid::new_v4(),
+                },
+            )?),
+            None => None,
+        };
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -45,6 +67,9 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         )
         .await?;
         watch.abort();
+        if let Some(spool) = spool {
+            spool.abort();
+        }
         store.close().await;
         Ok(())
     })

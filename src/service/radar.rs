@@ -197,6 +197,62 @@ impl Service {
     }
 }
 
+/// What a replay found of a decision's radar product.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RadarReplay {
+    /// The product's SHA-256 the decision records; the stored bytes hash
+    /// to it (a product that does not is refused, not replayed).
+    pub product_sha256: String,
+    /// The track derived again (stored product, recorded parameters and
+    /// shift) is the recorded track exactly (the same canonical SHA-256).
+    pub track_reproduced: bool,
+    /// SHA-256 of the canonical JSON of the track derived again.
+    pub derived_track_hash: String,
+}
+
+/// The track of vortex `recorded.vortex_id` derived again from the stored
+/// product `source` names, mapped with the recorded parameters and moved
+/// by the recorded shift; and whether it is the recorded track.
+pub async fn radar_track(
+    store: &dyn crate::store::Store,
+    source: &RadarSource,
+    recorded: &VortexTrack,
+) -> Result<(VortexTrack, RadarReplay), ServiceError> {
+    let row = store
+        .radar_product(&source.product_sha256)
+        .await?
+        .ok_or_else(|| {
+            ServiceError::Internal(format!(
+                "the radar product {} a decision records is not stored",
+                source.product_sha256
+            ))
+        })?;
+    let scan = map(&row.product, &source.mapping).map_err(|e| {
+        ServiceError::Internal(format!("stored radar product {}: {e}", row.sha256))
+    })?;
+    let track = moved(&scan.tracks, source.retimed_by_s)
+        .into_iter()
+        .find(|t| t.vortex_id == recorded.vortex_id)
+        .ok_or_else(|| {
+            ServiceError::Internal(format!(
+                "the stored radar product {} has no track of vortex `{}`",
+                row.sha256, recorded.vortex_id
+            ))
+        })?;
+    let hash = |t: &VortexTrack| {
+        crate::canonical::canonical_json(t)
+            .map(|body| sha256_hex(&body))
+            .map_err(ServiceError::internal)
+    };
+    let derived_track_hash = hash(&track)?;
+    let replay = RadarReplay {
+        product_sha256: row.sha256,
+        track_reproduced: derived_track_hash == hash(recorded)?,
+        derived_track_hash,
+    };
+    Ok((track, replay))
+}
+
 /// Decode a product and map it to its scan; the error says where the
 /// product is wrong (block and byte offset) or which blocks disagree.
 pub fn map(product: &[u8], config: &RadarTrackConfig) -> Result<Scan, String> {

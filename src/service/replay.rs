@@ -14,6 +14,7 @@ use crate::service::app::Service;
 use crate::service::error::ServiceError;
 use crate::service::network::parse_master;
 use crate::service::pool::blocking;
+use crate::service::radar::{RadarReplay, radar_track};
 use crate::store::{MasterKind, MasterRecord, Store};
 use serde::Serialize;
 use serde_json::Value;
@@ -31,6 +32,11 @@ pub struct ReplayReport {
     /// The model and software version of the stored decision and of this replay.
     pub stored_model: ModelVersions,
     pub replay_model: ModelVersions,
+    /// For a track mapped from a radar product: the stored product decoded
+    /// again and mapped with the recorded parameters (the replayed
+    /// assessment uses the track so derived). Absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radar: Option<RadarReplay>,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -60,9 +66,17 @@ impl Service {
             )));
         };
         let network = stored_network(self.store.as_ref(), inputs).await?;
+        let (track, radar) = match &inputs.radar {
+            Some(source) => {
+                let (track, radar) =
+                    radar_track(self.store.as_ref(), source, &inputs.track).await?;
+                (track, Some(radar))
+            }
+            None => (inputs.track.clone(), None),
+        };
         let replayed = {
             let record = record.clone();
-            blocking(move || reassess(&record, network)).await??
+            blocking(move || reassess(&record, &track, network)).await??
         };
         // Compare in the canonical form the record was stored in (RFC 8785
         // writes 40.0 as 40).
@@ -79,17 +93,22 @@ impl Service {
         );
         Ok(ReplayReport {
             decision_id: id,
-            identical: diffs.is_empty(),
+            identical: diffs.is_empty() && radar.as_ref().is_none_or(|r| r.track_reproduced),
             differences: diffs,
             stored_model: record.model,
             replay_model: ModelVersions::current(),
+            radar,
         })
     }
 }
 
 /// The assessment of `record` computed again on `network`, in the shape of
 /// the record's `assessment`.
-fn reassess(record: &DecisionRecord, network: Network) -> Result<Value, ServiceError> {
+fn reassess(
+    record: &DecisionRecord,
+    track: &VortexTrack,
+    network: Network,
+) -> Result<Value, ServiceError> {
     let inputs = record
         .inputs()
         .ok_or_else(|| ServiceError::Internal("a release has no inputs".into()))?;
@@ -97,7 +116,7 @@ fn reassess(record: &DecisionRecord, network: Network) -> Result<Value, ServiceE
         record.subject.section_id.as_deref().ok_or_else(|| {
             ServiceError::Internal(format!("decision {} has no section", record.id))
         })?;
-    let (track, config) = (&inputs.track, &inputs.config);
+    let config = &inputs.config;
     if let RecordBody::LostVortex { lost, .. } = &record.body {
         return replay_lost(record, &network, lost, section_id);
     }
