@@ -69,10 +69,8 @@ fn line() -> Value {
 
 async fn load(app: &TestApp) {
     let admin = app.token(Role::Admin).await;
-    let car: Value = serde_json::from_str(include_str!(
-        "../data/rolling-stock/commuter-lead-car.json"
-    ))
-    .unwrap();
+    let car: Value =
+        serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap();
     for (path, body) in [
         ("/v1/rolling-stock/commuter-lead-car", car),
         ("/v1/lines/radar-test", line()),
@@ -101,7 +99,10 @@ async fn post(app: &TestApp, token: &str, query: &str, body: Vec<u8>) -> (u16, V
         .unwrap();
     let status = r.status().as_u16();
     let text = r.text().await.unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::String(text)))
+    (
+        status,
+        serde_json::from_str(&text).unwrap_or(Value::String(text)),
+    )
 }
 
 /// Every (vortex, section, recommendation) of an answer.
@@ -112,7 +113,10 @@ fn verdicts(answer: &Value) -> Vec<(String, String, String)> {
             out.push((
                 t["vortex_id"].as_str().unwrap().to_string(),
                 s["section_id"].as_str().unwrap().to_string(),
-                s["recommendation"].as_str().unwrap().to_string(),
+                s["evaluation"]["recommendation"]
+                    .as_str()
+                    .unwrap()
+                    .to_string(),
             ));
         }
     }
@@ -140,7 +144,10 @@ async fn a_product_stops_the_section_under_its_circulation(db: &TestDb) {
         .filter(|(v, s, _)| v == "nexrad:LOT:mda:442" && s == "IL-01")
         .collect();
     assert_eq!(under.len(), 1, "{all:?}");
-    assert!(["STOP", "RESTRICT"].contains(&under[0].2.as_str()), "{all:?}");
+    assert!(
+        ["STOP", "RESTRICT"].contains(&under[0].2.as_str()),
+        "{all:?}"
+    );
     assert!(
         all.iter().all(|(_, s, r)| s != "KS-01" || r == "CONTINUE"),
         "{all:?}"
@@ -204,8 +211,7 @@ async fn a_product_stops_the_section_under_its_circulation(db: &TestDb) {
     assert_eq!(report["radar"]["product_sha256"], sha.as_str(), "{report}");
     assert_eq!(report["radar"]["track_reproduced"], true, "{report}");
     assert_eq!(
-        report["radar"]["derived_track_hash"],
-        track["track_hash"],
+        report["radar"]["derived_track_hash"], track["track_hash"],
         "{report}"
     );
 }
@@ -243,16 +249,31 @@ async fn a_damaged_product_is_refused_and_stores_nothing(db: &TestDb) {
         assert!(detail.contains(block), "{problem}");
         assert!(app.store.radar_product(&sha).await.unwrap().is_none());
     }
-    assert_eq!(app.store.entries_after(0, 10_000).await.unwrap().len(), before);
+    assert_eq!(
+        app.store.entries_after(0, 10_000).await.unwrap().len(),
+        before
+    );
     // Not retimed, a 2021 scan is far from the clock: refused, nothing stored.
     let (status, problem) = post(&app, &dispatcher, "", klot()).await;
     assert_eq!(status, 422, "{problem}");
-    assert!(problem.to_string().contains("/tracks/0/observed_at"), "{problem}");
-    assert!(app.store.radar_product(&sha256_hex(klot())).await.unwrap().is_none());
+    assert!(
+        problem.to_string().contains("/tracks/0/observed_at"),
+        "{problem}"
+    );
+    assert!(
+        app.store
+            .radar_product(&sha256_hex(klot()))
+            .await
+            .unwrap()
+            .is_none()
+    );
     let (status, problem) = post(&app, &dispatcher, "?retime=yes", klot()).await;
     assert_eq!(status, 422, "{problem}");
     assert!(problem.to_string().contains("/query/retime"), "{problem}");
-    assert_eq!(app.store.entries_after(0, 10_000).await.unwrap().len(), before);
+    assert_eq!(
+        app.store.entries_after(0, 10_000).await.unwrap().len(),
+        before
+    );
 }
 
 /// KBMX 2015-01-02 02:05 MDA has no circulation (`docs/radar.md`): 201
@@ -266,7 +287,11 @@ async fn an_empty_product_is_a_scan_that_found_nothing(db: &TestDb) {
     assert_eq!(answer["tracks"], json!([]));
     assert_eq!(answer["radar_id"], "nexrad:BMX");
     assert_eq!(answer["retimed_by_s"], 0);
-    let stored = app.store.radar_product(&sha256_hex(&product)).await.unwrap();
+    let stored = app
+        .store
+        .radar_product(&sha256_hex(&product))
+        .await
+        .unwrap();
     assert_eq!(stored.unwrap().product, product);
     let (status, again) = post(&app, &dispatcher, "", product).await;
     assert_eq!((status, again), (200, answer));

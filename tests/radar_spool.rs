@@ -112,7 +112,13 @@ async fn the_spool_survives_a_kill_between_files(db: &TestDb) {
         a_decisions,
         "the repeat of A stored nothing"
     );
-    assert!(store.radar_product(&sha256_hex(&b)).await.unwrap().is_some());
+    assert!(
+        store
+            .radar_product(&sha256_hex(&b))
+            .await
+            .unwrap()
+            .is_some()
+    );
     let reason = std::fs::read_to_string(spool.join("failed/C.reason")).unwrap();
     assert!(reason.contains("message header block, byte 38"), "{reason}");
     assert!(spool.join(".D").exists(), "a dot-file is not read");

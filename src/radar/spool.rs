@@ -86,10 +86,16 @@ impl Spool {
     }
 
     async fn ingest(&self, service: &Service, file: &Path) -> std::io::Result<Outcome> {
-        let name = file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        let name = file
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
         let bytes = tokio::fs::read(file).await?;
         let origin = Origin {
-            author: Author::RadarSpool { radar_spool: self.id },
+            author: Author::RadarSpool {
+                radar_spool: self.id,
+            },
             request_id: Some(format!("radar-spool:{name}")),
             radar: None,
         };
@@ -194,7 +200,10 @@ mod tests {
             move_to(&f, &done, "p").unwrap();
         }
         for (name, byte) in [("p", 0u8), ("p.1", 1), ("p.2", 2)] {
-            assert_eq!(std::fs::read(dir.path().join("done").join(name)).unwrap(), [byte]);
+            assert_eq!(
+                std::fs::read(dir.path().join("done").join(name)).unwrap(),
+                [byte]
+            );
         }
     }
 }

@@ -175,9 +175,7 @@ impl Service {
         };
         let mut answers = Vec::with_capacity(tracks.len());
         for (i, track) in tracks.into_iter().enumerate() {
-            if stored_first
-                && let Some(answer) = self.stored_track_answer(track.clone()).await?
-            {
+            if stored_first && let Some(answer) = self.stored_track_answer(track.clone()).await? {
                 answers.push(answer);
                 continue;
             }
@@ -227,9 +225,8 @@ pub async fn radar_track(
                 source.product_sha256
             ))
         })?;
-    let scan = map(&row.product, &source.mapping).map_err(|e| {
-        ServiceError::Internal(format!("stored radar product {}: {e}", row.sha256))
-    })?;
+    let scan = map(&row.product, &source.mapping)
+        .map_err(|e| ServiceError::Internal(format!("stored radar product {}: {e}", row.sha256)))?;
     let track = moved(&scan.tracks, source.retimed_by_s)
         .into_iter()
         .find(|t| t.vortex_id == recorded.vortex_id)
