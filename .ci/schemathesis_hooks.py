@@ -70,6 +70,11 @@ CROSS_FIELD_RULES = [
     (r"/observed_at", ""),  # within max_clock_skew_s of the server clock; millisecond precision
     (r"/motion/speed_ms", "exceeds v_max_ms"),
     (r"/v_max_upper_ms", "must not be below v_max_ms"),
+    # Radar products (service/radar.rs): an octet-stream body whose schema
+    # is "bytes"; whether they are a Level-III product is the decoder's rule.
+    (r"", "not a readable product: "),
+    (r"", "cannot be mapped: "),
+    (r"/tracks/\d+/observed_at", ""),  # a track of the product far from the clock
 ]
 
 # The computed and state-dependent rules whose detail is not a fixed text
@@ -78,6 +83,7 @@ POINTER_ONLY = {
     "/dt_s": {"POST /v1/physics/encounters"},
     "": {"POST /v1/physics/encounters"},
     "/observed_at": {"POST /v1/vortex-tracks"},
+    "/tracks/\\d+/observed_at": {"POST /v1/radar/nexrad-level3"},
 }
 
 _COMPILED = [(re.compile(p + r"\Z"), prefix) for p, prefix in CROSS_FIELD_RULES]
