@@ -3,6 +3,7 @@
 use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
 use crate::service::block_cache::ChainBlocks;
+use crate::radar::tracks::config::RadarTrackConfig;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
 use crate::service::vortex_watch::VortexWatch;
@@ -25,6 +26,8 @@ pub struct Service {
     pub watch: Arc<VortexWatch>,
     /// The roots of the audit chain's complete blocks this instance has read.
     pub(super) chain_blocks: Arc<ChainBlocks>,
+    /// The parameters of the mapping of radar products to tracks.
+    pub radar_mapping: Arc<RadarTrackConfig>,
 }
 
 impl Service {
@@ -40,6 +43,7 @@ impl Service {
             checkpoints: None,
             watch: Arc::default(),
             chain_blocks: Arc::default(),
+            radar_mapping: Arc::default(),
         }
     }
 
