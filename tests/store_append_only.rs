@@ -16,8 +16,8 @@ use tornado_guard::audit::entry::TrackEntry;
 use common::{TestDb, decision_record, raw_execute};
 use tornado_guard::audit::StoredDecision;
 use tornado_guard::store::{
-    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, Store, StoreError,
-    TrackReceipt, now_utc_millis,
+    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, RadarProductRow, RadarProducts,
+    Store, StoreError, TrackReceipt, now_utc_millis,
 };
 
 /// A table, its primary key, and a text column a tamperer would change.
@@ -43,6 +43,11 @@ const APPEND_ONLY: &[Table] = &[
         name: "master_data",
         key: "kind, id, version",
         column: "body",
+    },
+    Table {
+        name: "radar_products",
+        key: "sha256",
+        column: "mapping_config",
     },
 ];
 
@@ -146,6 +151,7 @@ struct Stored {
     receipt: Option<TrackReceipt>,
     master: Vec<MasterRecord>,
     first_version: Option<MasterRecord>,
+    radar_product: Option<RadarProductRow>,
 }
 
 async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stored {
@@ -160,6 +166,23 @@ async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stor
             .master_by_hash(MasterKind::Line, "L", first_hash)
             .await
             .unwrap(),
+        radar_product: s.radar_product(&radar_product().sha256).await.unwrap(),
+    }
+}
+
+/// A stored radar product (the bytes need not decode: the table is about
+/// storage).
+fn radar_product() -> RadarProductRow {
+    let bytes = b"SDUS33 KLOT 210422".to_vec();
+    RadarProductRow {
+        sha256: tornado_guard::canonical::sha256_hex(&bytes),
+        product: bytes,
+        product_code: 141,
+        radar_id: "nexrad:LOT".into(),
+        volume_scan_time: time::macros::datetime!(2026-12-13 10:00 UTC),
+        mapping_config: "{}".into(),
+        retimed_by_s: 0,
+        received_at: time::macros::datetime!(2026-12-13 10:00:05 UTC),
     }
 }
 
@@ -212,6 +235,7 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
         .await
         .unwrap();
     let first_hash = two_versions(s.as_ref()).await;
+    s.insert_radar_product(&radar_product()).await.unwrap();
     let now = now_utc_millis();
     s.insert_dynamic_check(&store::DynamicCheckRow {
         id: uuid::Uuid::new_v4(),
@@ -231,6 +255,7 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
     assert_eq!(before.decisions.len(), 2);
     assert_eq!(before.master.len(), 1);
     assert!(before.receipt.is_some() && before.first_version.is_some());
+    assert!(before.radar_product.is_some());
 
     for table in APPEND_ONLY {
         for sql in statements(db, table) {

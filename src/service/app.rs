@@ -2,8 +2,8 @@
 
 use crate::audit::checkpoint::CheckpointSigner;
 use crate::ops::config::DecisionConfig;
-use crate::service::block_cache::ChainBlocks;
 use crate::radar::tracks::config::RadarTrackConfig;
+use crate::service::block_cache::ChainBlocks;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
 use crate::service::vortex_watch::VortexWatch;
