@@ -13,6 +13,7 @@
 //! - [`api`]: the HTTP API (axum), problem+json errors, auth, OpenAPI.
 //! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
 //! - [`import`]: outside data into the service's documents (a line from OpenStreetMap).
+//! - [`risk`]: the tornado risk of a line by Monte Carlo over the SPC climatology (planning).
 //! - [`cli`]: the `tornado-guard` command.
 pub mod access;
 pub mod api;
@@ -26,6 +27,7 @@ pub mod import;
 pub mod ops;
 pub mod physics;
 pub mod radar;
+pub mod risk;
 pub mod server;
 pub mod service;
 pub mod store;

@@ -12,6 +12,7 @@ mod migrate;
 mod openapi;
 pub mod radar;
 pub mod retime;
+pub mod risk;
 pub mod rtri;
 mod serve;
 pub mod simulate;
@@ -63,6 +64,9 @@ pub enum Command {
     Retime(retime::RetimeArgs),
     /// NEXRAD Level-III radar products: `radar decode FILE --format json`.
     Radar(radar::RadarArgs),
+    /// Tornado risk of a line: annual overturning probability per section,
+    /// with and without the radar rule (Monte Carlo over the SPC record).
+    Risk(risk::RiskArgs),
 }
 
 /// Run a parsed command line; errors are printed and mapped to exit code 1.
@@ -85,6 +89,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Study(args) => study::run(args),
         Command::Radar(args) => radar::run(args),
         Command::Line(args) => line::run(args),
+        Command::Risk(args) => risk::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
