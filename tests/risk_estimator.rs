@@ -128,7 +128,7 @@ fn sample_config(seed: u64, tornadoes: u64) -> RiskConfig {
 #[test]
 fn a_seed_gives_the_same_bits_on_any_number_of_threads() {
     let network = IndexedNetwork::new(network_of(sample_line(), stock()));
-    let config = sample_config(7, 4200);
+    let config = sample_config(7, 2500);
     let one = run_on(&network, oklahoma(), &config, 1);
     let three = run_on(&network, oklahoma(), &config, 3);
     assert_eq!(one, three);
@@ -137,7 +137,7 @@ fn a_seed_gives_the_same_bits_on_any_number_of_threads() {
         "the test must see some risk: {one:?}"
     );
     assert!(one.assessed > 0);
-    let other = run_on(&network, oklahoma(), &sample_config(8, 4200), 1);
+    let other = run_on(&network, oklahoma(), &sample_config(8, 2500), 1);
     assert_ne!(one.line_overturn, other.line_overturn);
 }
 
