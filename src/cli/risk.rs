@@ -190,69 +190,91 @@ fn run_risk(a: &RunArgs) -> anyhow::Result<()> {
     );
     write_outputs(&a.out, &result, &climatology)?;
     if a.dynamic > 0 {
-        let dynamic: Vec<_> = sums
-            .worst
-            .iter()
-            .take(a.dynamic)
-            .filter_map(|w| {
-                let s = &model.sections[w.section];
-                let section = network.lines[0]
-                    .line
-                    .features
-                    .iter()
-                    .find(|f| f.id == s.id)?;
-                let id = section.properties.rolling_stock.first()?;
-                let vehicle = stock.iter().find(|v| &v.id == id)?;
-                Some(simulate_crossing(
-                    w,
-                    s,
-                    vehicle,
-                    section.properties.structure.kind,
-                ))
-            })
-            .collect();
-        std::fs::write(
-            a.out.join("dynamic.json"),
-            serde_json::to_string_pretty(&dynamic)?,
-        )?;
+        write_dynamic(a, &sums, &model, &network, &stock)?;
     }
     if let Some(n) = a.sweep {
         let c = RiskConfig {
             tornadoes: n,
             ..config.clone()
         };
-        let (ps, leads) = (
-            [0.0, 0.25, 0.5, 0.75, 0.83, 0.9, 1.0],
-            [120.0, 300.0, 600.0, 900.0],
-        );
-        let bar = progress_bar(n * (ps.len() * leads.len()) as u64, a.quiet);
-        let points = sweep::sweep(
-            &c,
-            &model,
-            &climatology,
-            &network,
-            &decision,
-            (&ps, &leads),
-            &|k| bar.inc(k),
-        )
-        .map_err(|e| anyhow!(e))?;
-        bar.finish_and_clear();
-        let mut w = csv::Writer::from_path(a.out.join("sweep.csv"))?;
-        for p in &points {
-            w.serialize(p)?;
-        }
-        w.flush()?;
-        let svg = plot::against_detection(
-            &points,
-            &format!(
-                "{}: residual risk against the radar",
-                region_name(&climatology)
-            ),
-        )
-        .map_err(|e| anyhow!(e))?;
-        std::fs::write(a.out.join("risk-vs-detection.svg"), svg)?;
+        write_sweep(a, &c, &model, &climatology, &network, &decision)?;
     }
     println!("{}", serde_json::to_string_pretty(&summary(&result))?);
+    Ok(())
+}
+
+/// The 42-DOF model on the `--dynamic` worst crossings, into `dynamic.json`.
+fn write_dynamic(
+    a: &RunArgs,
+    sums: &crate::risk::tally::Sums,
+    model: &LineModel,
+    network: &IndexedNetwork,
+    stock: &[RollingStock],
+) -> anyhow::Result<()> {
+    let dynamic: Vec<_> = sums
+        .worst
+        .iter()
+        .take(a.dynamic)
+        .filter_map(|w| {
+            let s = &model.sections[w.section];
+            let section = network.lines[0]
+                .line
+                .features
+                .iter()
+                .find(|f| f.id == s.id)?;
+            let id = section.properties.rolling_stock.first()?;
+            let vehicle = stock.iter().find(|v| &v.id == id)?;
+            Some(simulate_crossing(
+                w,
+                s,
+                vehicle,
+                section.properties.structure.kind,
+            ))
+        })
+        .collect();
+    std::fs::write(
+        a.out.join("dynamic.json"),
+        serde_json::to_string_pretty(&dynamic)?,
+    )?;
+    Ok(())
+}
+
+/// The `--sweep` grid into `sweep.csv` and `risk-vs-detection.svg`.
+fn write_sweep(
+    a: &RunArgs,
+    c: &RiskConfig,
+    model: &LineModel,
+    climatology: &Climatology,
+    network: &IndexedNetwork,
+    decision: &DecisionConfig,
+) -> anyhow::Result<()> {
+    let (ps, leads) = (
+        [0.0, 0.25, 0.5, 0.75, 0.83, 0.9, 1.0],
+        [120.0, 300.0, 600.0, 900.0],
+    );
+    let bar = progress_bar(c.tornadoes * (ps.len() * leads.len()) as u64, a.quiet);
+    let points = sweep::sweep(
+        c,
+        model,
+        climatology,
+        network,
+        decision,
+        (&ps, &leads),
+        &|k| bar.inc(k),
+    )
+    .map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    let mut w = csv::Writer::from_path(a.out.join("sweep.csv"))?;
+    for p in &points {
+        w.serialize(p)?;
+    }
+    w.flush()?;
+    let title = format!(
+        "{}: residual risk against the radar",
+        region_name(climatology)
+    );
+    let svg = plot::against_detection(&points, &title).map_err(|e| anyhow!(e))?;
+    std::fs::write(a.out.join("risk-vs-detection.svg"), svg)?;
     Ok(())
 }
 
