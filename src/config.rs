@@ -64,6 +64,13 @@ pub struct ServiceConfig {
     /// The origin (log id) that signed checkpoints name.
     #[arg(long, env = "TG_CHECKPOINT_ORIGIN", default_value = DEFAULT_CHECKPOINT_ORIGIN)]
     pub checkpoint_origin: String,
+    /// Period of the section-status scheduler's passes, ms (a window
+    /// opening is reported within one tick; `docs/events.md`).
+    #[arg(long, env = "TG_EVENT_TICK_MS", default_value_t = 1000)]
+    pub event_tick_ms: u64,
+    /// Heartbeat period of the event stream, seconds.
+    #[arg(long, env = "TG_EVENT_HEARTBEAT_S", default_value_t = 15.0)]
+    pub event_heartbeat_s: f64,
 }
 
 /// The origin of checkpoints when none is configured.
@@ -84,6 +91,8 @@ impl std::fmt::Debug for ServiceConfig {
                 &self.checkpoint_key.as_ref().map(|_| "***"),
             )
             .field("checkpoint_origin", &self.checkpoint_origin)
+            .field("event_tick_ms", &self.event_tick_ms)
+            .field("event_heartbeat_s", &self.event_heartbeat_s)
             .finish()
     }
 }
@@ -100,6 +109,10 @@ impl ServiceConfig {
         };
         positive("--request-timeout-s", self.request_timeout_s)?;
         positive("--shutdown-grace-s", self.shutdown_grace_s)?;
+        positive("--event-heartbeat-s", self.event_heartbeat_s)?;
+        if self.event_tick_ms == 0 {
+            return Err("--event-tick-ms must be > 0".into());
+        }
         if self.body_limit_bytes == 0 {
             return Err("--body-limit-bytes must be > 0".into());
         }
@@ -108,6 +121,14 @@ impl ServiceConfig {
 
     pub fn request_timeout(&self) -> Duration {
         Duration::from_secs_f64(self.request_timeout_s)
+    }
+
+    pub fn event_tick(&self) -> Duration {
+        Duration::from_millis(self.event_tick_ms)
+    }
+
+    pub fn event_heartbeat(&self) -> Duration {
+        Duration::from_secs_f64(self.event_heartbeat_s)
     }
 
     pub fn shutdown_grace(&self) -> Duration {
@@ -126,6 +147,8 @@ impl Default for ServiceConfig {
             checkpoint_key_file: None,
             checkpoint_key: None,
             checkpoint_origin: DEFAULT_CHECKPOINT_ORIGIN.into(),
+            event_tick_ms: 1000,
+            event_heartbeat_s: 15.0,
         }
     }
 }

@@ -9,6 +9,7 @@
 pub mod audit;
 pub mod auth;
 pub mod dynamic;
+pub mod events;
 pub mod extract;
 pub mod health;
 pub mod json_pointer;
@@ -58,6 +59,7 @@ use utoipa_axum::routes;
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
         (name = "decisions", description = "Vortex tracks in, STOP / RESTRICT / CONTINUE per section out"),
         (name = "audit", description = "Stored decisions and the hash chain"),
+        (name = "events", description = "What changed, once per change, in commit order: JSON pages and a Server-Sent Events stream (docs/events.md)"),
         (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
     )
@@ -108,6 +110,7 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(status::get_line_status))
         .routes(routes!(status::release))
         .routes(routes!(status::list_decisions))
+        .routes(routes!(events::get_events))
         .routes(routes!(metrics_text))
         .routes(routes!(openapi_json));
     let long_routes = OpenApiRouter::default().routes(routes!(replay::replay));

@@ -37,6 +37,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         tracing::info!(address = %address, "listening");
         let store = state.store.clone();
         let watch = crate::server::spawn_vortex_watch(state.service.clone());
+        let scheduler = crate::service::status_events::spawn_status_scheduler(
+            state.service.clone(),
+            state.config.event_tick(),
+        );
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -45,6 +49,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         )
         .await?;
         watch.abort();
+        scheduler.abort();
         store.close().await;
         Ok(())
     })

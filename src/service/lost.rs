@@ -63,6 +63,7 @@ impl Service {
         let config = self.config.clone();
         let stale_since = now - Duration::seconds_f64(config.stale_after_s);
         let stale = self.store.unseen_vortices(stale_since, now).await?;
+        crate::service::dynamic_events::report_stale(self.store.as_ref(), &stale).await;
         let mut pass = WatchPass {
             alarmed: self.watch.alarm(&stale, now),
             ..WatchPass::default()

@@ -14,6 +14,9 @@
 //! - [`decisions`]: read and list stored decisions; verify the chain.
 //! - [`checkpoint`]: signed checkpoints of the chain, inclusion and
 //!   consistency proofs, a stored chain against a kept checkpoint.
+//! - [`dynamic_events`]: the events of dynamic checks and stale vortices.
+//! - [`events`]: read the event log (pages, waiting for the next);
+//!   [`status_events`]: the scheduler of section status changes.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
 //! - [`master`]: lines, sections and rolling stock, every version kept.
@@ -32,7 +35,9 @@ pub mod checkpoint;
 pub mod current_status;
 pub mod decisions;
 pub mod dynamic;
+pub mod dynamic_events;
 pub mod error;
+pub mod events;
 pub mod lost;
 pub mod master;
 pub mod network;
@@ -40,6 +45,7 @@ pub mod pool;
 pub mod release;
 pub mod replay;
 pub mod status;
+pub mod status_events;
 pub mod submit;
 pub mod vortex_watch;
 

@@ -183,7 +183,7 @@ impl Service {
         })
     }
 
-    async fn status_of(
+    pub(super) async fn status_of(
         &self,
         section_id: &SectionId,
         line_id: &LineId,

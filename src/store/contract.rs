@@ -10,7 +10,7 @@ use uuid::Uuid;
 
 /// Everything the service keeps.
 #[async_trait]
-pub trait Store: Send + Sync + 'static {
+pub trait Store: crate::store::event_store::EventStore + Send + Sync + 'static {
     /// Which backend this is.
     fn backend(&self) -> Backend;
 

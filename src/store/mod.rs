@@ -9,16 +9,24 @@
 //! - [`model`]: what the store keeps and returns (tokens, master data,
 //!   receipts, dynamic checks, errors).
 //! - [`contract`]: the [`Store`] trait.
+//! - [`event_model`], [`event_store`]: the event log (issue 16) and its
+//!   [`EventStore`] trait, part of every store; `entry_events`: the
+//!   events of appended chain entries.
 //! - `shared`: what both dialects compute the same way (chain links,
 //!   preconditions, stored names).
 
 pub mod contract;
+mod entry_events;
+pub mod event_model;
+pub mod event_store;
 pub mod model;
 mod postgres;
 mod shared;
 mod sqlite;
 
 pub use contract::Store;
+pub use event_model::*;
+pub use event_store::EventStore;
 pub use model::*;
 pub use postgres::PostgresStore;
 pub use sqlite::SqliteStore;

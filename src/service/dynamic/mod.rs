@@ -196,6 +196,7 @@ async fn save(
         return Ok(false);
     }
     *row = next;
+    crate::service::dynamic_events::record(store, row, report).await;
     Ok(true)
 }
 

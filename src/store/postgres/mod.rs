@@ -20,7 +20,7 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
-    parse_role, prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
+    prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::migrate::Migrator;
@@ -34,7 +34,11 @@ use uuid::Uuid;
 mod chain;
 mod checks;
 mod durability;
+mod events;
+mod rows;
 mod status;
+
+use rows::{current_master_on, token_from_row};
 
 use chain::{
     DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
@@ -47,6 +51,8 @@ pub struct PostgresStore {
     pool: PgPool,
     /// This store's row in `store_heartbeat`.
     instance_id: Uuid,
+    /// Wake-ups of event readers, from `LISTEN tg_events` (`events`).
+    listener: events::Listener,
 }
 
 impl PostgresStore {
@@ -64,41 +70,9 @@ impl PostgresStore {
         Ok(Self {
             pool,
             instance_id: Uuid::new_v4(),
+            listener: events::Listener::new(database_url),
         })
     }
-}
-
-fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError> {
-    Ok(TokenRecord {
-        id: row.try_get("id")?,
-        name: row.try_get("name")?,
-        role: parse_role(&row.try_get::<String, _>("role")?)?,
-        token_hash: row.try_get("token_hash")?,
-        created_at: row.try_get("created_at")?,
-        revoked_at: row.try_get("revoked_at")?,
-    })
-}
-
-const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
-     WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
-
-/// The current version of a document, checked against its chain entry.
-async fn current_master_on(
-    conn: &mut sqlx::PgConnection,
-    kind: MasterKind,
-    id: &str,
-) -> Result<Option<MasterRecord>, StoreError> {
-    let Some(record) = sqlx::query(CURRENT_MASTER)
-        .bind(kind.as_str())
-        .bind(id)
-        .fetch_optional(&mut *conn)
-        .await?
-        .map(|row| master_from_row(&row))
-        .transpose()?
-    else {
-        return Ok(None);
-    };
-    chain::checked_master(conn, kind, record).await.map(Some)
 }
 
 #[async_trait]
@@ -694,6 +668,7 @@ impl Store for PostgresStore {
     }
 
     async fn close(&self) {
+        self.listener.stop();
         self.pool.close().await;
     }
 }

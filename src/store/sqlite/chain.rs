@@ -64,6 +64,7 @@ pub(super) async fn append_entries(
         q.build().persistent(false).execute(&mut *conn).await?;
     }
     insert_displays(conn, &stored, displays).await?;
+    super::events::insert_events(conn, &crate::store::entry_events::entry_events(&stored)?).await?;
     Ok(stored)
 }
 

@@ -50,6 +50,7 @@ use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod events;
 mod master;
 mod rows;
 mod status;
@@ -68,6 +69,7 @@ pub struct SqliteStore {
     pool: SqlitePool,
     /// This store's row in `store_heartbeat`.
     instance_id: Uuid,
+    wakeups: crate::store::entry_events::Wakeups,
 }
 
 impl SqliteStore {
@@ -89,6 +91,7 @@ impl SqliteStore {
         Ok(Self {
             pool,
             instance_id: Uuid::new_v4(),
+            wakeups: Default::default(),
         })
     }
 
@@ -337,6 +340,7 @@ impl Store for SqliteStore {
         }
         let stored = chain::append_entries(&mut tx, prepared).await?;
         tx.commit().await?;
+        self.wakeups.bump();
         decisions_of(stored, records.len())
     }
 
@@ -348,6 +352,7 @@ impl Store for SqliteStore {
         let mut tx = self.write_tx().await?;
         let stored = chain::append_lost(&mut tx, records, prepared).await?;
         tx.commit().await?;
+        self.wakeups.bump();
         Ok(stored)
     }
 
@@ -637,7 +642,9 @@ impl Store for SqliteStore {
         check_id: Uuid,
         at: OffsetDateTime,
     ) -> Result<Option<StoredDecision>, StoreError> {
-        checks::append_escalation(&self.pool, record, check_id, at).await
+        let stored = checks::append_escalation(&self.pool, record, check_id, at).await;
+        self.wakeups.bump();
+        stored
     }
 
     async fn close(&self) {

@@ -1,0 +1,83 @@
+//! The events of the dynamic check and of the stale-track alarm (issue
+//! 16): `dynamic_check.progress` after each stored step of a check,
+//! `dynamic_check.finished` when it ends, `vortex.stale` once per
+//! staleness of a vortex (its dedupe key is the vortex and its newest
+//! scan, so instances racing append it once).
+//!
+//! They are appended after the state they report is stored, in their own
+//! transaction: an instance stopped in between loses that event (the
+//! check's state and the chain are unaffected; `docs/events.md` says so).
+//! A failure to append is logged, never fails the check or the watch.
+
+use crate::service::dynamic::DynamicReport;
+use crate::store::{
+    DynamicCheckEventPayload, DynamicCheckRow, EventType, NewEvent, Store, UnseenVortex,
+    VortexStalePayload, now_utc_millis,
+};
+
+/// Append the event of a check's stored step.
+pub async fn record(store: &dyn Store, row: &DynamicCheckRow, report: &DynamicReport) {
+    let payload = DynamicCheckEventPayload {
+        check_id: row.id,
+        radar_id: row.radar_id.clone(),
+        vortex_id: row.vortex_id.clone(),
+        observed_at: row.observed_at,
+        state: row.state.as_str().to_string(),
+        sections_checked: report.sections.len(),
+        sections_total: report.sections_total,
+        escalations: report.escalations.len(),
+    };
+    let event_type = if row.state.is_final() {
+        EventType::DynamicCheckFinished
+    } else {
+        EventType::DynamicCheckProgress
+    };
+    append(store, event_type, row.updated_at, None, &payload).await;
+}
+
+/// Append a `vortex.stale` event for each of `stale` not reported in its
+/// current staleness.
+pub async fn report_stale(store: &dyn Store, stale: &[UnseenVortex]) {
+    for v in stale {
+        let payload = VortexStalePayload {
+            radar_id: v.radar_id.clone(),
+            vortex_id: v.vortex_id.clone(),
+            newest_scan_at: v.newest_scan,
+        };
+        let key = format!(
+            "vortex.stale/{}/{}/{}",
+            v.radar_id,
+            v.vortex_id,
+            crate::audit::record_time(v.newest_scan)
+        );
+        append(
+            store,
+            EventType::VortexStale,
+            now_utc_millis(),
+            Some(key),
+            &payload,
+        )
+        .await;
+    }
+}
+
+async fn append<T: serde::Serialize>(
+    store: &dyn Store,
+    event_type: EventType,
+    effective_at: time::OffsetDateTime,
+    dedupe_key: Option<String>,
+    payload: &T,
+) {
+    let event = NewEvent {
+        event_type,
+        effective_at,
+        recorded_at: now_utc_millis(),
+        line_id: None,
+        section_id: None,
+        dedupe_key,
+        payload: serde_json::to_string(payload).expect("a payload serialises"),
+    };
+    if let Err(e) = store.append_event(&event).await {
+        tracing::error!(event = event_type.as_str(), error = %e, "event not appended");
+    }
+}
