@@ -39,8 +39,21 @@ pub struct EventQuery {
     #[param(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub section: Option<String>,
     /// Only events of these types, comma-separated (`decision.created,section.status_changed`).
-    #[param(pattern = "^[a-z_.]+(,[a-z_.]+)*$")]
+    #[param(schema_with = type_list)]
     pub types: Option<String>,
+}
+
+/// The schema of `types`: event type names, comma-separated.
+fn type_list() -> utoipa::openapi::Object {
+    let one = crate::store::EventType::ALL
+        .iter()
+        .map(|t| t.as_str().replace('.', "\\."))
+        .collect::<Vec<_>>()
+        .join("|");
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::String)
+        .pattern(Some(format!("^({one})(,({one}))*$")))
+        .build()
 }
 
 /// The event log: a JSON page, or with `Accept: text/event-stream` a

@@ -30,13 +30,21 @@ impl Service {
             let Some(status) = self.status_now(&section_id, now).await? else {
                 continue;
             };
+            let governing_from = match &status.governing {
+                Some(g) => self
+                    .store
+                    .decision(g.decision_id)
+                    .await?
+                    .map(|d| d.index.created_at.max(g.window_start)),
+                None => None,
+            };
             let report = StatusReport {
                 section_id,
                 line_id: status.line_id.clone(),
                 status: reported(&status),
                 chain_seq,
                 computed_at: now,
-                window_starts: status.covering.iter().map(|c| c.window_start).collect(),
+                governing_from,
                 recorded_at: now_utc_millis(),
             };
             if self.store.report_status(&report).await?.is_some() {

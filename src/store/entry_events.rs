@@ -101,9 +101,10 @@ pub(super) struct Reported {
 /// The `section.status_changed` event of `report` given the section's
 /// stored report `before` (None: nothing reported, which reads as no
 /// decision in force); None when the status is unchanged or the report
-/// is older than the stored one. It takes effect at the latest window
-/// start after the stored report's time, else at the window end of the
-/// decision governing before if that lies after it, else when computed.
+/// is older than the stored one. It takes effect when the governing
+/// decision came into force if that lies after the stored report's time,
+/// else at the window end of the decision governing before if that lies
+/// after it, else when computed.
 pub(super) fn status_event(
     report: &StatusReport,
     before: Option<Reported>,
@@ -125,11 +126,8 @@ pub(super) fn status_event(
     }
     let between = |t: &OffsetDateTime| since.is_none_or(|s| *t > s) && *t <= report.computed_at;
     let effective_at = report
-        .window_starts
-        .iter()
-        .filter(|t| between(t))
-        .max()
-        .copied()
+        .governing_from
+        .filter(between)
         .or(governing_end.filter(between))
         .unwrap_or(report.computed_at);
     let payload = StatusChangedPayload {

@@ -141,12 +141,13 @@ pub struct StatusReport {
     pub chain_seq: i64,
     /// The time the status was computed for: an earlier one is refused.
     pub computed_at: OffsetDateTime,
-    /// The window starts of the decisions now covering the section: when
-    /// one lies after the stored report's time, the change took effect at
-    /// the latest such (a window opening between two passes); otherwise
-    /// at the end of the window of the decision governing before, if that
-    /// lies there, else at `computed_at`.
-    pub window_starts: Vec<OffsetDateTime>,
+    /// When the governing decision came into force: the later of its
+    /// window start and its storing. When that lies after the stored
+    /// report's time, the change took effect then (a window opening
+    /// between two passes); otherwise at the end of the window of the
+    /// decision governing before, if that lies there, else at
+    /// `computed_at` (a release, a newer scan: within one pass).
+    pub governing_from: Option<OffsetDateTime>,
     pub recorded_at: OffsetDateTime,
 }
 
