@@ -38,22 +38,9 @@ pub struct EventQuery {
     /// Only events of this section.
     #[param(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub section: Option<String>,
-    /// Only events of these types, comma-separated (`decision.created,section.status_changed`).
-    #[param(schema_with = type_list)]
+    /// Only events of these types, comma-separated (`decision.created,section.status_changed`);
+    /// an unknown name is a 422.
     pub types: Option<String>,
-}
-
-/// The schema of `types`: event type names, comma-separated.
-fn type_list() -> utoipa::openapi::Object {
-    let one = crate::store::EventType::ALL
-        .iter()
-        .map(|t| t.as_str().replace('.', "\\."))
-        .collect::<Vec<_>>()
-        .join("|");
-    utoipa::openapi::ObjectBuilder::new()
-        .schema_type(utoipa::openapi::schema::Type::String)
-        .pattern(Some(format!("^({one})(,({one}))*$")))
-        .build()
 }
 
 /// The event log: a JSON page, or with `Accept: text/event-stream` a

@@ -9,23 +9,29 @@
 //! check's state and the chain are unaffected; `docs/events.md` says so).
 //! A failure to append is logged, never fails the check or the watch.
 
-use crate::service::dynamic::DynamicReport;
 use crate::store::{
     DynamicCheckEventPayload, DynamicCheckRow, EventType, NewEvent, Store, UnseenVortex,
     VortexStalePayload, now_utc_millis,
 };
 
+/// How far a check is: sections checked, of how many, escalations stored.
+pub struct CheckCounts {
+    pub checked: usize,
+    pub total: usize,
+    pub escalations: usize,
+}
+
 /// Append the event of a check's stored step.
-pub async fn record(store: &dyn Store, row: &DynamicCheckRow, report: &DynamicReport) {
+pub async fn record(store: &dyn Store, row: &DynamicCheckRow, counts: CheckCounts) {
     let payload = DynamicCheckEventPayload {
         check_id: row.id,
         radar_id: row.radar_id.clone(),
         vortex_id: row.vortex_id.clone(),
         observed_at: row.observed_at,
         state: row.state.as_str().to_string(),
-        sections_checked: report.sections.len(),
-        sections_total: report.sections_total,
-        escalations: report.escalations.len(),
+        sections_checked: counts.checked,
+        sections_total: counts.total,
+        escalations: counts.escalations,
     };
     let event_type = if row.state.is_final() {
         EventType::DynamicCheckFinished

@@ -196,7 +196,12 @@ async fn save(
         return Ok(false);
     }
     *row = next;
-    crate::service::dynamic_events::record(store, row, report).await;
+    let counts = crate::service::dynamic_events::CheckCounts {
+        checked: report.sections.len(),
+        total: report.sections_total,
+        escalations: report.escalations.len(),
+    };
+    crate::service::dynamic_events::record(store, row, counts).await;
     Ok(true)
 }
 

@@ -23,18 +23,18 @@ use crate::store::shared::{
     prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
+use sqlx::Row;
 use sqlx::migrate::Migrator;
-use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
-use sqlx::{PgPool, Row};
-use std::str::FromStr;
-use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
 mod checks;
 mod durability;
+mod event_store;
 mod events;
+mod handle;
+mod listener;
 mod rows;
 mod status;
 
@@ -45,35 +45,9 @@ use chain::{
     receipt_from_row,
 };
 
+pub use handle::PostgresStore;
+
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
-
-pub struct PostgresStore {
-    pool: PgPool,
-    /// This store's row in `store_heartbeat`.
-    instance_id: Uuid,
-    /// Wake-ups of event readers, from `LISTEN tg_events` (`events`).
-    listener: events::Listener,
-}
-
-impl PostgresStore {
-    /// Connect to the database a `postgres://` URL names.
-    pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
-        let options = PgConnectOptions::from_str(database_url)?
-            .application_name("tornado-guard")
-            .options([("synchronous_commit", "on")]);
-        let pool = PgPoolOptions::new()
-            .max_connections(16)
-            .acquire_timeout(Duration::from_secs(5))
-            .connect_with(options)
-            .await?;
-        durability::warn_unless_durable(&pool).await?;
-        Ok(Self {
-            pool,
-            instance_id: Uuid::new_v4(),
-            listener: events::Listener::new(database_url),
-        })
-    }
-}
 
 #[async_trait]
 impl Store for PostgresStore {

@@ -40,17 +40,16 @@ use crate::store::shared::{
     sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
+use sqlx::Row;
 use sqlx::migrate::Migrator;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::{Row, SqlitePool};
-use std::str::FromStr;
-use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
 mod checks;
+mod event_store;
 mod events;
+mod handle;
 mod master;
 mod rows;
 mod status;
@@ -60,46 +59,9 @@ use rows::{
     receipt_from_row, sortable, token_from_row,
 };
 
+pub use handle::SqliteStore;
+
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/sqlite");
-
-/// How long a connection waits for a lock before it reports busy.
-const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
-
-pub struct SqliteStore {
-    pool: SqlitePool,
-    /// This store's row in `store_heartbeat`.
-    instance_id: Uuid,
-    wakeups: crate::store::entry_events::Wakeups,
-}
-
-impl SqliteStore {
-    /// Open (and create if missing) the database file a `sqlite:` URL names.
-    pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
-        let options = SqliteConnectOptions::from_str(database_url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Truncate)
-            .synchronous(SqliteSynchronous::Full)
-            .busy_timeout(BUSY_TIMEOUT)
-            .foreign_keys(true)
-            .pragma("mmap_size", "0")
-            .pragma("recursive_triggers", "ON");
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .acquire_timeout(Duration::from_secs(5))
-            .connect_with(options)
-            .await?;
-        Ok(Self {
-            pool,
-            instance_id: Uuid::new_v4(),
-            wakeups: Default::default(),
-        })
-    }
-
-    /// Start a write transaction that holds the write lock from its start.
-    async fn write_tx(&self) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>, StoreError> {
-        Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
-    }
-}
 
 #[async_trait]
 impl Store for SqliteStore {

@@ -1,0 +1,39 @@
+//! The PostgreSQL store's handle: its pool, its id and its `LISTEN`
+//! session, and how it connects.
+
+use super::durability;
+use super::listener::Listener;
+use crate::store::model::StoreError;
+use sqlx::PgPool;
+use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
+use std::str::FromStr;
+use std::time::Duration;
+use uuid::Uuid;
+
+pub struct PostgresStore {
+    pub(super) pool: PgPool,
+    /// This store's row in `store_heartbeat`.
+    pub(super) instance_id: Uuid,
+    /// Wake-ups of event readers, from `LISTEN tg_events` (`listener`).
+    pub(super) listener: Listener,
+}
+
+impl PostgresStore {
+    /// Connect to the database a `postgres://` URL names.
+    pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
+        let options = PgConnectOptions::from_str(database_url)?
+            .application_name("tornado-guard")
+            .options([("synchronous_commit", "on")]);
+        let pool = PgPoolOptions::new()
+            .max_connections(16)
+            .acquire_timeout(Duration::from_secs(5))
+            .connect_with(options)
+            .await?;
+        durability::warn_unless_durable(&pool).await?;
+        Ok(Self {
+            pool,
+            instance_id: Uuid::new_v4(),
+            listener: Listener::new(database_url),
+        })
+    }
+}
