@@ -40,6 +40,7 @@ pub struct EventQuery {
     pub section: Option<String>,
     /// Only events of these types, comma-separated (`decision.created,section.status_changed`);
     /// an unknown name is a 422.
+    #[param(value_type = Option<Vec<crate::store::EventType>>, style = Form, explode = false)]
     pub types: Option<String>,
 }
 

@@ -94,6 +94,11 @@ impl Service {
         section: Option<String>,
         types: Option<&str>,
     ) -> Result<EventFilter, ServiceError> {
+        for (pointer, id) in [("/line", &line), ("/section", &section)] {
+            if id.as_deref().is_some_and(|i| !crate::ids::valid_id(i)) {
+                return Err(ServiceError::invalid(pointer, "not a valid id"));
+            }
+        }
         let types = types
             .unwrap_or_default()
             .split(',')
