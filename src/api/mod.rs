@@ -11,6 +11,7 @@ pub mod audit;
 pub mod auth;
 pub mod console;
 pub mod dynamic;
+pub mod events;
 pub mod extract;
 pub mod health;
 pub mod json_pointer;
@@ -61,6 +62,7 @@ use utoipa_axum::routes;
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
         (name = "decisions", description = "Vortex tracks in, STOP / RESTRICT / CONTINUE per section out"),
         (name = "audit", description = "Stored decisions and the hash chain"),
+        (name = "events", description = "What changed, once per change, in commit order: JSON pages and a Server-Sent Events stream (docs/events.md)"),
         (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
         (name = "console", description = "The operator console: a page and its assets, no data (docs/console.md)"),
@@ -113,6 +115,7 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(status::get_line_status))
         .routes(routes!(status::release))
         .routes(routes!(status::list_decisions))
+        .routes(routes!(events::get_events))
         .routes(routes!(metrics_text))
         .routes(routes!(openapi_json))
         .routes(routes!(console::page))

@@ -59,6 +59,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             )?),
             None => None,
         };
+        let scheduler = crate::service::status_events::spawn_status_scheduler(
+            state.service.clone(),
+            state.config.event_tick(),
+        );
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -70,6 +74,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         if let Some(spool) = spool {
             spool.abort();
         }
+        scheduler.abort();
         store.close().await;
         Ok(())
     })

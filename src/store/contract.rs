@@ -10,7 +10,9 @@ use uuid::Uuid;
 
 /// Everything the service keeps.
 #[async_trait]
-pub trait Store: crate::store::radar::RadarProducts + Send + Sync + 'static {
+pub trait Store:
+    crate::store::radar::RadarProducts + crate::store::event_store::EventStore + Send + Sync + 'static
+{
     /// Which backend this is.
     fn backend(&self) -> Backend;
 

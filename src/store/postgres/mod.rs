@@ -20,87 +20,35 @@ use crate::store::model::{
 };
 use crate::store::shared::{
     DECISION_KINDS, HEARTBEAT_KEPT, check_precondition, decisions_of, in_force_sql, master_entry,
-    parse_role, prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
+    prepare_decisions, prepare_entry, sorted, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
+use sqlx::Row;
 use sqlx::migrate::Migrator;
-use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
-use sqlx::{PgPool, Row};
-use std::str::FromStr;
-use std::time::Duration;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
 mod chain;
 mod checks;
 mod durability;
+mod event_store;
+mod events;
+mod handle;
+mod listener;
 mod radar;
+mod rows;
 mod status;
+
+use rows::{current_master_on, token_from_row};
 
 use chain::{
     DECISION_COLUMNS, decision_from_row, entry_from_row, lock_chain, master_from_row,
     receipt_from_row,
 };
 
+pub use handle::PostgresStore;
+
 static MIGRATOR: Migrator = sqlx::migrate!("migrations/postgres");
-
-pub struct PostgresStore {
-    pool: PgPool,
-    /// This store's row in `store_heartbeat`.
-    instance_id: Uuid,
-}
-
-impl PostgresStore {
-    /// Connect to the database a `postgres://` URL names.
-    pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
-        let options = PgConnectOptions::from_str(database_url)?
-            .application_name("tornado-guard")
-            .options([("synchronous_commit", "on")]);
-        let pool = PgPoolOptions::new()
-            .max_connections(16)
-            .acquire_timeout(Duration::from_secs(5))
-            .connect_with(options)
-            .await?;
-        durability::warn_unless_durable(&pool).await?;
-        Ok(Self {
-            pool,
-            instance_id: Uuid::new_v4(),
-        })
-    }
-}
-
-fn token_from_row(row: &sqlx::postgres::PgRow) -> Result<TokenRecord, StoreError> {
-    Ok(TokenRecord {
-        id: row.try_get("id")?,
-        name: row.try_get("name")?,
-        role: parse_role(&row.try_get::<String, _>("role")?)?,
-        token_hash: row.try_get("token_hash")?,
-        created_at: row.try_get("created_at")?,
-        revoked_at: row.try_get("revoked_at")?,
-    })
-}
-
-const CURRENT_MASTER: &str = "SELECT id, version, content_hash, body, created_at, created_by FROM master_data \
-     WHERE kind = $1 AND id = $2 ORDER BY version DESC LIMIT 1";
-
-/// The current version of a document, checked against its chain entry.
-async fn current_master_on(
-    conn: &mut sqlx::PgConnection,
-    kind: MasterKind,
-    id: &str,
-) -> Result<Option<MasterRecord>, StoreError> {
-    let Some(record) = sqlx::query(CURRENT_MASTER)
-        .bind(kind.as_str())
-        .bind(id)
-        .fetch_optional(&mut *conn)
-        .await?
-        .map(|row| master_from_row(&row))
-        .transpose()?
-    else {
-        return Ok(None);
-    };
-    chain::checked_master(conn, kind, record).await.map(Some)
-}
 
 #[async_trait]
 impl Store for PostgresStore {
@@ -690,6 +638,7 @@ impl Store for PostgresStore {
     }
 
     async fn close(&self) {
+        self.listener.stop();
         self.pool.close().await;
     }
 }
