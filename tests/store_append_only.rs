@@ -16,8 +16,8 @@ use tornado_guard::audit::entry::TrackEntry;
 use common::{TestDb, decision_record, raw_execute};
 use tornado_guard::audit::StoredDecision;
 use tornado_guard::store::{
-    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, RadarProductRow, RadarProducts,
-    Store, StoreError, TrackReceipt, now_utc_millis,
+    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, RadarProductRow, Store,
+    StoreError, TrackReceipt, now_utc_millis,
 };
 
 /// A table, its primary key, and a text column a tamperer would change.
