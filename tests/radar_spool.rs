@@ -44,11 +44,19 @@ fn start(db: &TestDb, spool: &Path) -> Child {
     )
 }
 
-/// Wait up to 60 s for every path to exist.
-fn wait_for(paths: &[&Path]) {
-    let deadline = Instant::now() + Duration::from_secs(60);
+/// Wait up to 120 s for every path to exist (the debug binary assesses 56
+/// tracks on the sample line, with their dynamic checks, on a shared machine).
+/// On a timeout, the child's log so far is in the failure message.
+fn wait_for(child: &Child, paths: &[&Path]) {
+    let deadline = Instant::now() + Duration::from_secs(120);
     while !paths.iter().all(|p| p.exists()) {
-        assert!(Instant::now() < deadline, "waiting for {paths:?}");
+        if Instant::now() >= deadline {
+            let log: Vec<String> = child.log.try_iter().map(|l| l.to_string()).collect();
+            panic!(
+                "waiting for {paths:?}; the service logged:\n{}",
+                log.join("\n")
+            );
+        }
         std::thread::sleep(Duration::from_millis(100));
     }
 }
@@ -84,7 +92,7 @@ async fn the_spool_survives_a_kill_between_files(db: &TestDb) {
     let mut child = start(db, spool);
     std::fs::write(spool.join("A.part"), &a).unwrap();
     std::fs::rename(spool.join("A.part"), spool.join("A")).unwrap();
-    wait_for(&[&spool.join("done/A")]);
+    wait_for(&child, &[&spool.join("done/A")]);
     child.kill();
 
     let store = store::connect(db.url()).await.unwrap();
@@ -92,17 +100,24 @@ async fn the_spool_survives_a_kill_between_files(db: &TestDb) {
     assert_eq!(track_entries(&after_a), 25);
     let a_decisions = decisions_of(store.as_ref(), &sha256_hex(&a)).await;
 
+    // A retimed product's times move to the second it is ingested: B (the
+    // next scan of the same circulations) must come at least a second after
+    // A, or its tracks would claim A's identities (same vortex, same time).
+    std::thread::sleep(Duration::from_millis(1100));
     std::fs::write(spool.join("A-again"), &a).unwrap();
     std::fs::write(spool.join("B"), &b).unwrap();
     std::fs::write(spool.join("C"), &b[..1000]).unwrap();
     std::fs::write(spool.join(".D"), &b[..10]).unwrap();
     let mut child = start(db, spool);
-    wait_for(&[
-        &spool.join("done/A-again"),
-        &spool.join("done/B"),
-        &spool.join("failed/C"),
-        &spool.join("failed/C.reason"),
-    ]);
+    wait_for(
+        &child,
+        &[
+            &spool.join("done/A-again"),
+            &spool.join("done/B"),
+            &spool.join("failed/C"),
+            &spool.join("failed/C.reason"),
+        ],
+    );
     child.kill();
 
     let entries = store.entries_after(0, 100_000).await.unwrap();
