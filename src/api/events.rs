@@ -52,7 +52,7 @@ pub struct EventQuery {
 #[utoipa::path(get, path = "/v1/events", tag = "events",
     security(("bearer" = [])),
     params(EventQuery,
-        ("Last-Event-ID" = Option<i64>, Header, description = "A stream resumes after this id (SSE reconnection); it wins over `after`")),
+        ("Last-Event-ID" = Option<i64>, Header, nullable = false, minimum = 0, description = "Resume after this id (SSE reconnection; a page too); it wins over `after`")),
     responses(
         (status = 200, description = "A page of events, or the stream", content(
             (EventPage = "application/json"),
@@ -74,14 +74,7 @@ pub async fn get_events(
     let filter = service
         .event_filter(q.line, q.section, q.types.as_deref())
         .map_err(|e| ApiError::from_service(e, "/query"))?;
-    let after = q.after.unwrap_or(0);
-    if !wants_stream(&headers) {
-        let page = service
-            .events_page(&caller.actor(), after, &filter, q.limit.unwrap_or(100))
-            .await
-            .map_err(|e| ApiError::from_service(e, "/query"))?;
-        return Ok(Json(page).into_response());
-    }
+    // Checked in both forms: a header the schema refuses is never ignored.
     let last_event_id = headers
         .get("last-event-id")
         .map(|v| {
@@ -92,7 +85,19 @@ pub async fn get_events(
                 .ok_or_else(|| ApiError::bad_request("Last-Event-ID must be an event id"))
         })
         .transpose()?;
+    let after = q.after.unwrap_or(0);
+    if after < 0 {
+        let invalid = crate::service::error::ServiceError::invalid("/after", "must be 0 or more");
+        return Err(ApiError::from_service(invalid, "/query"));
+    }
     let from = last_event_id.unwrap_or(after);
+    if !wants_stream(&headers) {
+        let page = service
+            .events_page(&caller.actor(), from, &filter, q.limit.unwrap_or(100))
+            .await
+            .map_err(|e| ApiError::from_service(e, "/query"))?;
+        return Ok(Json(page).into_response());
+    }
     // The first page checks the role and the limit as a page would.
     service
         .events_page(&caller.actor(), from, &filter, q.limit.unwrap_or(1))
