@@ -86,10 +86,7 @@ pub async fn get_events(
         })
         .transpose()?;
     let after = q.after.unwrap_or(0);
-    if after < 0 {
-        let invalid = crate::service::error::ServiceError::invalid("/after", "must be 0 or more");
-        return Err(ApiError::from_service(invalid, "/query"));
-    }
+    crate::service::events::check_after(after).map_err(|e| ApiError::from_service(e, "/query"))?;
     let from = last_event_id.unwrap_or(after);
     if !wants_stream(&headers) {
         let page = service

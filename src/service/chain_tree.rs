@@ -36,6 +36,11 @@ impl ChainTree {
     }
 }
 
+/// The Merkle leaves of chain entries given by their chain hashes.
+pub(super) fn leaves_of(entries: &[Hash]) -> Vec<Hash> {
+    entries.iter().map(|e| leaf_hash(e)).collect()
+}
+
 fn seq(n: u64) -> i64 {
     i64::try_from(n).unwrap_or(i64::MAX)
 }
@@ -120,7 +125,7 @@ impl Service {
             }
             entries.remove(0);
         }
-        let leaves: Vec<Hash> = entries.iter().map(|e| leaf_hash(e)).collect();
+        let leaves = leaves_of(&entries);
         let complete = leaves.len() / BLOCK_LEAVES;
         cache
             .roots
@@ -141,12 +146,7 @@ impl Service {
     ) -> Result<Vec<Hash>, ServiceError> {
         let first = block * BLOCK_LEAVES as u64;
         let end = (first + BLOCK_LEAVES as u64).min(size);
-        let leaves: Vec<Hash> = self
-            .chain_entries(first, end)
-            .await?
-            .iter()
-            .map(|e| leaf_hash(e))
-            .collect();
+        let leaves = leaves_of(&self.chain_entries(first, end).await?);
         let changed = || {
             ServiceError::Conflict(format!(
                 "the audit chain's entries {}..={end} are missing or changed since this \

@@ -20,7 +20,7 @@ use crate::audit::checkpoint::{Checkpoint, CheckpointSigner, VerifiedCheckpoint}
 use crate::audit::merkle::{self, Hash};
 use crate::service::actor::Actor;
 use crate::service::app::Service;
-use crate::service::chain_tree::ChainTree;
+use crate::service::chain_tree::{ChainTree, leaves_of};
 use crate::service::error::ServiceError;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -208,12 +208,7 @@ impl Service {
         checkpoint: &VerifiedCheckpoint,
     ) -> Result<CheckpointMatch, ServiceError> {
         actor.require(&CHECKPOINT_READERS)?;
-        let leaves: Vec<Hash> = self
-            .chain_entries(0, u64::MAX)
-            .await?
-            .iter()
-            .map(|e| merkle::leaf_hash(e))
-            .collect();
+        let leaves = leaves_of(&self.chain_entries(0, u64::MAX).await?);
         let chain_size = leaves.len() as u64;
         let tree_size = checkpoint.tree_size();
         if chain_size < tree_size {

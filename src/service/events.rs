@@ -131,9 +131,7 @@ impl Service {
                 format!("must be 1 to {MAX_PAGE}"),
             ));
         }
-        if after < 0 {
-            return Err(ServiceError::invalid("/after", "must be 0 or more"));
-        }
+        check_after(after)?;
         let events = self
             .store
             .events_after(after, filter, limit)
@@ -173,4 +171,13 @@ impl Service {
             }
         }
     }
+}
+
+/// An `after` cursor is an event id or 0: the rule for `?after=` whether a
+/// page starts from it or a `Last-Event-ID` wins over it.
+pub fn check_after(after: i64) -> Result<(), ServiceError> {
+    if after < 0 {
+        return Err(ServiceError::invalid("/after", "must be 0 or more"));
+    }
+    Ok(())
 }
