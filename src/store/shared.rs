@@ -402,13 +402,37 @@ pub(super) fn lost_key(
     }
 }
 
-/// The SQL condition (over `decisions d`) of a recommendation or
-/// escalation of a scan still in force at the bound time `{at}`: its window
-/// ends after it or never, and no release ends it.
-pub(super) fn in_force_sql(at: &str) -> String {
+/// The query of [`crate::store::Store::unseen_vortices`], with the
+/// backend's placeholders for "seen before" (`{seen_before}`) and "at"
+/// (`{at}`): each (radar, vortex, newest scan) whose newest scan is older
+/// than `seen_before` and has a decision in force at `at` (a
+/// recommendation or escalation whose window ends after `at` or never, and
+/// that no release ends).
+///
+/// It starts from the decisions in force (index `decisions_in_force`,
+/// migration `20261225004000`), not from every track entry: a pass of the
+/// lost-vortex watch costs what is in force, not the whole history. Each
+/// candidate's newest scan is one probe of the partial unique index
+/// `decisions_one_track_entry`.
+pub(super) fn unseen_vortices_sql(seen_before: &str, at: &str) -> String {
+    let in_force = |window: &str| {
+        format!(
+            "SELECT d.id, d.radar_id, d.vortex_id, d.observed_at FROM decisions d \
+             WHERE d.kind IN ('recommendation', 'escalation') AND d.window_end {window}"
+        )
+    };
+    // The two halves of "the window ends after `at` or never" are two
+    // ranges of the index; an OR of them is a scan of the whole index.
     format!(
-        "d.kind IN ('recommendation', 'escalation') AND (d.window_end IS NULL OR d.window_end > {at}) \
-         AND NOT EXISTS (SELECT 1 FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id)"
+        "WITH f AS ({} UNION ALL {}) \
+         SELECT DISTINCT f.radar_id, f.vortex_id, f.observed_at FROM f \
+         WHERE f.observed_at < {seen_before} \
+         AND NOT EXISTS (SELECT 1 FROM decisions r WHERE r.kind = 'release' AND r.amends = f.id) \
+         AND f.observed_at = (SELECT MAX(t.observed_at) FROM decisions t WHERE t.kind = 'track' \
+           AND t.radar_id = f.radar_id AND t.vortex_id = f.vortex_id) \
+         ORDER BY f.radar_id, f.vortex_id",
+        in_force("IS NULL"),
+        in_force(&format!("> {at}")),
     )
 }
 

@@ -36,8 +36,8 @@ use crate::store::model::{
     StoreError, TokenRecord, TrackReceipt, UnseenVortex,
 };
 use crate::store::shared::{
-    DECISION_KINDS, HEARTBEAT_KEPT, decisions_of, in_force_sql, prepare_decisions, prepare_entry,
-    sorted, verified_masters, verified_receipt,
+    DECISION_KINDS, HEARTBEAT_KEPT, decisions_of, prepare_decisions, prepare_entry, sorted,
+    unseen_vortices_sql, verified_masters, verified_receipt,
 };
 use async_trait::async_trait;
 use sqlx::Row;
@@ -325,20 +325,11 @@ impl Store for SqliteStore {
         at: OffsetDateTime,
     ) -> Result<Vec<UnseenVortex>, StoreError> {
         let rows: Vec<(RadarId, VortexId, OffsetDateTime)> =
-            sqlx::query_as(sqlx::AssertSqlSafe(format!(
-                "SELECT t.radar_id, t.vortex_id, t.observed_at FROM \
-                 (SELECT radar_id, vortex_id, MAX(observed_at) AS observed_at FROM decisions WHERE kind = 'track' \
-                  GROUP BY radar_id, vortex_id) t \
-                 WHERE t.observed_at < ?1 AND EXISTS (SELECT 1 FROM decisions d \
-                   WHERE d.radar_id = t.radar_id AND d.vortex_id = t.vortex_id \
-                   AND d.observed_at = t.observed_at AND {}) \
-                 ORDER BY t.radar_id, t.vortex_id",
-                in_force_sql("?2")
-            )))
-            .bind(SortableTime(seen_before))
-            .bind(SortableTime(at))
-            .fetch_all(&self.pool)
-            .await?;
+            sqlx::query_as(sqlx::AssertSqlSafe(unseen_vortices_sql("?1", "?2")))
+                .bind(SortableTime(seen_before))
+                .bind(SortableTime(at))
+                .fetch_all(&self.pool)
+                .await?;
         Ok(rows
             .into_iter()
             .map(|(radar_id, vortex_id, newest_scan)| UnseenVortex {
