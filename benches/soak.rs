@@ -15,6 +15,18 @@
 //!   cargo bench --bench soak -- --minutes 3 --postgres      # PostgreSQL
 //! ```
 //!
+//! `--steady` makes the load a steady state instead: each writer keeps
+//! `--population` vortices alive, rescans them in turn (each scan moved
+//! along its heading by the time since its first), sends the `--lifetime`-th
+//! scan of each as `dissipated` and replaces it by a new vortex; the server
+//! runs with `--hold-s 60`, so a dissipated vortex's decisions end a minute
+//! after its last scan. What a line status covers then stops growing, and
+//! what still grows in memory is retention, not the working set:
+//!
+//! ```console
+//! cargo bench --bench soak -- --minutes 10 --steady
+//! ```
+//!
 //! Nothing is asserted: the figures go to `BENCHMARKS.md`.
 
 #[path = "../tests/common/mod.rs"]
@@ -27,6 +39,7 @@ use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use time::OffsetDateTime;
 use tornado_guard::access::Role;
 
 /// What to run.
@@ -35,6 +48,8 @@ struct Options {
     clients: usize,
     writers: usize,
     postgres: bool,
+    /// `Some((population, lifetime))` for the steady state.
+    steady: Option<(usize, usize)>,
 }
 
 impl Options {
@@ -46,7 +61,9 @@ impl Options {
             clients: 8,
             writers: 2,
             postgres: false,
+            steady: None,
         };
+        let (mut population, mut lifetime) = (4, 8);
         let args: Vec<String> = std::env::args().collect();
         for (i, a) in args.iter().enumerate() {
             let next = || args.get(i + 1).map(String::as_str).unwrap_or("");
@@ -55,9 +72,13 @@ impl Options {
                 "--clients" => o.clients = next().parse().expect("--clients C"),
                 "--writers" => o.writers = next().parse().expect("--writers W"),
                 "--postgres" => o.postgres = true,
+                "--steady" => o.steady = Some((0, 0)),
+                "--population" => population = next().parse().expect("--population P"),
+                "--lifetime" => lifetime = next().parse().expect("--lifetime L"),
                 _ => {}
             }
         }
+        o.steady = o.steady.map(|_| (population, lifetime));
         assert!(o.writers < o.clients, "--writers must leave readers");
         o
     }
@@ -70,9 +91,11 @@ struct Server {
 }
 
 impl Server {
-    fn start(url: &str) -> Server {
+    /// `tornado-guard serve` on `url` with the extra arguments `args`.
+    fn start(url: &str, args: &[&str]) -> Server {
         let mut process = std::process::Command::new(env!("CARGO_BIN_EXE_tornado-guard"))
             .args(["serve", "--listen", "127.0.0.1:0", "--log-format", "json"])
+            .args(args)
             .env("DATABASE_URL", url)
             .env("RUST_LOG", "warn,tornado_guard::cli::serve=info")
             .stdout(std::process::Stdio::null())
@@ -155,6 +178,34 @@ fn db_size_mb(db: &TestDb) -> Option<f64> {
     )
 }
 
+/// Submit `body` as a dispatcher and note the latency (or a failure).
+async fn submit(
+    client: &reqwest::Client,
+    base: &str,
+    token: &str,
+    body: &Value,
+    sink: &Mutex<Minute>,
+) {
+    let start = Instant::now();
+    let r = client
+        .post(format!("{base}/v1/vortex-tracks"))
+        .bearer_auth(token)
+        .json(body)
+        .send()
+        .await;
+    let ok = matches!(&r, Ok(r) if r.status() == 201);
+    if let Ok(r) = r {
+        let _ = r.bytes().await;
+    }
+    let took = start.elapsed().as_secs_f64() * 1e3;
+    let mut m = sink.lock().unwrap();
+    if ok {
+        m.tracks.push(took)
+    } else {
+        m.failures += 1
+    }
+}
+
 /// One writer: submit a track of a new vortex, again and again.
 async fn writer(
     client: reqwest::Client,
@@ -171,25 +222,60 @@ async fn writer(
             (w * 7 + i) % network::VORTICES,
             0,
         );
-        let start = Instant::now();
-        let r = client
-            .post(format!("{base}/v1/vortex-tracks"))
-            .bearer_auth(&token)
-            .json(&body)
-            .send()
-            .await;
-        let ok = matches!(&r, Ok(r) if r.status() == 201);
-        if let Ok(r) = r {
-            let _ = r.bytes().await;
-        }
-        let took = start.elapsed().as_secs_f64() * 1e3;
-        let mut m = sink.lock().unwrap();
-        if ok {
-            m.tracks.push(took)
-        } else {
-            m.failures += 1
-        }
+        submit(&client, &base, &token, &body, &sink).await;
         i += 1;
+    }
+}
+
+/// A vortex of the steady state: its id, its place among the network's
+/// start places, its first scan and the scans sent.
+struct Living {
+    run: String,
+    place: usize,
+    born: OffsetDateTime,
+    scans: usize,
+}
+
+/// One writer of the steady state: `population` vortices rescanned in
+/// turn; the `lifetime`-th scan of each says it dissipated, and a new
+/// vortex takes its place.
+async fn steady_writer(
+    client: reqwest::Client,
+    base: String,
+    token: String,
+    w: usize,
+    (population, lifetime): (usize, usize),
+    sink: Arc<Mutex<Minute>>,
+    deadline: Instant,
+) {
+    let mut born = 0;
+    let newborn = |born: &mut usize| {
+        *born += 1;
+        Living {
+            run: format!("steady-w{w}-{born}"),
+            place: (w * 7 + *born) % network::VORTICES,
+            born: OffsetDateTime::now_utc(),
+            scans: 0,
+        }
+    };
+    let mut alive: Vec<Living> = (0..population).map(|_| newborn(&mut born)).collect();
+    for k in (0..population).cycle() {
+        if Instant::now() >= deadline {
+            break;
+        }
+        let v = &mut alive[k];
+        let now = OffsetDateTime::now_utc().replace_millisecond(0).unwrap()
+            + time::Duration::milliseconds(v.scans as i64);
+        let moved_m = network::SPEED_MS * (now - v.born).as_seconds_f64().max(0.0);
+        let mut body = network::track_at(&v.run, v.place, moved_m, now);
+        v.scans += 1;
+        if v.scans == lifetime {
+            body["status"] = "dissipated".into();
+        }
+        submit(&client, &base, &token, &body, &sink).await;
+        if v.scans == lifetime {
+            *v = newborn(&mut born);
+        }
     }
 }
 
@@ -277,7 +363,10 @@ fn report(minute: usize, m: &mut Minute, server: &Server, db: &TestDb) {
 async fn soak(db: &TestDb, o: &Options) {
     let store = tornado_guard::store::connect(db.url()).await.unwrap();
     store.migrate().await.unwrap();
-    let server = Server::start(db.url());
+    let server = match o.steady {
+        Some(_) => Server::start(db.url(), &["--hold-s", "60"]),
+        None => Server::start(db.url(), &[]),
+    };
     let mut tokens = Vec::new();
     for role in [Role::Admin, Role::Dispatcher, Role::Operator] {
         let (record, token) = tornado_guard::store::new_token("soak", role);
@@ -302,8 +391,14 @@ async fn soak(db: &TestDb, o: &Options) {
     let mut tasks = Vec::new();
     for c in 0..o.clients {
         let (client, base, sink) = (client.clone(), server.base.clone(), sink.clone());
+        let token = tokens[1].clone();
         tasks.push(if c < o.writers {
-            tokio::spawn(writer(client, base, tokens[1].clone(), c, sink, deadline))
+            match o.steady {
+                Some(steady) => tokio::spawn(steady_writer(
+                    client, base, token, c, steady, sink, deadline,
+                )),
+                None => tokio::spawn(writer(client, base, token, c, sink, deadline)),
+            }
         } else {
             tokio::spawn(reader(client, base, tokens[2].clone(), c, sink, deadline))
         });
@@ -333,15 +428,15 @@ fn main() {
                 .await
                 .expect("TEST_POSTGRES_URL names a server");
             println!(
-                "== PostgreSQL, {} min, {} clients ({} writers)",
-                o.minutes, o.clients, o.writers
+                "== PostgreSQL, {} min, {} clients ({} writers), steady state (population, lifetime): {:?}",
+                o.minutes, o.clients, o.writers, o.steady
             );
             soak(&db, &o).await;
         } else {
             let db = TestDb::sqlite();
             println!(
-                "== SQLite, {} min, {} clients ({} writers)",
-                o.minutes, o.clients, o.writers
+                "== SQLite, {} min, {} clients ({} writers), steady state (population, lifetime): {:?}",
+                o.minutes, o.clients, o.writers, o.steady
             );
             soak(&db, &o).await;
         }

@@ -214,23 +214,33 @@ pub fn v_max(vortex: usize, scan: usize) -> f64 {
 /// spread-out places over the network and move north-east, one scan ≈ a
 /// minute of motion further.
 pub fn track(run: &str, vortex: usize, scan: usize) -> Value {
-    let mut rng = StdRng::seed_from_u64(11_000 + vortex as u64);
-    let lon = ORIGIN.0 + 0.15 + 0.08 * vortex as f64 + rng.random_range(-0.01..0.01);
-    let lat = ORIGIN.1 + 0.18 + rng.random_range(-0.02..0.02);
-    let (speed, heading) = (12.0, 60.0_f64);
-    let moved_m = speed * 60.0 * scan as f64;
-    let lat = lat + moved_m * heading.to_radians().cos() / 111_000.0;
-    let lon = lon + moved_m * heading.to_radians().sin() / (111_320.0 * lat.to_radians().cos());
     let observed = OffsetDateTime::now_utc().replace_millisecond(0).unwrap()
         - time::Duration::seconds(1)
         + time::Duration::milliseconds(scan as i64);
+    let mut body = track_at(run, vortex, SPEED_MS * 60.0 * scan as f64, observed);
+    body["v_max_ms"] = json!(v_max(vortex, scan));
+    body
+}
+
+/// The vortices' translation speed, m/s.
+pub const SPEED_MS: f64 = 12.0;
+
+/// A scan of vortex `vortex` (its start place as in [`track`]) observed at
+/// `observed`, `moved_m` metres along its heading from its start, active.
+pub fn track_at(run: &str, vortex: usize, moved_m: f64, observed: OffsetDateTime) -> Value {
+    let mut rng = StdRng::seed_from_u64(11_000 + vortex as u64);
+    let lon = ORIGIN.0 + 0.15 + 0.08 * vortex as f64 + rng.random_range(-0.01..0.01);
+    let lat = ORIGIN.1 + 0.18 + rng.random_range(-0.02..0.02);
+    let heading = 60.0_f64;
+    let lat = lat + moved_m * heading.to_radians().cos() / 111_000.0;
+    let lon = lon + moved_m * heading.to_radians().sin() / (111_320.0 * lat.to_radians().cos());
     json!({
         "radar_id": "bench-radar",
         "vortex_id": format!("{run}-V{vortex:02}"),
         "observed_at": observed.format(&Rfc3339).unwrap(),
         "centre": {"lat_deg": lat, "lon_deg": lon},
-        "motion": {"speed_ms": speed, "heading_deg": heading},
-        "v_max_ms": v_max(vortex, scan),
+        "motion": {"speed_ms": SPEED_MS, "heading_deg": heading},
+        "v_max_ms": v_max(vortex, 0),
         "core_radius_m": 40.0,
         "model": "burgers_rott",
         "status": "active",
