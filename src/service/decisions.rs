@@ -37,21 +37,23 @@ pub struct DecisionView {
     /// The full record: inputs, data versions, configuration, model and
     /// software version, intermediate values, results, actor, request id.
     #[schema(value_type = Object)]
-    pub record: serde_json::Value,
+    pub record: Box<serde_json::value::RawValue>,
 }
 
 impl DecisionView {
-    /// The view of a stored decision: its stored canonical text, served as
-    /// it is (RFC 8785 writes 70.0 as 70), once it has been read as a
-    /// decision record (a stored text the type would write otherwise is an
-    /// error, not served).
+    /// The view of a stored decision: its stored canonical text, served
+    /// byte for byte as the chain hashed it (RFC 8785 writes 70.0 as 70),
+    /// once it has been read as a decision record (a stored text the type
+    /// would write otherwise is an error, not served). The text is not
+    /// parsed a second time: it goes out as it is stored.
     pub fn from_stored(d: &StoredDecision) -> Result<Self, ServiceError> {
         d.read()?;
         Ok(DecisionView {
             seq: d.seq,
             hash: d.hash.clone(),
             prev_hash: d.prev_hash.clone(),
-            record: serde_json::from_str(&d.record).map_err(ServiceError::internal)?,
+            record: serde_json::value::RawValue::from_string(d.record.clone())
+                .map_err(ServiceError::internal)?,
         })
     }
 }
