@@ -25,7 +25,8 @@ use tornado_guard::store::{self, DynamicCheckState};
 
 on_both_backends!(
     a_check_killed_mid_run_is_failed_after_the_restart,
-    a_late_runner_cannot_overwrite_failed
+    a_late_runner_cannot_overwrite_failed,
+    a_running_check_does_not_hold_a_graceful_stop
 );
 
 /// The server's environment: the scenario's decision configuration, a
@@ -44,7 +45,13 @@ fn environment() -> Vec<(&'static str, String)> {
 }
 
 fn start(db: &TestDb) -> Child {
-    let env = environment();
+    start_with(db, &[])
+}
+
+/// [`start`] with more environment.
+fn start_with(db: &TestDb, more: &[(&'static str, String)]) -> Child {
+    let mut env = environment();
+    env.extend_from_slice(more);
     let env: Vec<(&str, &str)> = env.iter().map(|(k, v)| (*k, v.as_str())).collect();
     Child::start(db.url(), &env)
 }
@@ -226,4 +233,50 @@ async fn a_late_runner_cannot_overwrite_failed(db: &TestDb) {
         .filter(|d| d.index.kind.as_str() == "escalation")
         .collect();
     assert!(escalations.is_empty(), "no late escalation is stored");
+}
+
+/// SIGTERM while the check's one section is being simulated (its ten cases
+/// run on one blocking thread, seconds each in a test build): the server
+/// stops within its shutdown grace (1 s here, once for the requests and
+/// once for blocking work) instead of waiting for the cases, and exits
+/// cleanly. The abandoned check is then failed like a killed one (above).
+async fn a_running_check_does_not_hold_a_graceful_stop(db: &TestDb) {
+    let mut setup = TestApp::spawn(db).await;
+    load(&setup).await;
+    let dispatcher = setup.token(Role::Dispatcher).await;
+    let operator = setup.token(Role::Operator).await;
+    setup.shutdown().await;
+
+    let client = reqwest::Client::new();
+    let mut server = start_with(db, &[("TG_SHUTDOWN_GRACE_S", "1".into())]);
+    let r = client
+        .post(format!("{}/v1/vortex-tracks", server.base))
+        .bearer_auth(&dispatcher)
+        .json(&track())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let answer: Value = r.json().await.unwrap();
+    let href = answer["dynamic_check"]["href"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let waited = Instant::now();
+    while get(&client, &server, &operator, &href).await["state"] != "running" {
+        assert!(waited.elapsed() < Duration::from_secs(60), "never ran");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let check = get(&client, &server, &operator, &href).await;
+    assert_eq!(check["sections"], json!([]), "mid-run: {check}");
+
+    let asked = Instant::now();
+    let status = server.terminate(Duration::from_secs(8));
+    let status = status.unwrap_or_else(|| panic!("still running 8 s after SIGTERM"));
+    assert!(status.success(), "clean exit: {status:?}");
+    eprintln!(
+        "stopped {:.1} s after SIGTERM",
+        asked.elapsed().as_secs_f64()
+    );
 }

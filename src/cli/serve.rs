@@ -29,8 +29,9 @@ pub struct ServeArgs {
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     crate::telemetry::init(args.service.log_format);
-    crate::cli::common::runtime()?.block_on(async move {
-        let grace = args.service.shutdown_grace();
+    let runtime = crate::cli::common::runtime()?;
+    let grace = args.service.shutdown_grace();
+    let served = runtime.block_on(async move {
         let listen = args.service.listen;
         let state =
             crate::server::prepare(args.service, args.decisions, &args.database.database_url)
@@ -77,5 +78,12 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         scheduler.abort();
         store.close().await;
         Ok(())
-    })
+    });
+    // A simulation still running on a blocking thread (a dynamic check's
+    // case, seconds to a minute) is not waited for past the grace: dropping
+    // the runtime would wait for it. Its check's lease runs out and another
+    // instance, or this one restarted, marks it failed (docs/decisions.md).
+    runtime.shutdown_timeout(grace);
+    tracing::info!("stopped");
+    served
 }

@@ -69,6 +69,24 @@ impl Child {
         None
     }
 
+    /// SIGTERM the process (a graceful shutdown) and wait up to `wait` for
+    /// it to exit; its exit status, None if it is still running.
+    pub fn terminate(&mut self, wait: Duration) -> Option<std::process::ExitStatus> {
+        let pid = self.process.id().to_string();
+        let sent = std::process::Command::new("kill")
+            .args(["-TERM", &pid])
+            .status();
+        assert!(sent.unwrap().success(), "kill -TERM {pid}");
+        let deadline = std::time::Instant::now() + wait;
+        while std::time::Instant::now() < deadline {
+            if let Some(status) = self.process.try_wait().unwrap() {
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        None
+    }
+
     /// SIGKILL the process (no shutdown of any kind) and reap it.
     pub fn kill(&mut self) {
         self.process.kill().unwrap();
