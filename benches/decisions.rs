@@ -184,13 +184,13 @@ fn summary(mut samples: Vec<Duration>) -> String {
 }
 
 /// GET `paths` round-robin from `clients` concurrent clients for `seconds`;
-/// answers per second.
+/// answers per second and the latency of each answer (sent to body read).
 async fn queries_per_second(
     app: &TestApp,
     paths: Vec<String>,
     clients: usize,
     seconds: f64,
-) -> f64 {
+) -> (f64, Vec<Duration>) {
     let operator = app.token(Role::Operator).await;
     let paths = Arc::new(paths);
     let done = Arc::new(AtomicU64::new(0));
@@ -201,8 +201,9 @@ async fn queries_per_second(
             let (paths, done, operator) = (paths.clone(), done.clone(), operator.clone());
             let (client, base) = (app.client.clone(), app.url(""));
             tokio::spawn(async move {
-                let mut i = c;
+                let (mut i, mut took) = (c, Vec::new());
                 while Instant::now() < deadline {
+                    let sent = Instant::now();
                     let r = client
                         .get(format!("{base}{}", paths[i % paths.len()]))
                         .bearer_auth(&operator)
@@ -211,16 +212,20 @@ async fn queries_per_second(
                         .unwrap();
                     assert_eq!(r.status(), 200);
                     r.bytes().await.unwrap();
+                    took.push(sent.elapsed());
                     done.fetch_add(1, Ordering::Relaxed);
                     i += clients;
                 }
+                took
             })
         })
         .collect();
+    let mut latencies = Vec::new();
     for t in tasks {
-        t.await.unwrap();
+        latencies.extend(t.await.unwrap());
     }
-    done.load(Ordering::Relaxed) as f64 / start.elapsed().as_secs_f64()
+    let qps = done.load(Ordering::Relaxed) as f64 / start.elapsed().as_secs_f64();
+    (qps, latencies)
 }
 
 /// The whole benchmark on one database.
@@ -256,23 +261,26 @@ async fn run(name: &str, db: &TestDb, options: &Options) {
         .iter()
         .map(|s| format!("/v1/sections/{s}/status"))
         .collect();
-    let qps = queries_per_second(&app, sections, options.clients, options.status_seconds).await;
+    let (qps, took) =
+        queries_per_second(&app, sections, options.clients, options.status_seconds).await;
     println!(
-        "  GET /v1/sections/{{id}}/status ({} clients, {} hit sections): {qps:.0} /s",
+        "  GET /v1/sections/{{id}}/status ({} clients, {} hit sections): {qps:.0} /s; {}",
         options.clients,
-        hit.len()
+        hit.len(),
+        summary(took)
     );
     let lines: BTreeSet<String> = hit
         .iter()
         .map(|s| format!("/v1/status?line=bench-{}", &s[1..3]))
         .collect();
     let lines: Vec<String> = lines.into_iter().collect();
-    let qps =
+    let (qps, took) =
         queries_per_second(&app, lines.clone(), options.clients, options.status_seconds).await;
     println!(
-        "  GET /v1/status?line= ({} clients, {} hit lines of {SECTIONS_PER_LINE} sections): {qps:.1} /s",
+        "  GET /v1/status?line= ({} clients, {} hit lines of {SECTIONS_PER_LINE} sections): {qps:.1} /s; {}",
         options.clients,
-        lines.len()
+        lines.len(),
+        summary(took)
     );
 }
 

@@ -8,9 +8,13 @@ mod common;
 use common::{TestApp, TestDb, load_sample_data, track_now};
 use serde_json::{Value, json};
 use std::collections::BTreeSet;
+use time::format_description::well_known::Rfc3339;
 use tornado_guard::access::Role;
 
-on_both_backends!(master_data_changed_on_another_instance_is_used_next);
+on_both_backends!(
+    master_data_changed_on_another_instance_is_used_next,
+    what_one_instance_stores_is_in_the_others_status_at_once
+);
 
 /// PUT a changed copy of the document at `path` through `app`, with the
 /// current ETag; returns the stored version's content hash.
@@ -123,6 +127,94 @@ async fn master_data_changed_on_another_instance_is_used_next(db: &TestDb) {
         slower["evaluation"]["rolling_stock"][0]["evaluated_line_speed_kmh"],
         90.0
     );
+}
+
+/// GET `path` through `app` as `token`: 200 and its JSON.
+async fn get_json(app: &TestApp, token: &str, path: &str) -> Value {
+    let r = app.get(path).bearer_auth(token).send().await.unwrap();
+    assert_eq!(r.status(), 200, "{path}");
+    r.json().await.unwrap()
+}
+
+/// Each instance keeps the line status facts it read while the chain's
+/// head is unchanged (`service::status_cache`): B reads the line (its cache
+/// then holds it from an hour ago on), A stores a track and then a release, and
+/// B's very next line status and section status show each. Expected: the
+/// decision and release ids A answered.
+async fn what_one_instance_stores_is_in_the_others_status_at_once(db: &TestDb) {
+    let a = TestApp::spawn(db).await;
+    let b = TestApp::spawn(db).await;
+    load_sample_data(&a).await;
+    let dispatcher = a.token(Role::Dispatcher).await;
+    let operator = b.token(Role::Operator).await;
+    // From an hour ago: every later time is decided from B's kept facts.
+    let earlier = query_time(time::OffsetDateTime::now_utc() - time::Duration::hours(1));
+    let empty = get_json(
+        &b,
+        &operator,
+        &format!("/v1/status?line=coastal&at={earlier}"),
+    )
+    .await;
+    assert!(
+        empty["sections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["governing"].is_null())
+    );
+
+    let bridge = bridge_assessment(&a, &dispatcher, "V-1").await;
+    let at = query_time(time_of(&bridge["window"]["start"]) + time::Duration::seconds(1));
+    let line_path = format!("/v1/status?line=coastal&at={at}");
+    let line = get_json(&b, &operator, &line_path).await;
+    let on_b = line["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["section_id"] == "CL-05");
+    let on_b = on_b.expect("CL-05 in the line status");
+    assert_eq!(
+        on_b["governing"]["decision_id"], bridge["decision_id"],
+        "{on_b}"
+    );
+    let section_path = format!("/v1/sections/CL-05/status?at={at}");
+    let section = get_json(&b, &operator, &section_path).await;
+    assert_eq!(section["governing"]["decision_id"], bridge["decision_id"]);
+
+    let release = a
+        .post(&format!(
+            "/v1/decisions/{}/release",
+            bridge["decision_id"].as_str().unwrap()
+        ))
+        .bearer_auth(&dispatcher)
+        .json(&json!({"reason": "track lost: confirmed clear"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(release.status(), 201);
+    let release: Value = release.json().await.unwrap();
+    let line = get_json(&b, &operator, &line_path).await;
+    let on_b = line["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["section_id"] == "CL-05");
+    let on_b = on_b.unwrap();
+    assert!(on_b["governing"].is_null(), "{on_b}");
+    assert_eq!(
+        on_b["covering"][0]["released_by"], release["record"]["id"],
+        "{on_b}"
+    );
+}
+
+/// The time of an RFC 3339 string value.
+fn time_of(v: &Value) -> time::OffsetDateTime {
+    time::OffsetDateTime::parse(v.as_str().unwrap(), &Rfc3339).unwrap()
+}
+
+/// `t` as a query parameter (RFC 3339, `+` escaped).
+fn query_time(t: time::OffsetDateTime) -> String {
+    t.format(&Rfc3339).unwrap().replace('+', "%2B")
 }
 
 /// Make CL-05 a bridge again, as shipped (line version 3).

@@ -152,6 +152,14 @@ async fn a_check_killed_mid_run_is_failed_after_the_restart(db: &TestDb) {
     assert_eq!(status["governing"]["decision_id"], original, "{status}");
     assert_eq!(status["governing"]["kind"], "recommendation");
     assert_eq!(status["covering"].as_array().unwrap().len(), 1, "{status}");
+    // ...and says that its check failed, which one and why: in the section
+    // status and in each section of the line status.
+    let failed = json!({"check_id": id.to_string(), "state": "failed", "reason": error});
+    assert_eq!(status["dynamic_check"], failed, "{status}");
+    let path = format!("/v1/status?line=dyn&at={}", at.replace('+', "%2B"));
+    let line = get(&client, &second, &operator, &path).await;
+    assert_eq!(line["sections"][0]["section_id"], "DY-01", "{line}");
+    assert_eq!(line["sections"][0]["dynamic_check"], failed, "{line}");
     let verify = get(&client, &second, &auditor, "/v1/audit/verify").await;
     assert_eq!(verify["status"], "intact", "{verify}");
     // Nothing is left live.

@@ -197,8 +197,8 @@ async fn a_retry_of_an_old_track_gets_the_stored_answer() {
 #[tokio::test]
 async fn old_statuses_are_read_in_one_query_as_recomputed() {
     use tornado_guard::ids::{LineId, SectionId};
-    use tornado_guard::service::current_status::current_statuses;
     use tornado_guard::service::status::When;
+    use tornado_guard::service::status::current_statuses;
     use tornado_guard::service::{Actor, Service};
     let db = fixture();
     let app = TestApp::spawn(&db).await;

@@ -10,7 +10,12 @@
 //! (sometimes twice: the first counts), each created at a random time. The
 //! statuses of every section of the line are then read both ways at random
 //! times and at the exact times of the history's windows, scans and
-//! releases (the boundaries), and must be equal. The expected value is the
+//! releases (the boundaries), and must be equal; so must the statuses
+//! decided at each of those times from the facts read once, from the
+//! earliest of them (what the status cache keeps while the chain does not
+//! change). Each history also registers dynamic checks of some decisions'
+//! tracks, in every state, with or without a result for the section. The
+//! expected value is the
 //! reference computation itself; the test fails if the fast path ever
 //! declines to answer, and if the histories never produced a STOP, a
 //! superseded, a released or a stale decision (it would then prove
@@ -32,10 +37,11 @@ use tornado_guard::ids::{LineId, SectionId};
 use tornado_guard::ops::config::DecisionConfig;
 use tornado_guard::ops::evaluate::{Recommendation, RecommendationName};
 use tornado_guard::ops::status::SectionStatus;
-use tornado_guard::service::current_status::current_statuses;
-use tornado_guard::service::status::When;
+use tornado_guard::service::current_status::StatusFacts;
+use tornado_guard::service::section_check::attach_checks;
+use tornado_guard::service::status::{When, current_statuses};
 use tornado_guard::service::{Actor, Service};
-use tornado_guard::store::{Store, TrackReceipt};
+use tornado_guard::store::{DynamicCheckRow, DynamicCheckState, Store, TrackReceipt};
 
 on_both_backends!(the_one_query_read_answers_as_the_reference);
 
@@ -71,6 +77,14 @@ enum Event {
     },
     /// A release of decision `target`, `created_s` seconds after it.
     Release { target: usize, created_s: i64 },
+    /// A dynamic check of the track of decision `target`, in state
+    /// `state` (an index into [`DynamicCheckState::ALL`]), with a result
+    /// for the decision's section (complete or not) when `result` is set.
+    Check {
+        target: usize,
+        state: usize,
+        result: Option<bool>,
+    },
 }
 
 fn event() -> impl Strategy<Value = Event> {
@@ -92,6 +106,8 @@ fn event() -> impl Strategy<Value = Event> {
             .prop_map(|(target, stop, created_s)| Event::Escalate { target, stop, created_s }),
         1 => (any::<usize>(), 0i64..3600)
             .prop_map(|(target, created_s)| Event::Release { target, created_s }),
+        1 => (any::<usize>(), 0..DynamicCheckState::ALL.len(), any::<Option<bool>>())
+            .prop_map(|(target, state, result)| Event::Check { target, state, result }),
     ]
 }
 
@@ -206,6 +222,17 @@ impl Writer<'_> {
                 self.boundaries.push(at);
                 self.store.append_decisions(&[r], None).await.unwrap();
             }
+            Event::Check {
+                target,
+                state,
+                result,
+            } => {
+                let Some(t) = self.target(target) else { return };
+                self.store
+                    .insert_dynamic_check(&check_row(&t, DynamicCheckState::ALL[state], result))
+                    .await
+                    .unwrap();
+            }
         }
     }
 
@@ -263,6 +290,42 @@ fn receipt_with_entry(
     (receipt, entry)
 }
 
+/// A dynamic check of the track of `decided`, in `state`, with a result for
+/// its section (complete or not) when `result` is set, unchecked otherwise.
+fn check_row(
+    decided: &DecisionRecord,
+    state: DynamicCheckState,
+    result: Option<bool>,
+) -> DynamicCheckRow {
+    let section = decided.subject.section_id.clone().unwrap().to_string();
+    let mut report = serde_json::json!({
+        "sections_total": 1, "simulations": 0, "sections": [], "escalations": [],
+        "unchecked": [section], "error": "failed: by the property test"
+    });
+    if let Some(complete) = result {
+        let mut done = serde_json::from_str::<serde_json::Value>(GOLDEN_ESCALATION).unwrap()
+            ["assessment"]["dynamic"]
+            .clone();
+        done["section_id"] = section.into();
+        done["complete"] = complete.into();
+        report["sections"] = serde_json::json!([done]);
+        report["unchecked"] = serde_json::json!([]);
+    }
+    let now = decided.created_at;
+    DynamicCheckRow {
+        id: uuid::Uuid::new_v4(),
+        radar_id: decided.subject.radar_id.clone().unwrap(),
+        vortex_id: decided.subject.vortex_id.clone().unwrap(),
+        observed_at: decided.subject.observed_at.unwrap(),
+        state,
+        created_at: now,
+        updated_at: now,
+        deadline: now,
+        lease_until: None,
+        report: report.to_string(),
+    }
+}
+
 /// What the histories covered, over all cases.
 #[derive(Default, Debug)]
 struct Seen {
@@ -270,6 +333,7 @@ struct Seen {
     superseded: usize,
     released: usize,
     stale: usize,
+    checked: usize,
     compared: usize,
 }
 
@@ -279,6 +343,7 @@ impl Seen {
             self.compared += 1;
             self.stop += usize::from(s.recommendation == Some(RecommendationName::Stop));
             self.stale += usize::from(!s.stale_tracks.is_empty());
+            self.checked += usize::from(s.dynamic_check.is_some());
             for c in &s.covering {
                 self.superseded += usize::from(c.superseded);
                 self.released += usize::from(c.released_by.is_some());
@@ -343,6 +408,13 @@ async fn the_one_query_read_answers_as_the_reference(db: &TestDb) {
         }
         let mut times: Vec<OffsetDateTime> = queries.iter().map(|&m| w.minute(m)).collect();
         times.extend(&w.boundaries);
+        // The facts read once from the earliest time, as the status cache
+        // keeps them while the chain is unchanged, decide every later time.
+        let earliest = *times.iter().min().unwrap();
+        let kept = StatusFacts::read(store.as_ref(), &sections, earliest)
+            .await
+            .unwrap()
+            .expect("the one-query read vouches for every row");
         for at in times {
             let when = When::new(Some(at), None);
             let reference = service
@@ -356,11 +428,19 @@ async fn the_one_query_read_answers_as_the_reference(db: &TestDb) {
                 .unwrap_or_else(|| panic!("the one-query read declined case {n} at {at}"));
             let fast = without_ages(fast, &reference);
             assert_eq!(fast, reference, "case {n} at {at}: {events:#?}");
+            let mut from_kept = kept.statuses(&sections, &line, at, stale_after_s).unwrap();
+            attach_checks(store.as_ref(), &mut from_kept).await.unwrap();
+            let from_kept = without_ages(from_kept, &reference);
+            assert_eq!(from_kept, reference, "kept facts, case {n} at {at}");
             seen.count(&reference);
         }
     }
     assert!(
-        seen.stop > 0 && seen.superseded > 0 && seen.released > 0 && seen.stale > 0,
+        seen.stop > 0
+            && seen.superseded > 0
+            && seen.released > 0
+            && seen.stale > 0
+            && seen.checked > 0,
         "the histories must exercise every rule: {seen:?}"
     );
     eprintln!("compared {} section statuses: {seen:?}", seen.compared);

@@ -127,6 +127,42 @@ pub struct SectionStatus {
     /// Vortices of active decisions whose newest scan is older than
     /// `stale_after_s`: their decisions stand, but the track is not fresh.
     pub stale_tracks: Vec<StaleTrack>,
+    /// The dynamic check of the governing decision's track, as it stands
+    /// for this section; null when there is none, and under `as_of` (a
+    /// check's row keeps no history, so its state then is not known).
+    pub dynamic_check: Option<GoverningCheck>,
+}
+
+/// The dynamic check (`operations.md` §3) of a section's governing
+/// decision, for that section.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct GoverningCheck {
+    /// The check (`GET /v1/dynamic-checks/{id}`).
+    pub check_id: Uuid,
+    pub state: CheckState,
+    /// Why it failed or is incomplete; null when running, complete or not
+    /// needed.
+    pub reason: Option<String>,
+}
+
+/// Where the dynamic check stands for one section.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckState {
+    /// Queued or running, this section not yet done: the quasi-static
+    /// decision stands, not yet confirmed.
+    Running,
+    /// Ended before this section was done (e.g. its instance was killed and
+    /// another marked it failed, or it was refused): the quasi-static
+    /// decision stands unconfirmed.
+    Failed,
+    /// Done without every case of this section simulated, or ended before
+    /// reaching it: the decision stands, not confirmed in full.
+    Incomplete,
+    /// Every case of this section was simulated.
+    Complete,
+    /// The check does not examine this section (STOP already, or a tunnel).
+    NotNeeded,
 }
 
 /// The most restrictive active decision (the earliest of equals, in chain order).

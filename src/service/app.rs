@@ -6,6 +6,7 @@ use crate::radar::tracks::config::RadarTrackConfig;
 use crate::service::block_cache::ChainBlocks;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
+use crate::service::status_cache::StatusCache;
 use crate::service::vortex_watch::VortexWatch;
 use crate::store::Store;
 use std::sync::Arc;
@@ -28,6 +29,8 @@ pub struct Service {
     pub(super) chain_blocks: Arc<ChainBlocks>,
     /// The parameters of the mapping of radar products to tracks.
     pub radar_mapping: Arc<RadarTrackConfig>,
+    /// Line status facts, kept while the chain's head is unchanged.
+    pub(super) status_cache: Arc<StatusCache>,
 }
 
 impl Service {
@@ -44,6 +47,7 @@ impl Service {
             watch: Arc::default(),
             chain_blocks: Arc::default(),
             radar_mapping: Arc::default(),
+            status_cache: Arc::default(),
         }
     }
 

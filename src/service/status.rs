@@ -13,9 +13,10 @@ use crate::ops::line::Line;
 use crate::ops::status::{CoveringDecision, SectionStatus, StaleTrack, governing};
 use crate::service::actor::Actor;
 use crate::service::app::Service;
-use crate::service::current_status::current_statuses;
+use crate::service::current_status::StatusFacts;
 use crate::service::error::ServiceError;
 use crate::service::network::parse_master;
+use crate::service::section_check::attach_checks;
 use crate::store::{MasterKind, Store, now_utc_millis};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -96,9 +97,10 @@ impl Service {
     }
 
     /// The status of every section of a line, in km order: with everything
-    /// stored, read in one query where it can be
-    /// ([`crate::service::current_status`]); as known at `as_of`, or where
-    /// that cannot vouch for a decision, recomputed.
+    /// stored, from facts read in one query where it can be
+    /// ([`crate::service::current_status`]), kept while the chain's head is
+    /// unchanged ([`crate::service::status_cache`]); as known at `as_of`,
+    /// or where that cannot vouch for a decision, recomputed.
     pub async fn line_status(
         &self,
         actor: &Actor,
@@ -106,17 +108,17 @@ impl Service {
         when: When,
     ) -> Result<LineStatus, ServiceError> {
         actor.require(&STATUS_READERS)?;
+        let store = self.store.as_ref();
         if when.as_of.is_none()
             && let Some(sections) = self.current_line_sections(line_id).await
-            && let Some(sections) = current_statuses(
-                self.store.as_ref(),
-                &sections,
-                line_id,
-                when.at,
-                self.config.stale_after_s,
-            )
-            .await?
+            && let Some(facts) = self
+                .status_cache
+                .facts(store, line_id, &sections, when.at)
+                .await?
+            && let Some(mut sections) =
+                facts.statuses(&sections, line_id, when.at, self.config.stale_after_s)
         {
+            attach_checks(store, &mut sections).await?;
             return Ok(LineStatus {
                 line_id: line_id.clone(),
                 at: when.at,
@@ -194,7 +196,7 @@ impl Service {
         let active: Vec<&CoveringDecision> = covering.iter().filter(|d| d.is_active()).collect();
         let stale = stale_tracks(store, &active, when.as_of, self.config.stale_after_s).await?;
         let gov = governing(&covering).cloned();
-        Ok(SectionStatus {
+        let mut status = SectionStatus {
             section_id: section_id.clone(),
             line_id: line_id.clone(),
             at: when.at,
@@ -204,8 +206,34 @@ impl Service {
             governing: gov,
             covering,
             stale_tracks: stale,
-        })
+            dynamic_check: None,
+        };
+        if when.as_of.is_none() {
+            attach_checks(store, std::slice::from_mut(&mut status)).await?;
+        }
+        Ok(status)
     }
+}
+
+/// The status of each of `sections` (of `line_id`) at `at` with everything
+/// stored, in the order given, with the dynamic check of each governing
+/// decision; None when a covering decision is one this path cannot vouch
+/// for (the caller computes the reference).
+pub async fn current_statuses(
+    store: &dyn Store,
+    sections: &[SectionId],
+    line_id: &LineId,
+    at: OffsetDateTime,
+    stale_after_s: f64,
+) -> Result<Option<Vec<SectionStatus>>, ServiceError> {
+    let Some(facts) = StatusFacts::read(store, sections, at).await? else {
+        return Ok(None);
+    };
+    let Some(mut statuses) = facts.statuses(sections, line_id, at, stale_after_s) else {
+        return Ok(None);
+    };
+    attach_checks(store, &mut statuses).await?;
+    Ok(Some(statuses))
 }
 
 /// The release in force at `at` for a decision: its own, or for an

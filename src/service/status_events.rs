@@ -13,9 +13,8 @@
 use crate::ids::SectionId;
 use crate::ops::status::SectionStatus;
 use crate::service::app::Service;
-use crate::service::current_status::current_statuses;
 use crate::service::error::ServiceError;
-use crate::service::status::When;
+use crate::service::status::{When, current_statuses};
 use crate::store::{ReportedStatus, StatusReport, now_utc_millis};
 use std::time::Duration;
 use time::OffsetDateTime;

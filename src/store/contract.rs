@@ -170,17 +170,21 @@ pub trait Store:
     ) -> Result<Vec<crate::audit::StoredDecision>, StoreError>;
 
     /// The recommendations and escalations of any of `sections` whose
-    /// window covers `at` (as [`Store::section_decisions_covering`]), each
-    /// with the first newer and the newest track entry of its vortex, its
-    /// first release, the first release of the decision it amends (an
-    /// escalation) and its status display row: in one statement over the
-    /// chain's indexed columns, in chain order (docs/storage.md, "Status
-    /// reads").
+    /// window has not ended by `from` (started or not: they decide the
+    /// status at any time from `from` on), each with the first newer and
+    /// the newest track entry of its vortex, its first release, the first
+    /// release of the decision it amends (an escalation) and its status
+    /// display row: in one statement over the chain's indexed columns, in
+    /// chain order (docs/storage.md, "Status reads").
     async fn status_rows(
         &self,
         sections: &[SectionId],
-        at: OffsetDateTime,
+        from: OffsetDateTime,
     ) -> Result<Vec<StatusRow>, StoreError>;
+
+    /// The seq of the chain's newest entry (0 for an empty chain): every
+    /// append of a track, decision, escalation or release changes it.
+    async fn chain_head(&self) -> Result<i64, StoreError>;
 
     /// The `status_display` rows `(seq, hash, display)` with `after` < seq
     /// ≤ `up_to`, in seq order (chain verification checks them).
@@ -236,6 +240,15 @@ pub trait Store:
 
     /// A dynamic check by id.
     async fn dynamic_check(&self, id: Uuid) -> Result<Option<DynamicCheckRow>, StoreError>;
+
+    /// The newest dynamic check registered for the track of `radar_id`,
+    /// `vortex_id` observed at `observed_at` (index `dynamic_checks_by_track`).
+    async fn dynamic_check_of_track(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<DynamicCheckRow>, StoreError>;
 
     /// Dynamic checks still queued or running whose deadline is before
     /// `deadline_before` or whose lease ran out before `lease_before`

@@ -141,34 +141,37 @@ pub(super) fn display_rows(
         .collect()
 }
 
-/// The statement of `Store::status_rows`, in four parts around the list of
-/// sections and the two binds of the time. The covering recommendations
-/// and escalations (window_start ≤ at < window_end, or no window_end), by
-/// `decisions_by_section`; for each, the first newer and the newest track
-/// entry of its vortex, by the partial index `decisions_one_track_entry`;
-/// its first release and an escalation's amended decision's first release,
-/// by `decisions_by_amends`; its display row, only when it carries the
-/// entry's hash. Both dialects read it alike.
-pub(super) const STATUS_ROWS_SQL: (&str, &str, &str, &str) = (
-    "WITH c AS (SELECT d.seq, d.id, d.kind, d.section_id, d.line_id, d.radar_id, d.vortex_id, \
-     d.observed_at, d.recommendation, d.speed_kmh, d.window_start, d.window_end, d.amends, \
-     d.created_at, d.document, d.hash, \
-     (SELECT MIN(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
-      AND t.vortex_id = d.vortex_id AND t.observed_at > d.observed_at) AS superseded_from, \
-     (SELECT MAX(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
-      AND t.vortex_id = d.vortex_id) AS newest_scan, \
-     (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id) AS release_seq, \
-     (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND d.kind = 'escalation' \
-      AND r.amends = d.amends) AS amended_release_seq \
-     FROM decisions d WHERE d.kind IN ('recommendation', 'escalation') AND d.section_id IN (",
-    ") AND d.window_start <= ",
-    " AND (d.window_end IS NULL OR d.window_end > ",
-    ")) SELECT c.*, r.id AS release_id, r.created_at AS release_at, a.id AS amended_release_id, \
-     a.created_at AS amended_release_at, s.display FROM c \
-     LEFT JOIN decisions r ON r.seq = c.release_seq \
-     LEFT JOIN decisions a ON a.seq = c.amended_release_seq \
-     LEFT JOIN status_display s ON s.seq = c.seq AND s.hash = c.hash ORDER BY c.seq",
-);
+/// The statement of `Store::status_rows`, given the dialect's condition
+/// on `d.section_id` (one bound list of sections) and its placeholder of
+/// the time `from`. The recommendations and escalations of the sections
+/// whose window has not ended by `from` (no window_end, or window_end >
+/// `from`), by `decisions_by_section`; for each, the first newer and the
+/// newest track entry of its vortex, by the partial index
+/// `decisions_one_track_entry`; its first release and an escalation's
+/// amended decision's first release, by `decisions_by_amends`; its display
+/// row, only when it carries the entry's hash. One text per dialect, so the
+/// statement is prepared once per connection.
+pub(super) fn status_rows_sql(in_sections: &str, from: &str) -> String {
+    format!(
+        "WITH c AS (SELECT d.seq, d.id, d.kind, d.section_id, d.line_id, d.radar_id, d.vortex_id, \
+         d.observed_at, d.recommendation, d.speed_kmh, d.window_start, d.window_end, d.amends, \
+         d.created_at, d.document, d.hash, \
+         (SELECT MIN(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
+          AND t.vortex_id = d.vortex_id AND t.observed_at > d.observed_at) AS superseded_from, \
+         (SELECT MAX(t.observed_at) FROM decisions t WHERE t.kind = 'track' AND t.radar_id = d.radar_id \
+          AND t.vortex_id = d.vortex_id) AS newest_scan, \
+         (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND r.amends = d.id) AS release_seq, \
+         (SELECT MIN(r.seq) FROM decisions r WHERE r.kind = 'release' AND d.kind = 'escalation' \
+          AND r.amends = d.amends) AS amended_release_seq \
+         FROM decisions d WHERE d.kind IN ('recommendation', 'escalation') AND {in_sections} \
+         AND (d.window_end IS NULL OR d.window_end > {from})) \
+         SELECT c.*, r.id AS release_id, r.created_at AS release_at, a.id AS amended_release_id, \
+         a.created_at AS amended_release_at, s.display FROM c \
+         LEFT JOIN decisions r ON r.seq = c.release_seq \
+         LEFT JOIN decisions a ON a.seq = c.amended_release_seq \
+         LEFT JOIN status_display s ON s.seq = c.seq AND s.hash = c.hash ORDER BY c.seq"
+    )
+}
 
 /// Rows per INSERT statement when appending entries (18 parameters a
 /// row, well inside both databases' limits on bound parameters).

@@ -512,9 +512,17 @@ impl Store for PostgresStore {
     async fn status_rows(
         &self,
         sections: &[SectionId],
-        at: OffsetDateTime,
+        from: OffsetDateTime,
     ) -> Result<Vec<StatusRow>, StoreError> {
-        status::status_rows(&self.pool, sections, at).await
+        status::status_rows(&self.pool, sections, from).await
+    }
+
+    async fn chain_head(&self) -> Result<i64, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT COALESCE(MAX(seq), 0)::BIGINT FROM decisions")
+                .fetch_one(&self.pool)
+                .await?,
+        )
     }
 
     async fn status_displays(
@@ -609,6 +617,24 @@ impl Store for PostgresStore {
             .bind(id)
             .fetch_optional(&self.pool)
             .await?;
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn dynamic_check_of_track(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<DynamicCheckRow>, StoreError> {
+        let row = sqlx::query(
+            "SELECT * FROM dynamic_checks WHERE radar_id = $1 AND vortex_id = $2 AND observed_at = $3 \
+             ORDER BY created_at DESC, id LIMIT 1",
+        )
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(observed_at)
+        .fetch_optional(&self.pool)
+        .await?;
         row.map(|row| checks::check_from_row(&row)).transpose()
     }
 

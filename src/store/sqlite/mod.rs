@@ -469,9 +469,17 @@ impl Store for SqliteStore {
     async fn status_rows(
         &self,
         sections: &[SectionId],
-        at: OffsetDateTime,
+        from: OffsetDateTime,
     ) -> Result<Vec<StatusRow>, StoreError> {
-        status::status_rows(&self.pool, sections, at).await
+        status::status_rows(&self.pool, sections, from).await
+    }
+
+    async fn chain_head(&self) -> Result<i64, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT COALESCE(MAX(seq), 0) FROM decisions")
+                .fetch_one(&self.pool)
+                .await?,
+        )
     }
 
     async fn status_displays(
@@ -575,6 +583,24 @@ impl Store for SqliteStore {
             .bind(id.to_string())
             .fetch_optional(&self.pool)
             .await?;
+        row.map(|row| checks::check_from_row(&row)).transpose()
+    }
+
+    async fn dynamic_check_of_track(
+        &self,
+        radar_id: &RadarId,
+        vortex_id: &VortexId,
+        observed_at: OffsetDateTime,
+    ) -> Result<Option<DynamicCheckRow>, StoreError> {
+        let row = sqlx::query(
+            "SELECT * FROM dynamic_checks WHERE radar_id = ? AND vortex_id = ? AND observed_at = ? \
+             ORDER BY created_at DESC, id LIMIT 1",
+        )
+        .bind(radar_id)
+        .bind(vortex_id)
+        .bind(rows::SortableTime(observed_at))
+        .fetch_optional(&self.pool)
+        .await?;
         row.map(|row| checks::check_from_row(&row)).transpose()
     }
 

@@ -4,43 +4,35 @@
 //! rows written beside each decision (`status_display`).
 
 use crate::store::model::{ReleaseFact, StatusRow, StoreError};
-use crate::store::shared::{APPEND_BATCH, STATUS_ROWS_SQL, StatusDisplayRow};
+use crate::store::shared::{APPEND_BATCH, StatusDisplayRow, status_rows_sql};
 use crate::store::sqlite::chain::insert_display_rows;
 use crate::store::sqlite::rows::{SortableTime, index_from_row};
 use sqlx::{Row, SqliteConnection};
+use std::sync::LazyLock;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
-/// The rows of [`STATUS_ROWS_SQL`] for `sections` at `at`, in chain order.
+/// The statement of [`status_rows`]: the sections as one JSON array.
+static STATUS_ROWS: LazyLock<String> =
+    LazyLock::new(|| status_rows_sql("d.section_id IN (SELECT value FROM json_each(?))", "?"));
+
+/// The rows of [`status_rows_sql`] for `sections` from `from`, in chain order.
 pub(super) async fn status_rows(
     pool: &sqlx::SqlitePool,
     sections: &[crate::ids::SectionId],
-    at: OffsetDateTime,
+    from: OffsetDateTime,
 ) -> Result<Vec<StatusRow>, StoreError> {
-    let mut out = Vec::new();
-    for chunk in sections.chunks(STATUS_SECTIONS_PER_QUERY) {
-        let mut q = sqlx::QueryBuilder::<sqlx::Sqlite>::new(STATUS_ROWS_SQL.0);
-        let mut list = q.separated(", ");
-        for s in chunk {
-            list.push_bind(s);
-        }
-        q.push(STATUS_ROWS_SQL.1);
-        q.push_bind(SortableTime(at));
-        q.push(STATUS_ROWS_SQL.2);
-        q.push_bind(SortableTime(at));
-        q.push(STATUS_ROWS_SQL.3);
-        // Not kept in the connection's statement cache: the text varies
-        // with the number of sections.
-        for row in q.build().persistent(false).fetch_all(pool).await? {
-            out.push(status_row(&row)?);
-        }
-    }
-    out.sort_by_key(|r| r.seq);
-    Ok(out)
+    let list: Vec<&str> = sections.iter().map(|s| s.as_str()).collect();
+    let list = serde_json::to_string(&list).map_err(|e| StoreError::Internal(e.to_string()))?;
+    sqlx::query(STATUS_ROWS.as_str())
+        .bind(list)
+        .bind(SortableTime(from))
+        .fetch_all(pool)
+        .await?
+        .iter()
+        .map(status_row)
+        .collect()
 }
-
-/// Sections per statement (well inside SQLite's bound-parameter limit).
-const STATUS_SECTIONS_PER_QUERY: usize = 500;
 
 fn status_row(row: &sqlx::sqlite::SqliteRow) -> Result<StatusRow, StoreError> {
     let release = |id: &str, at: &str| -> Result<Option<ReleaseFact>, StoreError> {
