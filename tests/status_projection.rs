@@ -15,11 +15,10 @@
 //! earliest of them (what the status cache keeps while the chain does not
 //! change). Each history also registers dynamic checks of some decisions'
 //! tracks, in every state, with or without a result for the section. The
-//! expected value is the
-//! reference computation itself; the test fails if the fast path ever
-//! declines to answer, and if the histories never produced a STOP, a
-//! superseded, a released or a stale decision (it would then prove
-//! nothing).
+//! expected value is the reference computation itself; the test fails if
+//! the fast path ever declines to answer, and if the histories never
+//! produced a STOP, a superseded, a released or a stale decision, or a
+//! section showing a dynamic check (it would then prove nothing).
 
 mod common;
 
