@@ -292,7 +292,7 @@ async fn an_empty_product_is_a_scan_that_found_nothing(db: &TestDb) {
         .radar_product(&sha256_hex(&product))
         .await
         .unwrap();
-    assert_eq!(stored.unwrap().product, product);
+    assert_eq!(stored.unwrap().0.product, product);
     let (status, again) = post(&app, &dispatcher, "", product).await;
     assert_eq!((status, again), (200, answer));
 }

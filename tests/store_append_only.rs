@@ -15,9 +15,10 @@ use tornado_guard::audit::entry::TrackEntry;
 
 use common::{TestDb, decision_record, raw_execute};
 use tornado_guard::audit::StoredDecision;
+use tornado_guard::audit::product_entry::RadarProductEntry;
 use tornado_guard::store::{
-    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, RadarProductRow, Store,
-    StoreError, TrackReceipt, now_utc_millis,
+    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, ProductAppend,
+    RadarProductRow, Store, StoreError, TrackReceipt, now_utc_millis,
 };
 
 /// A table, its primary key, and a text column a tamperer would change.
@@ -151,7 +152,7 @@ struct Stored {
     receipt: Option<TrackReceipt>,
     master: Vec<MasterRecord>,
     first_version: Option<MasterRecord>,
-    radar_product: Option<RadarProductRow>,
+    radar_product: Option<(RadarProductRow, RadarProductEntry)>,
 }
 
 async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stored {
@@ -166,15 +167,15 @@ async fn stored(s: &dyn Store, receipt: &TrackReceipt, first_hash: &str) -> Stor
             .master_by_hash(MasterKind::Line, "L", first_hash)
             .await
             .unwrap(),
-        radar_product: s.radar_product(&radar_product().sha256).await.unwrap(),
+        radar_product: s.radar_product(&radar_product().row.sha256).await.unwrap(),
     }
 }
 
-/// A stored radar product (the bytes need not decode: the table is about
-/// storage).
-fn radar_product() -> RadarProductRow {
+/// A stored radar product with its chain entry and no tracks (the bytes
+/// need not decode: the table is about storage).
+fn radar_product() -> ProductAppend {
     let bytes = b"SDUS33 KLOT 210422".to_vec();
-    RadarProductRow {
+    let row = RadarProductRow {
         sha256: tornado_guard::canonical::sha256_hex(&bytes),
         product: bytes,
         product_code: 141,
@@ -183,6 +184,26 @@ fn radar_product() -> RadarProductRow {
         mapping_config: "{}".into(),
         retimed_by_s: 0,
         received_at: time::macros::datetime!(2026-12-13 10:00:05 UTC),
+    };
+    let entry = RadarProductEntry {
+        id: uuid::Uuid::new_v4(),
+        created_at: row.received_at,
+        product_sha256: row.sha256.clone(),
+        product_code: row.product_code,
+        radar_id: row.radar_id.clone(),
+        volume_scan_time: row.volume_scan_time,
+        retimed_by_s: 0,
+        mapping: Default::default(),
+        companion_sha256: None,
+        tracks: Some(Vec::new()),
+        actor: None,
+        request_id: None,
+        backfilled: false,
+    };
+    ProductAppend {
+        row,
+        entry,
+        tracks: Vec::new(),
     }
 }
 
@@ -235,7 +256,7 @@ async fn append_only_tables_refuse_every_bypass(db: &TestDb) {
         .await
         .unwrap();
     let first_hash = two_versions(s.as_ref()).await;
-    s.insert_radar_product(&radar_product()).await.unwrap();
+    s.append_radar_product(&radar_product()).await.unwrap();
     let now = now_utc_millis();
     s.insert_dynamic_check(&store::DynamicCheckRow {
         id: uuid::Uuid::new_v4(),
@@ -311,4 +332,12 @@ async fn a_stored_key_is_a_conflict_not_a_replacement(db: &TestDb) {
         .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     assert_eq!(common::stored_decisions(s.as_ref(), 0, 1000).await, d);
+    // A radar product stored again (a new entry id): a conflict, and the
+    // chain keeps the one entry of the first.
+    let product = radar_product();
+    s.append_radar_product(&product).await.unwrap();
+    let chain = s.entries_after(0, 1000).await.unwrap().len();
+    let again = s.append_radar_product(&radar_product()).await;
+    assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
+    assert_eq!(s.entries_after(0, 1000).await.unwrap().len(), chain);
 }

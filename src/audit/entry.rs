@@ -8,7 +8,10 @@
 //!   answered from), and the decisions it produced. A track with no affected
 //!   section is an entry too: it still supersedes the vortex's earlier scans;
 //! - a **master-data version**: a line or rolling-stock document as stored,
-//!   by content hash.
+//!   by content hash;
+//! - a **radar product**: one NEXRAD Level-III product received, by SHA-256,
+//!   with the tracks it yielded (none: the scan found nothing)
+//!   ([`RadarProductEntry`]).
 //!
 //! The store keeps the receipt and the master-data body in their own tables
 //! and checks them against their entry whenever it reads them
@@ -16,6 +19,7 @@
 //! never served. An entry is hashed into the chain like a decision:
 //! hash_n = SHA-256(JCS({"prev_hash", "record": entry_n, "seq"})).
 
+use crate::audit::product_entry::RadarProductEntry;
 use crate::audit::record::{Author, DecisionKind, DecisionRecord, RecordError, VerdictName};
 use crate::canonical::sha256_hex;
 use crate::ids::{LineId, RadarId, SectionId, VortexId};
@@ -30,6 +34,7 @@ pub enum ChainEntry {
     Decision(Box<DecisionRecord>),
     Track(TrackEntry),
     MasterData(MasterEntry),
+    RadarProduct(RadarProductEntry),
 }
 
 /// The kind of a chain entry, as the `kind` column stores it.
@@ -38,6 +43,7 @@ pub enum EntryKind {
     Decision(DecisionKind),
     Track,
     MasterData,
+    RadarProduct,
 }
 
 impl EntryKind {
@@ -47,6 +53,7 @@ impl EntryKind {
             EntryKind::Decision(k) => k.as_str(),
             EntryKind::Track => "track",
             EntryKind::MasterData => "master_data",
+            EntryKind::RadarProduct => "radar_product",
         }
     }
 
@@ -55,6 +62,7 @@ impl EntryKind {
         match stored {
             "track" => Some(EntryKind::Track),
             "master_data" => Some(EntryKind::MasterData),
+            "radar_product" => Some(EntryKind::RadarProduct),
             other => DecisionKind::parse(other).map(EntryKind::Decision),
         }
     }
@@ -218,6 +226,12 @@ impl From<&ChainEntry> for EntryIndex {
                 document: Some(m.document_key()),
                 ..EntryIndex::bare(m.id, EntryKind::MasterData, m.created_at)
             },
+            ChainEntry::RadarProduct(p) => EntryIndex {
+                radar_id: Some(p.radar_id.clone()),
+                observed_at: Some(p.volume_scan_time),
+                document: Some(p.document_key()),
+                ..EntryIndex::bare(p.id, EntryKind::RadarProduct, p.created_at)
+            },
         }
     }
 }
@@ -297,6 +311,9 @@ impl ChainEntry {
             ChainEntry::MasterData(m) => {
                 serde_json::to_value(m).expect("master-data entries serialise")
             }
+            ChainEntry::RadarProduct(p) => {
+                serde_json::to_value(p).expect("radar-product entries serialise")
+            }
         }
     }
 
@@ -318,6 +335,9 @@ impl ChainEntry {
                 serde_json::from_str(canonical).map_err(|e| RecordError(e.to_string()))?,
             ),
             Some("master_data") => ChainEntry::MasterData(
+                serde_json::from_str(canonical).map_err(|e| RecordError(e.to_string()))?,
+            ),
+            Some("radar_product") => ChainEntry::RadarProduct(
                 serde_json::from_str(canonical).map_err(|e| RecordError(e.to_string()))?,
             ),
             _ => {
@@ -605,6 +625,7 @@ mod tests {
         for kind in [
             EntryKind::Track,
             EntryKind::MasterData,
+            EntryKind::RadarProduct,
             EntryKind::Decision(DecisionKind::Recommendation),
             EntryKind::Decision(DecisionKind::Escalation),
             EntryKind::Decision(DecisionKind::Release),

@@ -24,6 +24,7 @@ pub mod checkpoint;
 pub mod entry;
 pub mod link;
 pub mod merkle;
+pub mod product_entry;
 pub mod radar_source;
 pub mod record;
 

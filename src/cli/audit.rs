@@ -208,6 +208,14 @@ fn verify(checkpoint: &Path, public_key: &Path, database_url: &str) -> anyhow::R
             }
             _ => println!("links: intact ({} verified)", links.verified),
         }
+        println!(
+            "coverage: {} receipts, {} master-data versions, {} radar products checked against their entries",
+            links.receipts_checked, links.master_versions_checked, links.radar_products_checked
+        );
+        for fault in &links.coverage_faults {
+            println!("coverage: MISMATCH: {fault}");
+            mismatches.push(fault.clone());
+        }
         store.close().await;
         if mismatches.is_empty() {
             println!("OK: the database holds the chain the checkpoint signed");

@@ -160,8 +160,11 @@ pub struct ChainVerification {
     pub receipts_checked: u64,
     /// Stored master-data versions checked against their chain entries.
     pub master_versions_checked: u64,
-    /// Each receipt or master-data version that differs from its chain
-    /// entry (or an entry whose row is gone), named; the status is then
+    /// Stored radar products checked against their chain entries.
+    pub radar_products_checked: u64,
+    /// Each receipt, master-data version or radar product that differs from
+    /// its chain entry or has none (or an entry whose row is gone), named;
+    /// the status is then
     /// `broken`. At most [`MAX_FAULTS`] are listed.
     pub coverage_faults: Vec<String>,
 }
@@ -249,8 +252,10 @@ impl Service {
             }
         }
         let (receipts, masters) = self.check_coverage().await?;
+        let products = self.store.check_radar_products().await?;
         let mut coverage_faults = masters.faults;
         coverage_faults.extend(receipts.faults);
+        coverage_faults.extend(products.faults);
         coverage_faults.extend(display_faults);
         coverage_faults.truncate(MAX_FAULTS);
         for fault in &coverage_faults {
@@ -268,6 +273,7 @@ impl Service {
             first_broken,
             receipts_checked: receipts.checked,
             master_versions_checked: masters.checked,
+            radar_products_checked: products.checked,
             coverage_faults,
         })
     }

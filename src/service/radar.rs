@@ -22,18 +22,20 @@
 //!   now; the shift is stored with the product and recorded.
 
 use crate::access::Role;
+use crate::audit::product_entry::{ProductTrack, RadarProductEntry};
 use crate::audit::radar_source::RadarSource;
 use crate::canonical::sha256_hex;
 use crate::ids::RadarId;
 use crate::ops::track::VortexTrack;
 use crate::radar::level3;
 use crate::radar::tracks::config::RadarTrackConfig;
-use crate::radar::tracks::scan::{Dropped, Scan};
+use crate::radar::tracks::scan::{Dropped, Scan, radar_id};
 use crate::service::actor::Actor;
 use crate::service::app::Service;
 use crate::service::error::ServiceError;
-use crate::service::submit::{Origin, Submitted, TrackResponse};
-use crate::store::{RadarProductRow, StoreError, now_utc_millis};
+use crate::service::submit::{Origin, Prepared, Submitted, TrackResponse};
+use crate::store::{ProductAppend, RadarProductRow, Store, StoreError, now_utc_millis};
+use uuid::Uuid;
 use serde::Serialize;
 use time::{Duration, OffsetDateTime};
 use utoipa::ToSchema;
@@ -101,20 +103,18 @@ impl Service {
         retime: bool,
     ) -> Result<Ingested, ServiceError> {
         let sha256 = sha256_hex(&product);
-        if let Some(row) = self.store.radar_product(&sha256).await? {
-            return Ok(Ingested::Repeat(self.answer_stored(origin, row).await?));
+        if let Some((row, entry)) = self.store.radar_product(&sha256).await? {
+            return Ok(Ingested::Repeat(self.answer_stored(origin, row, entry).await?));
         }
-        let scan = map(&product, &self.radar_mapping).map_err(|e| ServiceError::invalid("", e))?;
+        let decoded = decode(&product).map_err(|e| ServiceError::invalid("", e))?;
+        let companion = self.companion_of(&decoded).await?;
+        let scan = map_decoded(&decoded, companion.as_ref(), &self.radar_mapping)
+            .map_err(|e| ServiceError::invalid("", e))?;
         let shift = if retime {
             retime_shift(scan.volume_scan_time, now_utc_millis())
         } else {
             0
         };
-        let tracks = moved(&scan.tracks, shift);
-        for (i, t) in tracks.iter().enumerate() {
-            self.admissible(t)
-                .map_err(|e| under(e, &format!("/tracks/{i}")))?;
-        }
         let row = RadarProductRow {
             sha256,
             product,
@@ -126,73 +126,199 @@ impl Service {
             retimed_by_s: shift,
             received_at: now_utc_millis(),
         };
-        match self.store.insert_radar_product(&row).await {
-            Ok(()) => {}
-            // The same product stored concurrently: answered as a repeat.
-            Err(StoreError::Conflict(_)) => {
-                let row = self
-                    .store
-                    .radar_product(&row.sha256)
-                    .await?
-                    .ok_or_else(|| {
-                        ServiceError::Internal("a conflicting radar product is not stored".into())
-                    })?;
-                return Ok(Ingested::Repeat(self.answer_stored(origin, row).await?));
-            }
-            Err(e) => return Err(e.into()),
+        let origin = Origin {
+            radar: Some(source(&row, companion.as_ref().map(|c| c.sha256.clone()))?),
+            ..origin
+        };
+        let mut prepared = Vec::with_capacity(scan.tracks.len());
+        for (i, track) in moved(&scan.tracks, shift).into_iter().enumerate() {
+            let p = self.assess_new(&origin, track).await;
+            prepared.push(p.map_err(|e| under(e, &format!("/tracks/{i}")))?);
         }
-        tracing::info!(product = %row.sha256, radar = %row.radar_id, tracks = tracks.len(), "radar product stored");
-        let answers = self.submit_tracks(&origin, &row, tracks, false).await?;
-        Ok(Ingested::Created(response(&row, &scan, answers)))
+        let append = product_append(&origin, row, &prepared)?;
+        match self.store_product(&append, &prepared).await {
+            Ok(stored) => {
+                tracing::info!(product = %append.row.sha256, radar = %append.row.radar_id, tracks = prepared.len(), "radar product stored");
+                let answers = prepared
+                    .into_iter()
+                    .zip(stored)
+                    .map(|(p, s)| self.finish(p, s))
+                    .collect();
+                Ok(Ingested::Created(response(&append.row, &scan, answers)))
+            }
+            // The same product stored concurrently: answered as a repeat.
+            Err(StoreError::Conflict(why)) => match self.store.radar_product(&append.row.sha256).await? {
+                Some((row, entry)) => Ok(Ingested::Repeat(self.answer_stored(origin, row, entry).await?)),
+                None => Err(ServiceError::Conflict(format!(
+                    "a track of this product was stored concurrently: {why}"
+                ))),
+            },
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Store a product with its tracks in one transaction, their dynamic
+    /// checks registered before and abandoned if it fails.
+    async fn store_product(
+        &self,
+        append: &ProductAppend,
+        prepared: &[Prepared],
+    ) -> Result<Vec<Vec<crate::audit::StoredDecision>>, StoreError> {
+        let checks: Vec<_> = prepared.iter().filter_map(|p| p.dynamic().cloned()).collect();
+        for row in &checks {
+            self.store.insert_dynamic_check(row).await?;
+        }
+        let stored = self.store.append_radar_product(append).await;
+        if let Err(e) = &stored {
+            for row in checks {
+                self.abandon_check(row, e).await;
+            }
+        }
+        stored
+    }
+
+    /// The stored storm-tracking product (58) of the radar and volume scan
+    /// of an MDA or TVS product, if one was received (the first received).
+    async fn companion_of(&self, p: &level3::product::Product) -> Result<Option<Companion>, ServiceError> {
+        if !matches!(p.description.product_code, 141 | 61) {
+            return Ok(None);
+        }
+        let Ok(radar) = radar_id(p, &self.radar_mapping.radar_id_prefix) else {
+            return Ok(None);
+        };
+        let row = self
+            .store
+            .radar_product_of_scan(&radar, p.description.volume_scan_time, 58)
+            .await?;
+        row.map(|r| Companion::of(&r.sha256, &r.product)).transpose()
     }
 
     /// The answer to a stored product: its tracks derived again from the
-    /// stored bytes, parameters and shift, each answered from storage, or
-    /// submitted now if it was not stored.
+    /// stored bytes, parameters, companion and shift, each answered from
+    /// storage. They must be the tracks its chain entry names. A product
+    /// stored before products were chain entries (its entry backfilled,
+    /// naming no tracks) may have been interrupted between the product and
+    /// its tracks: a track not stored is submitted now.
     async fn answer_stored(
         &self,
         origin: Origin,
         row: RadarProductRow,
+        entry: RadarProductEntry,
     ) -> Result<ProductResponse, ServiceError> {
-        let scan = stored_scan(&row)?;
-        let tracks = moved(&scan.tracks, row.retimed_by_s);
-        let answers = self.submit_tracks(&origin, &row, tracks, true).await?;
-        Ok(response(&row, &scan, answers))
-    }
-
-    /// Submit each track with the product as its source; with `stored_first`
-    /// a track received before is answered from storage whatever the clock.
-    async fn submit_tracks(
-        &self,
-        origin: &Origin,
-        row: &RadarProductRow,
-        tracks: Vec<VortexTrack>,
-        stored_first: bool,
-    ) -> Result<Vec<TrackResponse>, ServiceError> {
+        let companion = self.stored_companion(entry.companion_sha256.as_deref()).await?;
+        let scan = stored_scan(&row, companion.as_ref())?;
         let origin = Origin {
-            radar: Some(source(row)?),
-            ..origin.clone()
+            radar: Some(source(&row, entry.companion_sha256.clone())?),
+            ..origin
         };
-        let mut answers = Vec::with_capacity(tracks.len());
-        for (i, track) in tracks.into_iter().enumerate() {
-            if stored_first && let Some(answer) = self.stored_track_answer(track.clone()).await? {
-                answers.push(answer);
-                continue;
-            }
-            let answer = match self.submit_from(&origin, track).await {
-                Ok(Submitted::Created(a) | Submitted::Retry(a)) => a,
-                Err(e) => return Err(under(e, &format!("/tracks/{i}"))),
+        let mut answers = Vec::with_capacity(scan.tracks.len());
+        for (i, track) in moved(&scan.tracks, row.retimed_by_s).into_iter().enumerate() {
+            let answer = match (self.stored_track_answer(track.clone()).await?, &entry.tracks) {
+                (Some(a), _) => a,
+                (None, None) => match self.submit_from(&origin, track).await {
+                    Ok(Submitted::Created(a) | Submitted::Retry(a)) => a,
+                    Err(e) => return Err(under(e, &format!("/tracks/{i}"))),
+                },
+                (None, Some(_)) => {
+                    return Err(ServiceError::Store(StoreError::Integrity(format!(
+                        "radar product {}: track `{}` of its chain entry is not stored",
+                        row.sha256, track.vortex_id
+                    ))));
+                }
             };
             answers.push(answer);
         }
-        Ok(answers)
+        if let Some(named) = &entry.tracks
+            && !same_tracks(named, &answers)
+        {
+            return Err(ServiceError::Store(StoreError::Integrity(format!(
+                "radar product {}: the tracks derived from it are not those its chain entry names",
+                row.sha256
+            ))));
+        }
+        Ok(response(&row, &scan, answers))
     }
 
-    /// A track the submission would take: valid, and near the clock.
-    fn admissible(&self, track: &VortexTrack) -> Result<(), ServiceError> {
-        track.validate().map_err(ServiceError::Invalid)?;
-        crate::service::submit::check_clock(track, now_utc_millis(), &self.config)
+    /// The companion a stored product's entry names, read and checked.
+    async fn stored_companion(&self, sha256: Option<&str>) -> Result<Option<Companion>, ServiceError> {
+        let Some(sha256) = sha256 else { return Ok(None) };
+        stored_companion(self.store.as_ref(), sha256).await.map(Some)
     }
+}
+
+/// A storm-tracking product used as the companion of an MDA or TVS
+/// product: its SHA-256 and its decoded form.
+pub struct Companion {
+    pub sha256: String,
+    pub product: level3::product::Product,
+}
+
+impl Companion {
+    fn of(sha256: &str, bytes: &[u8]) -> Result<Self, ServiceError> {
+        let product = decode(bytes).map_err(|e| {
+            ServiceError::Internal(format!("stored radar product {sha256}: {e}"))
+        })?;
+        Ok(Companion {
+            sha256: sha256.to_owned(),
+            product,
+        })
+    }
+}
+
+/// The stored product `sha256` as a companion (an internal error when it
+/// is not stored: a recorded companion is always stored with its entry).
+async fn stored_companion(store: &dyn Store, sha256: &str) -> Result<Companion, ServiceError> {
+    let (row, _) = store.radar_product(sha256).await?.ok_or_else(|| {
+        ServiceError::Internal(format!("the companion radar product {sha256} is not stored"))
+    })?;
+    Companion::of(&row.sha256, &row.product)
+}
+
+/// Whether the answers are the tracks an entry names, in order.
+fn same_tracks(named: &[ProductTrack], answers: &[TrackResponse]) -> bool {
+    named.len() == answers.len()
+        && named.iter().zip(answers).all(|(n, a)| {
+            n.vortex_id == a.vortex_id && n.observed_at == a.observed_at && n.track_hash == a.track_hash
+        })
+}
+
+/// The product row, its chain entry and each track's append.
+fn product_append(
+    origin: &Origin,
+    row: RadarProductRow,
+    prepared: &[Prepared],
+) -> Result<ProductAppend, ServiceError> {
+    let tracks = prepared
+        .iter()
+        .map(|p| p.append(origin))
+        .collect::<Result<Vec<_>, _>>()?;
+    let source = origin.radar.as_ref().ok_or_else(|| ServiceError::Internal("a radar product without its source".into()))?;
+    let entry = RadarProductEntry {
+        id: Uuid::new_v4(),
+        created_at: row.received_at,
+        product_sha256: row.sha256.clone(),
+        product_code: row.product_code,
+        radar_id: row.radar_id.clone(),
+        volume_scan_time: row.volume_scan_time,
+        retimed_by_s: row.retimed_by_s,
+        mapping: source.mapping.clone(),
+        companion_sha256: source.companion_sha256.clone(),
+        tracks: Some(
+            tracks
+                .iter()
+                .map(|t| ProductTrack {
+                    vortex_id: t.receipt.vortex_id.clone(),
+                    observed_at: t.receipt.observed_at,
+                    track_hash: t.receipt.body_hash.clone(),
+                    track_entry: t.entry.id,
+                })
+                .collect(),
+        ),
+        actor: Some(origin.author.clone()),
+        request_id: origin.request_id.clone(),
+        backfilled: false,
+    };
+    Ok(ProductAppend { row, entry, tracks })
 }
 
 /// What a replay found of a decision's radar product.
@@ -216,7 +342,7 @@ pub async fn radar_track(
     source: &RadarSource,
     recorded: &VortexTrack,
 ) -> Result<(VortexTrack, RadarReplay), ServiceError> {
-    let row = store
+    let (row, _) = store
         .radar_product(&source.product_sha256)
         .await?
         .ok_or_else(|| {
@@ -225,7 +351,11 @@ pub async fn radar_track(
                 source.product_sha256
             ))
         })?;
-    let scan = map(&row.product, &source.mapping)
+    let companion = match &source.companion_sha256 {
+        Some(sha256) => Some(stored_companion(store, sha256).await?),
+        None => None,
+    };
+    let scan = map(&row.product, companion.as_ref(), &source.mapping)
         .map_err(|e| ServiceError::Internal(format!("stored radar product {}: {e}", row.sha256)))?;
     let track = moved(&scan.tracks, source.retimed_by_s)
         .into_iter()
@@ -250,30 +380,54 @@ pub async fn radar_track(
     Ok((track, replay))
 }
 
-/// Decode a product and map it to its scan; the error says where the
-/// product is wrong (block and byte offset) or which blocks disagree.
-pub fn map(product: &[u8], config: &RadarTrackConfig) -> Result<Scan, String> {
-    let decoded = level3::decode(product).map_err(|e| format!("not a readable product: {e}"))?;
-    crate::radar::tracks::scan(&decoded, config).map_err(|e| format!("cannot be mapped: {e}"))
+/// Decode a product; the error says where it is wrong (block and byte
+/// offset).
+pub fn decode(product: &[u8]) -> Result<level3::product::Product, String> {
+    level3::decode(product).map_err(|e| format!("not a readable product: {e}"))
 }
 
-/// The scan of a stored product, mapped with its stored parameters; a
-/// stored product that no longer decodes or maps is an internal error.
-pub fn stored_scan(row: &RadarProductRow) -> Result<Scan, ServiceError> {
+/// Map a decoded product to its scan, with its companion's storm cells;
+/// the error says which blocks disagree.
+fn map_decoded(
+    p: &level3::product::Product,
+    companion: Option<&Companion>,
+    config: &RadarTrackConfig,
+) -> Result<Scan, String> {
+    crate::radar::tracks::scan_of(p, companion.map(|c| &c.product), config)
+        .map_err(|e| format!("cannot be mapped: {e}"))
+}
+
+/// Decode a product and map it to its scan (with its companion).
+pub fn map(
+    product: &[u8],
+    companion: Option<&Companion>,
+    config: &RadarTrackConfig,
+) -> Result<Scan, String> {
+    map_decoded(&decode(product)?, companion, config)
+}
+
+/// The scan of a stored product, mapped with its stored parameters (and
+/// the companion its entry names); a stored product that no longer decodes
+/// or maps is an internal error.
+pub fn stored_scan(
+    row: &RadarProductRow,
+    companion: Option<&Companion>,
+) -> Result<Scan, ServiceError> {
     let config: RadarTrackConfig = serde_json::from_str(&row.mapping_config)
         .map_err(|e| ServiceError::Internal(format!("radar product {}: {e}", row.sha256)))?;
-    map(&row.product, &config)
+    map(&row.product, companion, &config)
         .map_err(|e| ServiceError::Internal(format!("stored radar product {}: {e}", row.sha256)))
 }
 
 /// The source every decision of the product's tracks records.
-fn source(row: &RadarProductRow) -> Result<RadarSource, ServiceError> {
+fn source(row: &RadarProductRow, companion_sha256: Option<String>) -> Result<RadarSource, ServiceError> {
     Ok(RadarSource {
         product_sha256: row.sha256.clone(),
         product_code: row.product_code,
         volume_scan_time: row.volume_scan_time,
         retimed_by_s: row.retimed_by_s,
         mapping: serde_json::from_str(&row.mapping_config).map_err(ServiceError::internal)?,
+        companion_sha256,
     })
 }
 
@@ -336,7 +490,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/tests/fixtures/nexrad/LOT_NMD_2021_06_21_04_22_17"
         );
-        let scan = map(&std::fs::read(path).unwrap(), &RadarTrackConfig::default()).unwrap();
+        let scan = map(&std::fs::read(path).unwrap(), None, &RadarTrackConfig::default()).unwrap();
         let now = datetime!(2026-12-20 10:00:00.750 UTC);
         let shift = retime_shift(scan.volume_scan_time, now);
         let tracks = moved(&scan.tracks, shift);

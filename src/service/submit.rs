@@ -25,7 +25,8 @@ use crate::service::dynamic::{CheckJob, DynamicCheckRef, StoredSection};
 use crate::service::error::ServiceError;
 use crate::service::network::CachedNetwork;
 use crate::service::pool::blocking;
-use crate::store::{DynamicCheckRow, Store, StoreError, TrackReceipt, now_utc_millis};
+use crate::audit::StoredDecision;
+use crate::store::{DynamicCheckRow, Store, StoreError, TrackAppend, TrackReceipt, now_utc_millis};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use time::{OffsetDateTime, UtcOffset};
@@ -131,6 +132,57 @@ struct Decided {
     dynamic: Option<DynamicCheckRow>,
 }
 
+/// A received track assessed, with what storing and answering it need.
+pub(crate) struct Prepared {
+    received: Received,
+    decided: Decided,
+    network: Arc<CachedNetwork>,
+}
+
+impl Prepared {
+    /// The dynamic check registered for the track, if any (to insert
+    /// before its decisions are appended).
+    pub(crate) fn dynamic(&self) -> Option<&DynamicCheckRow> {
+        self.decided.dynamic.as_ref()
+    }
+
+    /// The decisions, the receipt and the track's chain entry, as one
+    /// transaction appends them.
+    pub(crate) fn append(&self, origin: &Origin) -> Result<TrackAppend, ServiceError> {
+        let (received, records) = (&self.received, &self.decided.records);
+        let track = &received.track;
+        let response =
+            serde_json::to_string(&self.decided.response).map_err(ServiceError::internal)?;
+        let entry = TrackEntry {
+            id: Uuid::new_v4(),
+            created_at: received.at,
+            radar_id: track.radar_id.clone(),
+            vortex_id: track.vortex_id.clone(),
+            observed_at: track.observed_at,
+            track_hash: received.hash.clone(),
+            response_hash: sha256_hex(&response),
+            decisions: records.iter().map(|r| r.id).collect(),
+            actor: Some(origin.author.clone()),
+            request_id: origin.request_id.clone(),
+            backfilled: false,
+        };
+        let receipt = TrackReceipt {
+            radar_id: track.radar_id.clone(),
+            vortex_id: track.vortex_id.clone(),
+            observed_at: track.observed_at,
+            body_hash: received.hash.clone(),
+            body: received.body.clone(),
+            response,
+            received_at: received.at,
+        };
+        Ok(TrackAppend {
+            records: records.clone(),
+            receipt,
+            entry,
+        })
+    }
+}
+
 impl Service {
     /// Submit one radar detection of one vortex (dispatchers).
     pub async fn submit_track(
@@ -152,33 +204,86 @@ impl Service {
         if let Some(answer) = stored_answer(self.store.as_ref(), &received).await? {
             return Ok(Submitted::Retry(answer));
         }
+        let prepared = self.assess_received(origin, received).await?;
+        if let Some(row) = &prepared.decided.dynamic {
+            self.store.insert_dynamic_check(row).await?;
+        }
+        let append = prepared.append(origin)?;
+        let stored = self
+            .store
+            .append_decisions(&append.records, Some((&append.receipt, &append.entry)))
+            .await;
+        match stored {
+            Ok(stored) => Ok(Submitted::Created(self.finish(prepared, stored))),
+            Err(e) => {
+                self.not_stored(&prepared.received, prepared.decided.dynamic, e)
+                    .await
+            }
+        }
+    }
+
+    /// Receive a track of a radar product and assess it (nothing stored):
+    /// a track whose identity is stored already is a conflict, since a
+    /// product's tracks are stored with it, all or nothing.
+    pub(crate) async fn assess_new(
+        &self,
+        origin: &Origin,
+        track: VortexTrack,
+    ) -> Result<Prepared, ServiceError> {
+        let received = receive(track, &self.config)?;
+        if stored_answer(self.store.as_ref(), &received).await?.is_some() {
+            let t = &received.track;
+            return Err(ServiceError::Conflict(format!(
+                "a track of radar `{}`, vortex `{}` at {} was already received",
+                t.radar_id,
+                t.vortex_id,
+                record_time(t.observed_at)
+            )));
+        }
+        self.assess_received(origin, received).await
+    }
+
+    /// Assess a received track against the current network.
+    async fn assess_received(
+        &self,
+        origin: &Origin,
+        received: Received,
+    ) -> Result<Prepared, ServiceError> {
         let network = self.networks.current(self.store.as_ref()).await?;
         let decided = self.decide(origin, &received, network.clone()).await?;
+        Ok(Prepared {
+            received,
+            decided,
+            network,
+        })
+    }
+
+    /// The answer to a stored track (its decisions' chain hashes filled
+    /// in), its dynamic check started.
+    pub(crate) fn finish(&self, prepared: Prepared, stored: Vec<StoredDecision>) -> TrackResponse {
+        let Prepared {
+            received,
+            decided,
+            network,
+        } = prepared;
         let Decided {
             assessment,
             records,
             mut response,
             dynamic,
         } = decided;
-        if let Some(row) = &dynamic {
-            self.store.insert_dynamic_check(row).await?;
+        for (s, d) in response.sections.iter_mut().zip(&stored) {
+            s.audit_hash = d.hash.clone();
         }
-        let hashes = match self
-            .store_decisions(origin, &received, &records, &response)
-            .await
-        {
-            Ok(hashes) => hashes,
-            Err(e) => return self.not_stored(&received, dynamic, e).await,
-        };
-        for (s, hash) in response.sections.iter_mut().zip(&hashes) {
-            s.audit_hash = hash.clone();
-        }
-        tracing::info!(radar = %received.track.radar_id, vortex = %received.track.vortex_id, sections = hashes.len(), "track assessed and stored");
+        tracing::info!(radar = %received.track.radar_id, vortex = %received.track.vortex_id, sections = stored.len(), "track assessed and stored");
         if let Some(row) = dynamic {
             let stored = records
                 .into_iter()
-                .zip(hashes)
-                .map(|(record, hash)| StoredSection { record, hash })
+                .zip(stored)
+                .map(|(record, d)| StoredSection {
+                    record,
+                    hash: d.hash,
+                })
                 .collect();
             self.spawn_check(CheckJob {
                 row,
@@ -188,7 +293,7 @@ impl Service {
                 stored,
             });
         }
-        Ok(Submitted::Created(response))
+        response
     }
 
     /// Assess a received track and build its decisions and answer.
@@ -236,45 +341,12 @@ impl Service {
         })
     }
 
-    /// Append the decisions, the receipt and the track's chain entry in
-    /// one transaction; the decisions' chain hashes.
-    async fn store_decisions(
-        &self,
-        origin: &Origin,
-        received: &Received,
-        records: &[DecisionRecord],
-        response: &TrackResponse,
-    ) -> Result<Vec<String>, StoreError> {
-        let track = &received.track;
-        let response =
-            serde_json::to_string(response).map_err(|e| StoreError::Internal(e.to_string()))?;
-        let entry = TrackEntry {
-            id: Uuid::new_v4(),
-            created_at: received.at,
-            radar_id: track.radar_id.clone(),
-            vortex_id: track.vortex_id.clone(),
-            observed_at: track.observed_at,
-            track_hash: received.hash.clone(),
-            response_hash: sha256_hex(&response),
-            decisions: records.iter().map(|r| r.id).collect(),
-            actor: Some(origin.author.clone()),
-            request_id: origin.request_id.clone(),
-            backfilled: false,
-        };
-        let receipt = TrackReceipt {
-            radar_id: track.radar_id.clone(),
-            vortex_id: track.vortex_id.clone(),
-            observed_at: track.observed_at,
-            body_hash: received.hash.clone(),
-            body: received.body.clone(),
-            response,
-            received_at: received.at,
-        };
-        let stored = self
-            .store
-            .append_decisions(records, Some((&receipt, &entry)))
-            .await?;
-        Ok(stored.into_iter().map(|d| d.hash).collect())
+    /// A registered dynamic check whose decisions were not stored: failed.
+    pub(crate) async fn abandon_check(&self, mut row: DynamicCheckRow, cause: &StoreError) {
+        let reason = format!("the track's decisions were not stored ({cause}): nothing to check");
+        if let Err(e) = crate::service::dynamic::fail(self.store.as_ref(), &mut row, reason).await {
+            tracing::warn!(check = %row.id, error = %e, "could not mark the dynamic check failed");
+        }
     }
 
     /// The decisions were not stored: the registered check is abandoned,
@@ -286,14 +358,8 @@ impl Service {
         dynamic: Option<DynamicCheckRow>,
         cause: StoreError,
     ) -> Result<Submitted, ServiceError> {
-        if let Some(mut row) = dynamic {
-            let reason =
-                format!("the track's decisions were not stored ({cause}): nothing to check");
-            if let Err(e) =
-                crate::service::dynamic::fail(self.store.as_ref(), &mut row, reason).await
-            {
-                tracing::warn!(check = %row.id, error = %e, "could not mark the dynamic check failed");
-            }
+        if let Some(row) = dynamic {
+            self.abandon_check(row, &cause).await;
         }
         match cause {
             StoreError::Conflict(_) => stored_answer(self.store.as_ref(), received)

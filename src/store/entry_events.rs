@@ -3,7 +3,7 @@
 //! an escalation `decision.escalated`, a release `decision.released`, a
 //! track entry `track.received` (not one brought under the chain by the
 //! backfill: that track was received before events existed). Master-data
-//! entries have no event.
+//! and radar-product entries have no event (a product's tracks have theirs).
 
 use crate::audit::{DecisionKind, EntryKind, StoredEntry};
 use crate::store::event_model::{
@@ -21,7 +21,7 @@ pub(super) fn entry_events(stored: &[StoredEntry]) -> Result<Vec<NewEvent>, Stor
     for e in stored {
         let i = &e.index;
         let (event_type, payload) = match i.kind {
-            EntryKind::MasterData => continue,
+            EntryKind::MasterData | EntryKind::RadarProduct => continue,
             EntryKind::Track => match track_payload(e)? {
                 Some(p) => (EventType::TrackReceived, to_json(&p)?),
                 None => continue,

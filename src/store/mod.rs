@@ -31,7 +31,7 @@ pub use event_model::*;
 pub use event_store::EventStore;
 pub use model::*;
 pub use postgres::PostgresStore;
-pub use radar::{RadarProductRow, RadarProducts};
+pub use radar::{ProductAppend, RadarProductRow, RadarProducts, TrackAppend};
 pub use sqlite::SqliteStore;
 
 use std::sync::Arc;

@@ -48,6 +48,39 @@ pub fn scans(products: &[Product], config: &RadarTrackConfig) -> Result<Vec<Scan
     Ok(out)
 }
 
+/// The scan of one product as the service maps it: an MDA or TVS product
+/// with the storm cells of `companion`, the storm-tracking product of the
+/// same radar and volume scan, when there is one; a storm-tracking product
+/// is a scan with no tracks once its cells read (it serves only as the
+/// companion of the MDA and TVS products of its scan).
+pub fn scan_of(
+    p: &Product,
+    companion: Option<&Product>,
+    config: &RadarTrackConfig,
+) -> Result<Scan, MappingError> {
+    if p.description.product_code == 58 {
+        storm_cells(p)?;
+        return Ok(Scan {
+            radar_id: radar_id(p, &config.radar_id_prefix)?,
+            product_code: 58,
+            volume_scan_time: p.description.volume_scan_time,
+            tracks: Vec::new(),
+            dropped: Vec::new(),
+        });
+    }
+    let storms = match companion {
+        Some(s) if s.description.product_code == 58 && same_scan(p, s, config) => storm_cells(s)?,
+        Some(_) => {
+            return Err(MappingError::new(
+                p,
+                "the companion is not the storm-tracking product (58) of the same radar and volume scan",
+            ));
+        }
+        None => Vec::new(),
+    };
+    scan_with(p, config, &storms)
+}
+
 fn same_scan(a: &Product, b: &Product, config: &RadarTrackConfig) -> bool {
     let (da, db) = (&a.description, &b.description);
     radar_id(a, &config.radar_id_prefix).ok() == radar_id(b, &config.radar_id_prefix).ok()

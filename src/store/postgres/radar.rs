@@ -1,53 +1,169 @@
 //! `radar_products` on PostgreSQL ([`RadarProducts`]).
 
 use super::PostgresStore;
-use crate::store::model::StoreError;
-use crate::store::radar::{RadarProductRow, RadarProducts, verified};
+use super::chain::{DECISION_COLUMNS, append_entries, entry_from_row, lock_chain};
+use crate::audit::StoredDecision;
+use crate::audit::product_entry::{RadarProductEntry, product_key};
+use crate::ids::RadarId;
+use crate::store::model::{CoverageCheck, StoreError};
+use crate::store::radar::{
+    ProductAppend, RadarProductRow, RadarProducts, backfilled_entry, check_products,
+    prepare_product, track_decisions, verified,
+};
+use crate::store::shared::prepare_entry;
 use async_trait::async_trait;
-use sqlx::Row;
+use sqlx::{PgConnection, Row};
+use time::OffsetDateTime;
 
 #[async_trait]
 impl RadarProducts for PostgresStore {
-    async fn insert_radar_product(&self, r: &RadarProductRow) -> Result<(), StoreError> {
-        sqlx::query(
-            "INSERT INTO radar_products (sha256, product, product_code, radar_id, volume_scan_time, \
-             mapping_config, retimed_by_s, received_at) VALUES ($1, $2, $3, $4, $5, $6, $7, $8)",
-        )
-        .bind(&r.sha256)
-        .bind(&r.product)
-        .bind(i32::from(r.product_code))
-        .bind(&r.radar_id)
-        .bind(r.volume_scan_time)
-        .bind(&r.mapping_config)
-        .bind(r.retimed_by_s)
-        .bind(r.received_at)
-        .execute(&self.pool)
-        .await?;
-        Ok(())
+    async fn append_radar_product(
+        &self,
+        p: &ProductAppend,
+    ) -> Result<Vec<Vec<StoredDecision>>, StoreError> {
+        let prepared = prepare_product(p);
+        let mut tx = self.pool.begin().await?;
+        lock_chain(&mut tx).await?;
+        insert_row(&mut tx, &p.row).await?;
+        for t in &p.tracks {
+            let r = &t.receipt;
+            sqlx::query(
+                "INSERT INTO vortex_tracks (radar_id, vortex_id, observed_at, body_hash, body, response, received_at) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)",
+            )
+            .bind(&r.radar_id)
+            .bind(&r.vortex_id)
+            .bind(r.observed_at)
+            .bind(&r.body_hash)
+            .bind(&r.body)
+            .bind(&r.response)
+            .bind(r.received_at)
+            .execute(&mut *tx)
+            .await?;
+        }
+        let stored = append_entries(&mut tx, prepared).await?;
+        tx.commit().await?;
+        track_decisions(p, stored)
     }
 
-    async fn radar_product(&self, sha256: &str) -> Result<Option<RadarProductRow>, StoreError> {
+    async fn radar_product(
+        &self,
+        sha256: &str,
+    ) -> Result<Option<(RadarProductRow, RadarProductEntry)>, StoreError> {
+        let mut conn = self.pool.acquire().await?;
         let row = sqlx::query("SELECT * FROM radar_products WHERE sha256 = $1")
             .bind(sha256)
-            .fetch_optional(&self.pool)
-            .await?;
-        let row = match row {
-            Some(row) => Some(RadarProductRow {
-                sha256: row.try_get("sha256")?,
-                product: row.try_get("product")?,
-                product_code: code(row.try_get("product_code")?)?,
-                radar_id: row.try_get("radar_id")?,
-                volume_scan_time: row.try_get("volume_scan_time")?,
-                mapping_config: row.try_get("mapping_config")?,
-                retimed_by_s: row.try_get("retimed_by_s")?,
-                received_at: row.try_get("received_at")?,
-            }),
-            None => None,
-        };
-        verified(sha256, row)
+            .fetch_optional(&mut *conn)
+            .await?
+            .map(|r| product_from_row(&r))
+            .transpose()?;
+        let entry = sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'radar_product' AND document = $1"
+        )))
+        .bind(product_key(sha256))
+        .fetch_optional(&mut *conn)
+        .await?
+        .map(|r| entry_from_row(&r))
+        .transpose()?;
+        verified(sha256, row, entry.as_ref())
+    }
+
+    async fn radar_product_of_scan(
+        &self,
+        radar_id: &RadarId,
+        volume_scan_time: OffsetDateTime,
+        product_code: i16,
+    ) -> Result<Option<RadarProductRow>, StoreError> {
+        let sha256: Option<String> = sqlx::query_scalar(
+            "SELECT sha256 FROM radar_products WHERE radar_id = $1 AND volume_scan_time = $2 \
+             AND product_code = $3 ORDER BY received_at, sha256 LIMIT 1",
+        )
+        .bind(radar_id)
+        .bind(volume_scan_time)
+        .bind(i32::from(product_code))
+        .fetch_optional(&self.pool)
+        .await?;
+        match sha256 {
+            Some(sha256) => Ok(self.radar_product(&sha256).await?.map(|(row, _)| row)),
+            None => Ok(None),
+        }
+    }
+
+    async fn check_radar_products(&self) -> Result<CoverageCheck, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        let rows = sqlx::query("SELECT * FROM radar_products ORDER BY received_at, sha256")
+            .fetch_all(&mut *conn)
+            .await?
+            .iter()
+            .map(product_from_row)
+            .collect::<Result<Vec<_>, _>>()?;
+        let entries = sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {DECISION_COLUMNS} FROM decisions WHERE kind = 'radar_product'"
+        )))
+        .fetch_all(&mut *conn)
+        .await?
+        .iter()
+        .map(entry_from_row)
+        .collect::<Result<Vec<_>, _>>()?;
+        Ok(check_products(rows, entries))
     }
 }
 
-fn code(stored: i32) -> Result<i16, StoreError> {
-    i16::try_from(stored).map_err(|e| StoreError::Internal(format!("product_code {stored}: {e}")))
+/// Append an entry for every product stored before products were chain
+/// entries, oldest first, on `conn` (in the migration's transaction,
+/// holding the chain's lock); how many.
+pub(super) async fn backfill(conn: &mut PgConnection) -> Result<usize, StoreError> {
+    lock_chain(conn).await?;
+    let rows = sqlx::query(
+        "SELECT p.* FROM radar_products p WHERE NOT EXISTS (SELECT 1 FROM decisions d \
+         WHERE d.kind = 'radar_product' AND d.document = 'radar_product/' || p.sha256) \
+         ORDER BY p.received_at, p.sha256",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(product_from_row)
+    .collect::<Result<Vec<_>, _>>()?;
+    let entries = rows
+        .iter()
+        .map(|r| backfilled_entry(r).map(|e| prepare_entry(&e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let n = entries.len();
+    if n > 0 {
+        append_entries(conn, entries).await?;
+    }
+    Ok(n)
+}
+
+async fn insert_row(conn: &mut PgConnection, r: &RadarProductRow) -> Result<(), StoreError> {
+    sqlx::query(
+        "INSERT INTO radar_products (sha256, product, product_code, radar_id, volume_scan_time, \
+         mapping_config, retimed_by_s, received_at) VALUES ($1, $2, $3, $4, $5, $6, $7, $8)",
+    )
+    .bind(&r.sha256)
+    .bind(&r.product)
+    .bind(i32::from(r.product_code))
+    .bind(&r.radar_id)
+    .bind(r.volume_scan_time)
+    .bind(&r.mapping_config)
+    .bind(r.retimed_by_s)
+    .bind(r.received_at)
+    .execute(&mut *conn)
+    .await?;
+    Ok(())
+}
+
+fn product_from_row(row: &sqlx::postgres::PgRow) -> Result<RadarProductRow, StoreError> {
+    let code: i32 = row.try_get("product_code")?;
+    Ok(RadarProductRow {
+        sha256: row.try_get("sha256")?,
+        product: row.try_get("product")?,
+        product_code: i16::try_from(code)
+            .map_err(|e| StoreError::Internal(format!("product_code {code}: {e}")))?,
+        radar_id: row.try_get("radar_id")?,
+        volume_scan_time: row.try_get("volume_scan_time")?,
+        mapping_config: row.try_get("mapping_config")?,
+        retimed_by_s: row.try_get("retimed_by_s")?,
+        received_at: row.try_get("received_at")?,
+    })
 }

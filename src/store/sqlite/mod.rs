@@ -97,13 +97,13 @@ impl Store for SqliteStore {
     async fn migrate(&self) -> Result<(), StoreError> {
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.write_tx().await?;
-        let attested = chain::backfill(&mut tx).await?;
+        let attested = chain::backfill(&mut tx).await? + radar::backfill(&mut tx).await?;
         status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {
             tracing::warn!(
                 entries = attested,
-                "brought receipts and master-data versions stored before they were chain entries under the audit chain, as found now"
+                "brought receipts, master-data versions and radar products stored before they were chain entries under the audit chain, as found now"
             );
         }
         Ok(())
