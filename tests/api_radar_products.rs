@@ -186,6 +186,31 @@ async fn a_product_stops_the_section_under_its_circulation(db: &TestDb) {
     assert_eq!(radar["mapping"]["min_strength_rank"], 5);
     assert!(radar["retimed_by_s"].as_i64().unwrap() > 0);
 
+    // The product's own chain entry, last of its ingest, names its 25
+    // tracks and their track entries.
+    let entry = product_entry(&app, &sha).await;
+    let named = entry["tracks"].as_array().unwrap();
+    assert_eq!(named.len(), 25, "{entry}");
+    assert_eq!(entry["mapping"], radar["mapping"]);
+    assert_eq!(entry["retimed_by_s"], radar["retimed_by_s"]);
+    let track_entries: Vec<Value> = app
+        .store
+        .entries_after(0, 10_000)
+        .await
+        .unwrap()
+        .iter()
+        .map(|e| serde_json::from_str(&e.record).unwrap())
+        .filter(|r: &Value| r["kind"] == "track")
+        .collect();
+    for n in named {
+        assert!(
+            track_entries
+                .iter()
+                .any(|t| t["id"] == n["track_entry"] && t["track_hash"] == n["track_hash"]),
+            "{n}"
+        );
+    }
+
     // The same product again: the same answer, nothing written.
     let (status, again) = post(&app, &dispatcher, "?retime=true", product.clone()).await;
     assert_eq!(status, 200, "{again}");
@@ -293,8 +318,36 @@ async fn an_empty_product_is_a_scan_that_found_nothing(db: &TestDb) {
         .await
         .unwrap();
     assert_eq!(stored.unwrap().0.product, product);
+    // Its chain entry says the scan found nothing; verification covers it.
+    let entry = product_entry(&app, &sha256_hex(&product)).await;
+    assert_eq!(entry["tracks"], json!([]), "{entry}");
+    assert_eq!(entry["product_code"], 141);
     let (status, again) = post(&app, &dispatcher, "", product).await;
     assert_eq!((status, again), (200, answer));
+    let auditor = app.token(Role::Auditor).await;
+    let verify: Value = app
+        .get("/v1/audit/verify")
+        .bearer_auth(&auditor)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(verify["status"], "intact", "{verify}");
+    assert_eq!(verify["radar_products_checked"], 1, "{verify}");
+}
+
+/// The `radar_product` chain entry of the product with this SHA-256.
+async fn product_entry(app: &TestApp, sha256: &str) -> Value {
+    let entries = app.store.entries_after(0, 10_000).await.unwrap();
+    let found: Vec<Value> = entries
+        .iter()
+        .map(|e| serde_json::from_str::<Value>(&e.record).unwrap())
+        .filter(|r| r["kind"] == "radar_product" && r["product_sha256"] == sha256)
+        .collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    found.into_iter().next().unwrap()
 }
 
 /// Dispatchers only (`operations.md` §7, as `POST /v1/vortex-tracks`);
@@ -364,6 +417,22 @@ async fn a_changed_stored_product_is_not_served(db: &TestDb) {
         .await
         .unwrap();
     assert_eq!(r.status(), 503);
+    // Verification names the product whose row differs from its entry.
+    let verify: Value = app
+        .get("/v1/audit/verify")
+        .bearer_auth(&auditor)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(verify["status"], "broken", "{verify}");
+    let faults = verify["coverage_faults"].to_string();
+    assert!(
+        faults.contains(&format!("radar product {}: product differs", sha256_hex(klot()))),
+        "{verify}"
+    );
 }
 
 /// The stored product without its last byte (on a BLOB or BYTEA both

@@ -17,8 +17,8 @@ use common::{TestDb, decision_record, raw_execute};
 use tornado_guard::audit::StoredDecision;
 use tornado_guard::audit::product_entry::RadarProductEntry;
 use tornado_guard::store::{
-    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, ProductAppend,
-    RadarProductRow, Store, StoreError, TrackReceipt, now_utc_millis,
+    self, DynamicCheckState, MasterKind, MasterRecord, MasterWrite, ProductAppend, RadarProductRow,
+    Store, StoreError, TrackReceipt, now_utc_millis,
 };
 
 /// A table, its primary key, and a text column a tamperer would change.

@@ -17,7 +17,7 @@ use uuid::Uuid;
 
 /// A stored radar product, as its chain entry vouches for it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename = "radar_product", deny_unknown_fields)]
+#[serde(tag = "kind", rename = "radar_product")]
 pub struct RadarProductEntry {
     pub id: Uuid,
     /// When the service received the product (the row's `received_at`).
@@ -86,7 +86,10 @@ impl RadarProductEntry {
             ("product", sha256_hex(r.product) == self.product_sha256),
             ("product_code", self.product_code == r.product_code),
             ("radar_id", self.radar_id.as_str() == r.radar_id),
-            ("volume_scan_time", self.volume_scan_time == r.volume_scan_time),
+            (
+                "volume_scan_time",
+                self.volume_scan_time == r.volume_scan_time,
+            ),
             ("retimed_by_s", self.retimed_by_s == r.retimed_by_s),
             ("mapping_config", mapping.as_ref() == Some(&self.mapping)),
             ("received_at", self.created_at == r.received_at),
@@ -157,14 +160,62 @@ mod tests {
         e.check(&good()).unwrap();
         let t = datetime!(2026-12-25 09:00:02 UTC);
         let cases: [(&str, ProductFields<'_>); 8] = [
-            ("sha256", ProductFields { sha256: "00", ..good() }),
-            ("product", ProductFields { product: &changed_bytes, ..good() }),
-            ("product_code", ProductFields { product_code: 61, ..good() }),
-            ("radar_id", ProductFields { radar_id: "nexrad:TBW", ..good() }),
-            ("volume_scan_time", ProductFields { volume_scan_time: t, ..good() }),
-            ("retimed_by_s", ProductFields { retimed_by_s: 8, ..good() }),
-            ("mapping_config", ProductFields { mapping_config: &other_mapping, ..good() }),
-            ("received_at", ProductFields { received_at: t, ..good() }),
+            (
+                "sha256",
+                ProductFields {
+                    sha256: "00",
+                    ..good()
+                },
+            ),
+            (
+                "product",
+                ProductFields {
+                    product: &changed_bytes,
+                    ..good()
+                },
+            ),
+            (
+                "product_code",
+                ProductFields {
+                    product_code: 61,
+                    ..good()
+                },
+            ),
+            (
+                "radar_id",
+                ProductFields {
+                    radar_id: "nexrad:TBW",
+                    ..good()
+                },
+            ),
+            (
+                "volume_scan_time",
+                ProductFields {
+                    volume_scan_time: t,
+                    ..good()
+                },
+            ),
+            (
+                "retimed_by_s",
+                ProductFields {
+                    retimed_by_s: 8,
+                    ..good()
+                },
+            ),
+            (
+                "mapping_config",
+                ProductFields {
+                    mapping_config: &other_mapping,
+                    ..good()
+                },
+            ),
+            (
+                "received_at",
+                ProductFields {
+                    received_at: t,
+                    ..good()
+                },
+            ),
         ];
         for (field, fields) in cases {
             assert_eq!(

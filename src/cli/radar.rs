@@ -108,8 +108,8 @@ pub fn scans(files: &[PathBuf], config: &RadarTrackConfig) -> anyhow::Result<Vec
 /// `now` when asked.
 pub fn tracks(args: &TracksArgs, now: OffsetDateTime) -> anyhow::Result<Vec<serde_json::Value>> {
     let config = match &args.config {
-        Some(f) => serde_json::from_slice(&read(f)?)
-            .with_context(|| format!("{} is not a RadarTrackConfig", f.display()))?,
+        Some(f) => RadarTrackConfig::from_json(&read(f)?)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?,
         None => RadarTrackConfig::default(),
     };
     let scans = scans(&args.files, &config)?;

@@ -22,6 +22,11 @@ pub struct ServeArgs {
     /// Retime every spooled product to now (historic products, drills).
     #[arg(long, env = "TG_RADAR_SPOOL_RETIME")]
     pub radar_spool_retime: bool,
+    /// The mapping of radar products to tracks (`RadarTrackConfig`, JSON,
+    /// unknown fields refused; `docs/radar.md`), used by
+    /// `POST /v1/radar/nexrad-level3` and the spool; default: the defaults.
+    #[arg(long, env = "TG_RADAR_CONFIG")]
+    pub radar_config: Option<std::path::PathBuf>,
     /// Seconds between two passes over the spool directory.
     #[arg(long, env = "TG_RADAR_SPOOL_POLL_S", default_value_t = 1.0)]
     pub radar_spool_poll_s: f64,
@@ -32,9 +37,12 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     crate::cli::common::runtime()?.block_on(async move {
         let grace = args.service.shutdown_grace();
         let listen = args.service.listen;
-        let state =
+        let radar_mapping = radar_mapping(args.radar_config.as_deref())?;
+        let mut state =
             crate::server::prepare(args.service, args.decisions, &args.database.database_url)
                 .await?;
+        tracing::info!(mapping = %serde_json::to_string(&radar_mapping)?, "radar mapping");
+        state.service.radar_mapping = std::sync::Arc::new(radar_mapping);
         let listener = tokio::net::TcpListener::bind(listen).await?;
         let address = listener.local_addr()?;
         if args.demo {
@@ -78,4 +86,19 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         store.close().await;
         Ok(())
     })
+}
+
+/// The radar mapping a `--radar-config` file gives (checked, the error
+/// naming the file and the field), or the defaults.
+fn radar_mapping(
+    file: Option<&std::path::Path>,
+) -> anyhow::Result<crate::radar::tracks::config::RadarTrackConfig> {
+    use crate::radar::tracks::config::RadarTrackConfig;
+    let Some(file) = file else {
+        return Ok(RadarTrackConfig::default());
+    };
+    let bytes = std::fs::read(file)
+        .map_err(|e| anyhow::anyhow!("reading the radar config {}: {e}", file.display()))?;
+    RadarTrackConfig::from_json(&bytes)
+        .map_err(|e| anyhow::anyhow!("the radar config {}: {e}", file.display()))
 }

@@ -275,7 +275,7 @@ pub fn assess_memoised(
     let (corridor, mut report) = corridor_for(track, design, config);
     let parts = TrackParts::of(track, &frame, &corridor, config.track_parts_rule);
     report.path = parts.describe(track.path.len());
-    let issues = parts.issues();
+    let issues = [parts.issues(), unknown_motion(track)].concat();
     let found = locate(track, network, &frame, &parts, &corridor, config);
 
     let mut evaluator = Evaluator::resume(design, config, memo);
@@ -322,6 +322,22 @@ pub fn assess_memoised(
         data_issues: issues,
     };
     (assessment, evaluator.into_memo())
+}
+
+/// The issue of a track without a motion (`operations.md` §5): named by
+/// every decision, none CONTINUE unless sheltered.
+fn unknown_motion(track: &VortexTrack) -> Vec<DataIssue> {
+    track
+        .motion_unknown_up_to_ms
+        .map(|u| DataIssue {
+            kind: crate::ops::data_issue::DataIssueKind::MotionUnknown,
+            pointer: Some("/motion".into()),
+            description: format!(
+                "the radar gave no motion: the corridor covers every motion up to {u} m/s"
+            ),
+        })
+        .into_iter()
+        .collect()
 }
 
 /// What the geometry found for a candidate section.
@@ -401,11 +417,17 @@ pub fn corridor_for(
         config.wind_of_concern_ms,
     );
     notes.extend(note);
+    let growth = config.uncertainty_growth_ms + track.motion_unknown_up_to_ms.unwrap_or(0.0);
+    if let Some(u) = track.motion_unknown_up_to_ms {
+        notes.push(format!(
+            "motion unknown: the corridor grows by σ + {u} m/s, every motion up to {u} m/s"
+        ));
+    }
     let corridor = Corridor {
         horizon_s: config.horizon_s,
         wind_radius_m: r_wind,
         position_uncertainty_m: config.position_uncertainty_m,
-        uncertainty_growth_ms: config.uncertainty_growth_ms,
+        uncertainty_growth_ms: growth,
     };
     let report = CorridorReport {
         horizon_s: config.horizon_s,
@@ -414,7 +436,7 @@ pub fn corridor_for(
         core_radius_m: core_radius,
         wind_radius_m: r_wind,
         position_uncertainty_m: config.position_uncertainty_m,
-        uncertainty_growth_ms: config.uncertainty_growth_ms,
+        uncertainty_growth_ms: growth,
         max_radius_m: corridor.max_radius(),
         path: String::new(),
         notes,

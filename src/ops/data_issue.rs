@@ -27,6 +27,9 @@ pub enum DataIssueKind {
     PathOutOfOrder,
     /// A path point after the prediction horizon T_h.
     PathBeyondHorizon,
+    /// The track gives no motion (`motion_unknown_up_to_ms`): the corridor
+    /// covers every motion up to that speed.
+    MotionUnknown,
 }
 
 impl DataIssueKind {
@@ -38,6 +41,7 @@ impl DataIssueKind {
             | DataIssueKind::PathDuplicateTime
             | DataIssueKind::PathOutOfOrder
             | DataIssueKind::PathBeyondHorizon => "track parts disagree",
+            DataIssueKind::MotionUnknown => "motion unknown",
         }
     }
 }

@@ -120,6 +120,15 @@ pub struct VortexTrack {
     /// Run the dynamic check of `operations.md` §3 for this track.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic_check: Option<bool>,
+    /// The motion is unknown (a radar detection that gives none): the
+    /// vortex may move in any direction at up to this speed. The corridor
+    /// grows by it on top of σ, r(τ) = r_wind + r₀ + (σ + u)·τ about the
+    /// centre, which holds every such motion, and every decision names the
+    /// missing motion and is never CONTINUE unless sheltered
+    /// (`operations.md` §5). Absent: `motion` is the motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 60.0)]
+    pub motion_unknown_up_to_ms: Option<f64>,
 }
 
 fn finite_in(v: f64, lo: f64, hi: f64) -> bool {
@@ -178,6 +187,14 @@ impl VortexTrack {
             errors.push(FieldError::new(
                 "/motion/heading_deg",
                 "must be in [0, 360] degrees",
+            ));
+        }
+        if let Some(u) = self.motion_unknown_up_to_ms
+            && !MOTION_SPEED_MS.contains(u)
+        {
+            errors.push(FieldError::new(
+                "/motion_unknown_up_to_ms",
+                MOTION_SPEED_MS.message(),
             ));
         }
         self.validate_wind(&mut errors);

@@ -75,10 +75,11 @@ impl Spool {
         Ok(files)
     }
 
-    /// One pass: every ready file ingested and moved; what became of each.
+    /// One pass: every ready file ingested and moved, storm-tracking
+    /// products first; what became of each.
     pub async fn pass(&self, service: &Service) -> std::io::Result<Vec<(PathBuf, Outcome)>> {
         let mut out = Vec::new();
-        for file in self.ready()? {
+        for file in companions_first(self.ready()?) {
             let outcome = self.ingest(service, &file).await?;
             out.push((file, outcome));
         }
@@ -131,6 +132,24 @@ impl Spool {
 
 /// Move `file` into `dir` as `name`, or `name.N` (N = 1, 2, …) when a file
 /// of that name is there already (a feed may reuse names); the new path.
+/// The files of a pass in the order they are ingested: the storm-tracking
+/// products (58) first, so that the MDA and TVS products of their scan are
+/// mapped with them (`docs/radar.md`, companion), then the others; each
+/// group in name order.
+fn companions_first(files: Vec<PathBuf>) -> Vec<PathBuf> {
+    let (first, rest): (Vec<_>, Vec<_>) = files.into_iter().partition(|f| storm_tracking(f));
+    first.into_iter().chain(rest).collect()
+}
+
+/// Whether a file reads as a storm-tracking product (one that does not
+/// read is not, and fails in its turn).
+fn storm_tracking(file: &Path) -> bool {
+    std::fs::read(file)
+        .ok()
+        .and_then(|b| crate::radar::level3::decode(&b).ok())
+        .is_some_and(|p| p.description.product_code == 58)
+}
+
 fn move_to(file: &Path, dir: &Path, name: &str) -> std::io::Result<PathBuf> {
     let mut target = dir.join(name);
     let mut n = 1;

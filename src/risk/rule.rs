@@ -169,6 +169,7 @@ impl<'a> Rule<'a> {
             path: Vec::new(),
             status: TrackStatus::Active,
             dynamic_check: None,
+            motion_unknown_up_to_ms: None,
         };
         let key = reported.to_bits();
         let memo = self.memos.lock().map(|mut m| m.remove(&key)).ok().flatten();

@@ -35,10 +35,10 @@ use crate::service::app::Service;
 use crate::service::error::ServiceError;
 use crate::service::submit::{Origin, Prepared, Submitted, TrackResponse};
 use crate::store::{ProductAppend, RadarProductRow, Store, StoreError, now_utc_millis};
-use uuid::Uuid;
 use serde::Serialize;
 use time::{Duration, OffsetDateTime};
 use utoipa::ToSchema;
+use uuid::Uuid;
 
 /// The answer to a product: its identity and every track's answer.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -104,7 +104,9 @@ impl Service {
     ) -> Result<Ingested, ServiceError> {
         let sha256 = sha256_hex(&product);
         if let Some((row, entry)) = self.store.radar_product(&sha256).await? {
-            return Ok(Ingested::Repeat(self.answer_stored(origin, row, entry).await?));
+            return Ok(Ingested::Repeat(
+                self.answer_stored(origin, row, entry).await?,
+            ));
         }
         let decoded = decode(&product).map_err(|e| ServiceError::invalid("", e))?;
         let companion = self.companion_of(&decoded).await?;
@@ -147,12 +149,16 @@ impl Service {
                 Ok(Ingested::Created(response(&append.row, &scan, answers)))
             }
             // The same product stored concurrently: answered as a repeat.
-            Err(StoreError::Conflict(why)) => match self.store.radar_product(&append.row.sha256).await? {
-                Some((row, entry)) => Ok(Ingested::Repeat(self.answer_stored(origin, row, entry).await?)),
-                None => Err(ServiceError::Conflict(format!(
-                    "a track of this product was stored concurrently: {why}"
-                ))),
-            },
+            Err(StoreError::Conflict(why)) => {
+                match self.store.radar_product(&append.row.sha256).await? {
+                    Some((row, entry)) => Ok(Ingested::Repeat(
+                        self.answer_stored(origin, row, entry).await?,
+                    )),
+                    None => Err(ServiceError::Conflict(format!(
+                        "a track of this product was stored concurrently: {why}"
+                    ))),
+                }
+            }
             Err(e) => Err(e.into()),
         }
     }
@@ -164,7 +170,10 @@ impl Service {
         append: &ProductAppend,
         prepared: &[Prepared],
     ) -> Result<Vec<Vec<crate::audit::StoredDecision>>, StoreError> {
-        let checks: Vec<_> = prepared.iter().filter_map(|p| p.dynamic().cloned()).collect();
+        let checks: Vec<_> = prepared
+            .iter()
+            .filter_map(|p| p.dynamic().cloned())
+            .collect();
         for row in &checks {
             self.store.insert_dynamic_check(row).await?;
         }
@@ -179,7 +188,10 @@ impl Service {
 
     /// The stored storm-tracking product (58) of the radar and volume scan
     /// of an MDA or TVS product, if one was received (the first received).
-    async fn companion_of(&self, p: &level3::product::Product) -> Result<Option<Companion>, ServiceError> {
+    async fn companion_of(
+        &self,
+        p: &level3::product::Product,
+    ) -> Result<Option<Companion>, ServiceError> {
         if !matches!(p.description.product_code, 141 | 61) {
             return Ok(None);
         }
@@ -190,7 +202,8 @@ impl Service {
             .store
             .radar_product_of_scan(&radar, p.description.volume_scan_time, 58)
             .await?;
-        row.map(|r| Companion::of(&r.sha256, &r.product)).transpose()
+        row.map(|r| Companion::of(&r.sha256, &r.product))
+            .transpose()
     }
 
     /// The answer to a stored product: its tracks derived again from the
@@ -205,15 +218,23 @@ impl Service {
         row: RadarProductRow,
         entry: RadarProductEntry,
     ) -> Result<ProductResponse, ServiceError> {
-        let companion = self.stored_companion(entry.companion_sha256.as_deref()).await?;
+        let companion = self
+            .stored_companion(entry.companion_sha256.as_deref())
+            .await?;
         let scan = stored_scan(&row, companion.as_ref())?;
         let origin = Origin {
             radar: Some(source(&row, entry.companion_sha256.clone())?),
             ..origin
         };
         let mut answers = Vec::with_capacity(scan.tracks.len());
-        for (i, track) in moved(&scan.tracks, row.retimed_by_s).into_iter().enumerate() {
-            let answer = match (self.stored_track_answer(track.clone()).await?, &entry.tracks) {
+        for (i, track) in moved(&scan.tracks, row.retimed_by_s)
+            .into_iter()
+            .enumerate()
+        {
+            let answer = match (
+                self.stored_track_answer(track.clone()).await?,
+                &entry.tracks,
+            ) {
                 (Some(a), _) => a,
                 (None, None) => match self.submit_from(&origin, track).await {
                     Ok(Submitted::Created(a) | Submitted::Retry(a)) => a,
@@ -240,9 +261,16 @@ impl Service {
     }
 
     /// The companion a stored product's entry names, read and checked.
-    async fn stored_companion(&self, sha256: Option<&str>) -> Result<Option<Companion>, ServiceError> {
-        let Some(sha256) = sha256 else { return Ok(None) };
-        stored_companion(self.store.as_ref(), sha256).await.map(Some)
+    async fn stored_companion(
+        &self,
+        sha256: Option<&str>,
+    ) -> Result<Option<Companion>, ServiceError> {
+        let Some(sha256) = sha256 else {
+            return Ok(None);
+        };
+        stored_companion(self.store.as_ref(), sha256)
+            .await
+            .map(Some)
     }
 }
 
@@ -255,9 +283,8 @@ pub struct Companion {
 
 impl Companion {
     fn of(sha256: &str, bytes: &[u8]) -> Result<Self, ServiceError> {
-        let product = decode(bytes).map_err(|e| {
-            ServiceError::Internal(format!("stored radar product {sha256}: {e}"))
-        })?;
+        let product = decode(bytes)
+            .map_err(|e| ServiceError::Internal(format!("stored radar product {sha256}: {e}")))?;
         Ok(Companion {
             sha256: sha256.to_owned(),
             product,
@@ -269,7 +296,9 @@ impl Companion {
 /// is not stored: a recorded companion is always stored with its entry).
 async fn stored_companion(store: &dyn Store, sha256: &str) -> Result<Companion, ServiceError> {
     let (row, _) = store.radar_product(sha256).await?.ok_or_else(|| {
-        ServiceError::Internal(format!("the companion radar product {sha256} is not stored"))
+        ServiceError::Internal(format!(
+            "the companion radar product {sha256} is not stored"
+        ))
     })?;
     Companion::of(&row.sha256, &row.product)
 }
@@ -278,7 +307,9 @@ async fn stored_companion(store: &dyn Store, sha256: &str) -> Result<Companion, 
 fn same_tracks(named: &[ProductTrack], answers: &[TrackResponse]) -> bool {
     named.len() == answers.len()
         && named.iter().zip(answers).all(|(n, a)| {
-            n.vortex_id == a.vortex_id && n.observed_at == a.observed_at && n.track_hash == a.track_hash
+            n.vortex_id == a.vortex_id
+                && n.observed_at == a.observed_at
+                && n.track_hash == a.track_hash
         })
 }
 
@@ -292,7 +323,10 @@ fn product_append(
         .iter()
         .map(|p| p.append(origin))
         .collect::<Result<Vec<_>, _>>()?;
-    let source = origin.radar.as_ref().ok_or_else(|| ServiceError::Internal("a radar product without its source".into()))?;
+    let source = origin
+        .radar
+        .as_ref()
+        .ok_or_else(|| ServiceError::Internal("a radar product without its source".into()))?;
     let entry = RadarProductEntry {
         id: Uuid::new_v4(),
         created_at: row.received_at,
@@ -420,7 +454,10 @@ pub fn stored_scan(
 }
 
 /// The source every decision of the product's tracks records.
-fn source(row: &RadarProductRow, companion_sha256: Option<String>) -> Result<RadarSource, ServiceError> {
+fn source(
+    row: &RadarProductRow,
+    companion_sha256: Option<String>,
+) -> Result<RadarSource, ServiceError> {
     Ok(RadarSource {
         product_sha256: row.sha256.clone(),
         product_code: row.product_code,
@@ -490,7 +527,12 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/tests/fixtures/nexrad/LOT_NMD_2021_06_21_04_22_17"
         );
-        let scan = map(&std::fs::read(path).unwrap(), None, &RadarTrackConfig::default()).unwrap();
+        let scan = map(
+            &std::fs::read(path).unwrap(),
+            None,
+            &RadarTrackConfig::default(),
+        )
+        .unwrap();
         let now = datetime!(2026-12-20 10:00:00.750 UTC);
         let shift = retime_shift(scan.volume_scan_time, now);
         let tracks = moved(&scan.tracks, shift);

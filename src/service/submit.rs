@@ -9,6 +9,7 @@
 //! receipt changed in storage is never served (`audit::entry`).
 
 use crate::access::Role;
+use crate::audit::StoredDecision;
 use crate::audit::entry::TrackEntry;
 use crate::audit::radar_source::RadarSource;
 use crate::audit::record::{Author, DecisionRecord, TrackContext};
@@ -25,7 +26,6 @@ use crate::service::dynamic::{CheckJob, DynamicCheckRef, StoredSection};
 use crate::service::error::ServiceError;
 use crate::service::network::CachedNetwork;
 use crate::service::pool::blocking;
-use crate::audit::StoredDecision;
 use crate::store::{DynamicCheckRow, Store, StoreError, TrackAppend, TrackReceipt, now_utc_millis};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -231,7 +231,10 @@ impl Service {
         track: VortexTrack,
     ) -> Result<Prepared, ServiceError> {
         let received = receive(track, &self.config)?;
-        if stored_answer(self.store.as_ref(), &received).await?.is_some() {
+        if stored_answer(self.store.as_ref(), &received)
+            .await?
+            .is_some()
+        {
             let t = &received.track;
             return Err(ServiceError::Conflict(format!(
                 "a track of radar `{}`, vortex `{}` at {} was already received",

@@ -119,9 +119,8 @@ pub(super) fn verified(
     entry: Option<&StoredEntry>,
 ) -> Result<Option<(RadarProductRow, RadarProductEntry)>, StoreError> {
     let Some(r) = row else { return Ok(None) };
-    let fault = |what: String| {
-        StoreError::Integrity(format!("radar product {asked}: {what}; not served"))
-    };
+    let fault =
+        |what: String| StoreError::Integrity(format!("radar product {asked}: {what}; not served"));
     if r.sha256 != asked || sha256_hex(&r.product) != asked {
         return Err(fault("the stored bytes do not hash to it".into()));
     }
@@ -130,10 +129,20 @@ pub(super) fn verified(
 }
 
 /// The product entry of `row`, checked against it.
-fn checked(row: &RadarProductRow, entry: Option<&StoredEntry>) -> Result<RadarProductEntry, String> {
+fn checked(
+    row: &RadarProductRow,
+    entry: Option<&StoredEntry>,
+) -> Result<RadarProductEntry, String> {
     let entry = entry.ok_or("no audit-chain entry")?;
-    let Ok(ChainEntry::RadarProduct(e)) = entry.read() else {
-        return Err(format!("chain entry {} is not its radar-product entry", entry.seq));
+    let e = match entry.read() {
+        Ok(ChainEntry::RadarProduct(e)) => e,
+        Ok(_) => {
+            return Err(format!(
+                "chain entry {} is not a radar-product entry",
+                entry.seq
+            ));
+        }
+        Err(e) => return Err(format!("chain entry {}: {e}", entry.seq)),
     };
     e.check(&fields(row))?;
     Ok(e)
@@ -154,7 +163,10 @@ fn fields(r: &RadarProductRow) -> ProductFields<'_> {
 
 /// Every stored product against its entry (by `document` key) and every
 /// product entry against its row: each one missing or differing, named.
-pub(super) fn check_products(rows: Vec<RadarProductRow>, entries: Vec<StoredEntry>) -> CoverageCheck {
+pub(super) fn check_products(
+    rows: Vec<RadarProductRow>,
+    entries: Vec<StoredEntry>,
+) -> CoverageCheck {
     let mut by_key: std::collections::HashMap<String, StoredEntry> = entries
         .into_iter()
         .filter_map(|e| e.index.document.clone().map(|k| (k, e)))
@@ -167,7 +179,10 @@ pub(super) fn check_products(rows: Vec<RadarProductRow>, entries: Vec<StoredEntr
         }
     }
     for (key, e) in by_key {
-        faults.push(format!("chain entry {} ({key}): its radar product is not stored", e.seq));
+        faults.push(format!(
+            "chain entry {} ({key}): its radar product is not stored",
+            e.seq
+        ));
     }
     faults.sort();
     CoverageCheck {
@@ -230,7 +245,9 @@ mod tests {
         let intact = row(b"product");
         let key = intact.sha256.clone();
         let entry = stored_entry(&intact);
-        let (served, _) = verified(&key, Some(intact.clone()), Some(&entry)).unwrap().unwrap();
+        let (served, _) = verified(&key, Some(intact.clone()), Some(&entry))
+            .unwrap()
+            .unwrap();
         assert_eq!(served, intact);
         assert!(verified(&key, None, None).unwrap().is_none());
         let mut changed = intact.clone();
@@ -245,7 +262,10 @@ mod tests {
             (shifted, Some(&entry), "retimed_by_s differs"),
         ] {
             let err = verified(&key, Some(r), e).unwrap_err();
-            assert!(matches!(&err, StoreError::Integrity(m) if m.contains(why)), "{err}");
+            assert!(
+                matches!(&err, StoreError::Integrity(m) if m.contains(why)),
+                "{err}"
+            );
         }
         let check = check_products(vec![intact], Vec::new());
         assert_eq!(check.faults.len(), 1, "{:?}", check.faults);

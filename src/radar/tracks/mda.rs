@@ -298,6 +298,7 @@ fn track(
         path: path(p, config, c, storm),
         status: TrackStatus::Active,
         dynamic_check: None,
+        motion_unknown_up_to_ms: None,
     };
     track.validate().map_err(|errors| {
         let what: Vec<String> = errors

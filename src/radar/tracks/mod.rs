@@ -96,7 +96,7 @@ fn scan_with(
     let radar = radar_id(p, &config.radar_id_prefix)?;
     let (tracks, dropped) = match p.description.product_code {
         141 => mda::tracks(p, &radar, config, storms)?,
-        61 => (tvs::tracks(p, &radar)?, Vec::new()),
+        61 => (tvs::tracks(p, &radar, config)?, Vec::new()),
         58 => {
             return Err(MappingError::new(
                 p,

@@ -3,12 +3,16 @@
 //! point features of types 5–8) becomes a track: a TVS detection is never
 //! dropped. The product gives no wind speed a track could use and no
 //! motion for the detection, so the track has no V_max (every section it
-//! may reach is STOP, `operations.md` §5) and motion zero; its id is the
-//! radar, `tvs` and its azimuth and range (degrees, km, rounded), which is
-//! not stable across scans (`docs/radar.md`, open points).
+//! may reach is STOP, `operations.md` §5) and its motion is unknown: motion
+//! zero with `motion_unknown_up_to_ms` = the configured maximum storm speed,
+//! so that its corridor covers every motion up to it and no section it
+//! might reach within the horizon is CONTINUE. Its id is the radar, `tvs`
+//! and its azimuth and range (degrees, km, rounded), which is not stable
+//! across scans (`docs/radar.md`, open points).
 use crate::ids::{RadarId, VortexId};
 use crate::ops::track::{Motion, Position, TrackStatus, VortexTrack};
 use crate::radar::level3::product::{Packet, Point, Product, SymbolDetail};
+use crate::radar::tracks::config::RadarTrackConfig;
 use crate::radar::tracks::scan::{MappingError, azimuth_range, position};
 
 /// Positions of the TVS and ETVS symbols.
@@ -34,7 +38,11 @@ fn detections(p: &Product) -> Vec<Point> {
 
 /// The tracks of a TVS product. The count drawn must be the count the
 /// product states (halfwords 47, 48: TVS and ETVS).
-pub fn tracks(p: &Product, radar: &RadarId) -> Result<Vec<VortexTrack>, MappingError> {
+pub fn tracks(
+    p: &Product,
+    radar: &RadarId,
+    config: &RadarTrackConfig,
+) -> Result<Vec<VortexTrack>, MappingError> {
     let found = detections(p);
     let stated = i64::from(p.description.dependent[3]) + i64::from(p.description.dependent[4]);
     if i64::try_from(found.len()).ok() != Some(stated) {
@@ -67,6 +75,7 @@ pub fn tracks(p: &Product, radar: &RadarId) -> Result<Vec<VortexTrack>, MappingE
                 path: Vec::new(),
                 status: TrackStatus::Active,
                 dynamic_check: None,
+                motion_unknown_up_to_ms: Some(config.max_storm_speed_ms),
             }
         })
         .collect())

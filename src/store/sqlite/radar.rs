@@ -51,8 +51,13 @@ impl RadarProducts for SqliteStore {
     async fn radar_product(
         &self,
         sha256: &str,
-    ) -> Result<Option<(RadarProductRow, crate::audit::product_entry::RadarProductEntry)>, StoreError>
-    {
+    ) -> Result<
+        Option<(
+            RadarProductRow,
+            crate::audit::product_entry::RadarProductEntry,
+        )>,
+        StoreError,
+    > {
         let mut conn = self.pool.acquire().await?;
         let row = sqlx::query("SELECT * FROM radar_products WHERE sha256 = ?")
             .bind(sha256)
