@@ -430,7 +430,10 @@ async fn a_changed_stored_product_is_not_served(db: &TestDb) {
     assert_eq!(verify["status"], "broken", "{verify}");
     let faults = verify["coverage_faults"].to_string();
     assert!(
-        faults.contains(&format!("radar product {}: product differs", sha256_hex(klot()))),
+        faults.contains(&format!(
+            "radar product {}: product differs",
+            sha256_hex(klot())
+        )),
         "{verify}"
     );
 }

@@ -29,8 +29,8 @@ pub struct RadarSource {
     #[schema(value_type = Object)]
     pub mapping: RadarTrackConfig,
     /// SHA-256 of the storm-tracking product (58) of the same radar and
-    /// volume scan whose storm cells the mapping used (longer paths; a TVS's
-    /// motion and id); absent: none was used.
+    /// volume scan whose storm cells the mapping used (the 15–60 min
+    /// forecast path); absent: none was used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub companion_sha256: Option<String>,
 }

@@ -162,10 +162,10 @@ pub struct ChainVerification {
     pub master_versions_checked: u64,
     /// Stored radar products checked against their chain entries.
     pub radar_products_checked: u64,
-    /// Each receipt, master-data version or radar product that differs from
-    /// its chain entry or has none (or an entry whose row is gone), named;
-    /// the status is then
-    /// `broken`. At most [`MAX_FAULTS`] are listed.
+    /// Each receipt, master-data version or radar product that differs
+    /// from its chain entry or has none (or an entry whose row is gone),
+    /// named; the status is then `broken`. At most [`MAX_FAULTS`] are
+    /// listed.
     pub coverage_faults: Vec<String>,
 }
 

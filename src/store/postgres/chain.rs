@@ -9,6 +9,7 @@ use crate::audit::{DecisionRecord, EntryIndex, EntryKind, StoredDecision, Stored
 use crate::store::model::{
     CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
 };
+use crate::store::radar::{RadarProductRow, backfilled_entry};
 use crate::store::shared::{
     APPEND_BATCH, PreparedEntry, StatusDisplayRow, backfill_entries, check_masters,
     check_receipt_page, decision_of, decisions_of, display_rows, link_entries, lost_key,
@@ -451,4 +452,45 @@ pub(super) async fn hashes(
             .fetch_all(pool)
             .await?,
     )
+}
+
+/// Append an entry for every product stored before products were chain
+/// entries, oldest first, on `conn` (in the migration's transaction,
+/// holding the chain's lock); how many.
+pub(super) async fn backfill_products(conn: &mut PgConnection) -> Result<usize, StoreError> {
+    lock_chain(conn).await?;
+    let rows = sqlx::query(
+        "SELECT p.* FROM radar_products p WHERE NOT EXISTS (SELECT 1 FROM decisions d \
+         WHERE d.kind = 'radar_product' AND d.document = 'radar_product/' || p.sha256) \
+         ORDER BY p.received_at, p.sha256",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(product_from_row)
+    .collect::<Result<Vec<_>, _>>()?;
+    let entries = rows
+        .iter()
+        .map(|r| backfilled_entry(r).map(|e| prepare_entry(&e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let n = entries.len();
+    if n > 0 {
+        append_entries(conn, entries).await?;
+    }
+    Ok(n)
+}
+
+pub(super) fn product_from_row(row: &sqlx::postgres::PgRow) -> Result<RadarProductRow, StoreError> {
+    let code: i32 = row.try_get("product_code")?;
+    Ok(RadarProductRow {
+        sha256: row.try_get("sha256")?,
+        product: row.try_get("product")?,
+        product_code: i16::try_from(code)
+            .map_err(|e| StoreError::Internal(format!("product_code {code}: {e}")))?,
+        radar_id: row.try_get("radar_id")?,
+        volume_scan_time: row.try_get("volume_scan_time")?,
+        mapping_config: row.try_get("mapping_config")?,
+        retimed_by_s: row.try_get("retimed_by_s")?,
+        received_at: row.try_get("received_at")?,
+    })
 }

@@ -84,7 +84,7 @@ impl Store for PostgresStore {
         // sqlx takes an advisory lock, so instances starting together migrate once.
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.pool.begin().await?;
-        let attested = chain::backfill(&mut tx).await? + radar::backfill(&mut tx).await?;
+        let attested = chain::backfill(&mut tx).await? + chain::backfill_products(&mut tx).await?;
         status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {

@@ -1,18 +1,18 @@
 //! `radar_products` on PostgreSQL ([`RadarProducts`]).
 
 use super::PostgresStore;
+use super::chain::product_from_row;
 use super::chain::{DECISION_COLUMNS, append_entries, entry_from_row, lock_chain};
 use crate::audit::StoredDecision;
 use crate::audit::product_entry::{RadarProductEntry, product_key};
 use crate::ids::RadarId;
 use crate::store::model::{CoverageCheck, StoreError};
 use crate::store::radar::{
-    ProductAppend, RadarProductRow, RadarProducts, backfilled_entry, check_products,
-    prepare_product, track_decisions, verified,
+    ProductAppend, RadarProductRow, RadarProducts, check_products, prepare_product,
+    track_decisions, verified,
 };
-use crate::store::shared::prepare_entry;
 use async_trait::async_trait;
-use sqlx::{PgConnection, Row};
+use sqlx::PgConnection;
 use time::OffsetDateTime;
 
 #[async_trait]
@@ -109,32 +109,6 @@ impl RadarProducts for PostgresStore {
     }
 }
 
-/// Append an entry for every product stored before products were chain
-/// entries, oldest first, on `conn` (in the migration's transaction,
-/// holding the chain's lock); how many.
-pub(super) async fn backfill(conn: &mut PgConnection) -> Result<usize, StoreError> {
-    lock_chain(conn).await?;
-    let rows = sqlx::query(
-        "SELECT p.* FROM radar_products p WHERE NOT EXISTS (SELECT 1 FROM decisions d \
-         WHERE d.kind = 'radar_product' AND d.document = 'radar_product/' || p.sha256) \
-         ORDER BY p.received_at, p.sha256",
-    )
-    .fetch_all(&mut *conn)
-    .await?
-    .iter()
-    .map(product_from_row)
-    .collect::<Result<Vec<_>, _>>()?;
-    let entries = rows
-        .iter()
-        .map(|r| backfilled_entry(r).map(|e| prepare_entry(&e)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let n = entries.len();
-    if n > 0 {
-        append_entries(conn, entries).await?;
-    }
-    Ok(n)
-}
-
 async fn insert_row(conn: &mut PgConnection, r: &RadarProductRow) -> Result<(), StoreError> {
     sqlx::query(
         "INSERT INTO radar_products (sha256, product, product_code, radar_id, volume_scan_time, \
@@ -151,19 +125,4 @@ async fn insert_row(conn: &mut PgConnection, r: &RadarProductRow) -> Result<(), 
     .execute(&mut *conn)
     .await?;
     Ok(())
-}
-
-fn product_from_row(row: &sqlx::postgres::PgRow) -> Result<RadarProductRow, StoreError> {
-    let code: i32 = row.try_get("product_code")?;
-    Ok(RadarProductRow {
-        sha256: row.try_get("sha256")?,
-        product: row.try_get("product")?,
-        product_code: i16::try_from(code)
-            .map_err(|e| StoreError::Internal(format!("product_code {code}: {e}")))?,
-        radar_id: row.try_get("radar_id")?,
-        volume_scan_time: row.try_get("volume_scan_time")?,
-        mapping_config: row.try_get("mapping_config")?,
-        retimed_by_s: row.try_get("retimed_by_s")?,
-        received_at: row.try_get("received_at")?,
-    })
 }

@@ -8,6 +8,7 @@ use crate::audit::{DecisionRecord, StoredDecision, StoredEntry};
 use crate::store::model::{
     CoverageCheck, MasterKind, MasterRecord, ReceiptKey, StoreError, TrackReceipt,
 };
+use crate::store::radar::{RadarProductRow, backfilled_entry};
 use crate::store::shared::{
     APPEND_BATCH, PreparedEntry, StatusDisplayRow, backfill_entries, check_masters,
     check_receipt_page, decisions_of, display_rows, link_entries, lost_key, pair_receipts,
@@ -17,7 +18,8 @@ use crate::store::sqlite::rows::{
     CURRENT_MASTER, DECISION_COLUMNS, SortableTime, entry_from_row, master_from_row,
     receipt_from_row, sortable,
 };
-use sqlx::SqliteConnection;
+use sqlx::{Row as _, SqliteConnection};
+
 use time::OffsetDateTime;
 
 /// Append `prepared` after the chain's last link, in one batch of INSERTs
@@ -400,4 +402,48 @@ pub(super) async fn hashes(
             .fetch_all(pool)
             .await?,
     )
+}
+
+/// Append an entry for every product stored before products were chain
+/// entries, oldest first, on `conn` (in the migration's write
+/// transaction); how many.
+pub(super) async fn backfill_products(conn: &mut SqliteConnection) -> Result<usize, StoreError> {
+    let rows = sqlx::query(
+        "SELECT p.* FROM radar_products p WHERE NOT EXISTS (SELECT 1 FROM decisions d \
+         WHERE d.kind = 'radar_product' AND d.document = 'radar_product/' || p.sha256) \
+         ORDER BY p.received_at, p.sha256",
+    )
+    .fetch_all(&mut *conn)
+    .await?
+    .iter()
+    .map(product_from_row)
+    .collect::<Result<Vec<_>, _>>()?;
+    let entries = rows
+        .iter()
+        .map(|r| backfilled_entry(r).map(|e| prepare_entry(&e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let n = entries.len();
+    if n > 0 {
+        append_entries(conn, entries).await?;
+    }
+    Ok(n)
+}
+
+pub(super) fn product_from_row(
+    row: &sqlx::sqlite::SqliteRow,
+) -> Result<RadarProductRow, StoreError> {
+    Ok(RadarProductRow {
+        sha256: row.try_get("sha256")?,
+        product: row.try_get("product")?,
+        product_code: code(row.try_get("product_code")?)?,
+        radar_id: row.try_get("radar_id")?,
+        volume_scan_time: row.try_get("volume_scan_time")?,
+        mapping_config: row.try_get("mapping_config")?,
+        retimed_by_s: row.try_get("retimed_by_s")?,
+        received_at: row.try_get("received_at")?,
+    })
+}
+
+fn code(stored: i32) -> Result<i16, StoreError> {
+    i16::try_from(stored).map_err(|e| StoreError::Internal(format!("product_code {stored}: {e}")))
 }

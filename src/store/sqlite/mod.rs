@@ -97,7 +97,7 @@ impl Store for SqliteStore {
     async fn migrate(&self) -> Result<(), StoreError> {
         MIGRATOR.run(&self.pool).await?;
         let mut tx = self.write_tx().await?;
-        let attested = chain::backfill(&mut tx).await? + radar::backfill(&mut tx).await?;
+        let attested = chain::backfill(&mut tx).await? + chain::backfill_products(&mut tx).await?;
         status::backfill_displays(&mut tx).await?;
         tx.commit().await?;
         if attested > 0 {

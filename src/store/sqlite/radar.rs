@@ -2,18 +2,18 @@
 
 use super::SqliteStore;
 use super::chain::append_entries;
+use super::chain::product_from_row;
 use super::rows::{DECISION_COLUMNS, SortableTime, entry_from_row};
 use crate::audit::StoredDecision;
 use crate::audit::product_entry::product_key;
 use crate::ids::RadarId;
 use crate::store::model::{CoverageCheck, StoreError};
 use crate::store::radar::{
-    ProductAppend, RadarProductRow, RadarProducts, backfilled_entry, check_products,
-    prepare_product, track_decisions, verified,
+    ProductAppend, RadarProductRow, RadarProducts, check_products, prepare_product,
+    track_decisions, verified,
 };
-use crate::store::shared::prepare_entry;
 use async_trait::async_trait;
-use sqlx::{Row, SqliteConnection};
+use sqlx::SqliteConnection;
 use time::OffsetDateTime;
 
 #[async_trait]
@@ -112,31 +112,6 @@ impl RadarProducts for SqliteStore {
     }
 }
 
-/// Append an entry for every product stored before products were chain
-/// entries, oldest first, on `conn` (in the migration's write
-/// transaction); how many.
-pub(super) async fn backfill(conn: &mut SqliteConnection) -> Result<usize, StoreError> {
-    let rows = sqlx::query(
-        "SELECT p.* FROM radar_products p WHERE NOT EXISTS (SELECT 1 FROM decisions d \
-         WHERE d.kind = 'radar_product' AND d.document = 'radar_product/' || p.sha256) \
-         ORDER BY p.received_at, p.sha256",
-    )
-    .fetch_all(&mut *conn)
-    .await?
-    .iter()
-    .map(product_from_row)
-    .collect::<Result<Vec<_>, _>>()?;
-    let entries = rows
-        .iter()
-        .map(|r| backfilled_entry(r).map(|e| prepare_entry(&e)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let n = entries.len();
-    if n > 0 {
-        append_entries(conn, entries).await?;
-    }
-    Ok(n)
-}
-
 async fn insert_row(conn: &mut SqliteConnection, r: &RadarProductRow) -> Result<(), StoreError> {
     sqlx::query(
         "INSERT INTO radar_products (sha256, product, product_code, radar_id, volume_scan_time, \
@@ -162,21 +137,4 @@ async fn all_rows(conn: &mut SqliteConnection) -> Result<Vec<RadarProductRow>, S
         .iter()
         .map(product_from_row)
         .collect()
-}
-
-fn product_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<RadarProductRow, StoreError> {
-    Ok(RadarProductRow {
-        sha256: row.try_get("sha256")?,
-        product: row.try_get("product")?,
-        product_code: code(row.try_get("product_code")?)?,
-        radar_id: row.try_get("radar_id")?,
-        volume_scan_time: row.try_get("volume_scan_time")?,
-        mapping_config: row.try_get("mapping_config")?,
-        retimed_by_s: row.try_get("retimed_by_s")?,
-        received_at: row.try_get("received_at")?,
-    })
-}
-
-fn code(stored: i32) -> Result<i16, StoreError> {
-    i16::try_from(stored).map_err(|e| StoreError::Internal(format!("product_code {stored}: {e}")))
 }
