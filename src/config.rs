@@ -71,6 +71,86 @@ pub struct ServiceConfig {
     /// Heartbeat period of the event stream, seconds.
     #[arg(long, env = "TG_EVENT_HEARTBEAT_S", default_value_t = 15.0)]
     pub event_heartbeat_s: f64,
+    #[command(flatten)]
+    pub webhooks: WebhookConfig,
+}
+
+/// How webhook deliveries run (`crate::webhook`, `docs/events.md`).
+#[derive(Debug, Clone, Args, Serialize)]
+pub struct WebhookConfig {
+    /// Period of the delivery worker's look for due subscriptions, ms (it
+    /// also looks whenever events may have been appended).
+    #[arg(long, env = "TG_WEBHOOK_TICK_MS", default_value_t = 1000)]
+    pub webhook_tick_ms: u64,
+    /// A receiver that has not answered after this many seconds has failed.
+    #[arg(long, env = "TG_WEBHOOK_TIMEOUT_S", default_value_t = 10.0)]
+    pub webhook_timeout_s: f64,
+    /// How long an instance's lease on a subscription holds without being
+    /// renewed, seconds; more than the timeout, so that no other instance
+    /// can take over while a POST is in flight.
+    #[arg(long, env = "TG_WEBHOOK_LEASE_S", default_value_t = 30.0)]
+    pub webhook_lease_s: f64,
+    /// The first retry's delay, ms; each next one doubles, up to the cap.
+    #[arg(long, env = "TG_WEBHOOK_RETRY_BASE_MS", default_value_t = 1000)]
+    pub webhook_retry_base_ms: u64,
+    /// The cap of the retry delay, seconds.
+    #[arg(long, env = "TG_WEBHOOK_RETRY_MAX_S", default_value_t = 300.0)]
+    pub webhook_retry_max_s: f64,
+}
+
+impl WebhookConfig {
+    fn validate(&self) -> Result<(), String> {
+        if self.webhook_tick_ms == 0 || self.webhook_retry_base_ms == 0 {
+            return Err("--webhook-tick-ms and --webhook-retry-base-ms must be > 0".into());
+        }
+        let finite = [
+            self.webhook_timeout_s,
+            self.webhook_lease_s,
+            self.webhook_retry_max_s,
+        ];
+        if !finite.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err("--webhook-timeout-s, --webhook-lease-s and --webhook-retry-max-s must be finite numbers > 0".into());
+        }
+        if self.webhook_lease_s <= self.webhook_timeout_s {
+            return Err("--webhook-lease-s must exceed --webhook-timeout-s".into());
+        }
+        Ok(())
+    }
+
+    pub fn tick(&self) -> Duration {
+        Duration::from_millis(self.webhook_tick_ms)
+    }
+
+    pub fn timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.webhook_timeout_s)
+    }
+
+    pub fn lease(&self) -> Duration {
+        Duration::from_secs_f64(self.webhook_lease_s)
+    }
+
+    /// The delay before attempt `n + 1` after `n` consecutive failures
+    /// (n ≥ 1), before jitter: base · 2^(n−1), at most the cap.
+    pub fn retry_delay(&self, failures: i64) -> Duration {
+        let base = Duration::from_millis(self.webhook_retry_base_ms);
+        let cap = Duration::from_secs_f64(self.webhook_retry_max_s);
+        let doublings = u32::try_from(failures.saturating_sub(1))
+            .unwrap_or(u32::MAX)
+            .min(31);
+        base.saturating_mul(1 << doublings).min(cap)
+    }
+}
+
+impl Default for WebhookConfig {
+    fn default() -> Self {
+        Self {
+            webhook_tick_ms: 1000,
+            webhook_timeout_s: 10.0,
+            webhook_lease_s: 30.0,
+            webhook_retry_base_ms: 1000,
+            webhook_retry_max_s: 300.0,
+        }
+    }
 }
 
 /// The origin of checkpoints when none is configured.
@@ -93,6 +173,7 @@ impl std::fmt::Debug for ServiceConfig {
             .field("checkpoint_origin", &self.checkpoint_origin)
             .field("event_tick_ms", &self.event_tick_ms)
             .field("event_heartbeat_s", &self.event_heartbeat_s)
+            .field("webhooks", &self.webhooks)
             .finish()
     }
 }
@@ -116,7 +197,7 @@ impl ServiceConfig {
         if self.body_limit_bytes == 0 {
             return Err("--body-limit-bytes must be > 0".into());
         }
-        Ok(())
+        self.webhooks.validate()
     }
 
     pub fn request_timeout(&self) -> Duration {
@@ -149,6 +230,22 @@ impl Default for ServiceConfig {
             checkpoint_origin: DEFAULT_CHECKPOINT_ORIGIN.into(),
             event_tick_ms: 1000,
             event_heartbeat_s: 15.0,
+            webhooks: WebhookConfig::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WebhookConfig;
+    use std::time::Duration;
+
+    /// base · 2^(n−1) with the defaults (1 s, cap 300 s): 1, 2, 4, …, 256, then 300.
+    #[test]
+    fn retry_delay_doubles_up_to_the_cap() {
+        let c = WebhookConfig::default();
+        let secs: Vec<u64> = (1..=11).map(|n| c.retry_delay(n).as_secs()).collect();
+        assert_eq!(secs, [1, 2, 4, 8, 16, 32, 64, 128, 256, 300, 300]);
+        assert_eq!(c.retry_delay(i64::MAX), Duration::from_secs(300));
     }
 }

@@ -14,6 +14,7 @@
 //! - [`server`], [`config`], [`telemetry`]: start-up, configuration, logs.
 //! - [`import`]: outside data into the service's documents (a line from OpenStreetMap).
 //! - [`risk`]: the tornado risk of a line by Monte Carlo over the SPC climatology (planning).
+//! - [`webhook`]: the delivery of events to subscribed receivers (signed POSTs).
 //! - [`cli`]: the `tornado-guard` command.
 pub mod access;
 pub mod api;
@@ -33,3 +34,4 @@ pub mod service;
 pub mod store;
 pub mod study;
 pub mod telemetry;
+pub mod webhook;

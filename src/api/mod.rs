@@ -26,6 +26,7 @@ pub mod replay;
 pub mod rolling_stock;
 pub mod state;
 pub mod status;
+pub mod subscriptions;
 pub mod tokens;
 pub mod tracks;
 
@@ -62,7 +63,7 @@ use utoipa_axum::routes;
         (name = "master data", description = "Lines, sections and rolling stock, every version kept"),
         (name = "decisions", description = "Vortex tracks in, STOP / RESTRICT / CONTINUE per section out"),
         (name = "audit", description = "Stored decisions and the hash chain"),
-        (name = "events", description = "What changed, once per change, in commit order: JSON pages and a Server-Sent Events stream (docs/events.md)"),
+        (name = "events", description = "What changed, once per change, in commit order: JSON pages, a Server-Sent Events stream, and signed webhooks to subscribed receivers (docs/events.md)"),
         (name = "physics", description = "The physical models, directly"),
         (name = "meta", description = "Metrics and the API contract"),
         (name = "console", description = "The operator console: a page and its assets, no data (docs/console.md)"),
@@ -116,6 +117,14 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(status::release))
         .routes(routes!(status::list_decisions))
         .routes(routes!(events::get_events))
+        .routes(routes!(
+            subscriptions::put_subscription,
+            subscriptions::get_subscription,
+            subscriptions::delete_subscription
+        ))
+        .routes(routes!(subscriptions::list_subscriptions))
+        .routes(routes!(subscriptions::rotate_secret))
+        .routes(routes!(subscriptions::deliveries))
         .routes(routes!(metrics_text))
         .routes(routes!(openapi_json))
         .routes(routes!(console::page))

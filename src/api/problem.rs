@@ -364,6 +364,8 @@ problem_responses! {
     NoSuchRollingStock = 404, "No such rolling stock";
     /// No such dynamic check.
     NoSuchCheck = 404, "No such check";
+    /// No such webhook subscription.
+    NoSuchSubscription = 404, "No such subscription";
 
     // 409: the request conflicts with the stored state.
     /// A vortex track with the same identity but another body is stored.
@@ -407,6 +409,9 @@ problem_responses! {
     InvalidProduct = 422, "Not a readable Level-III vortex product (block and byte offset named), or an invalid track of it";
     /// An invalid filter of the decision list.
     InvalidFilter = 422, "Invalid filter";
+    /// An invalid subscription (a URL that is not http or https, a bad
+    /// filter) or path id: nothing is stored.
+    InvalidSubscription = 422, "Invalid subscription field or id; nothing stored";
 
     // 503: a dependency is unavailable.
     /// The database is unavailable.

@@ -63,6 +63,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             state.service.clone(),
             state.config.event_tick(),
         );
+        let webhooks = crate::webhook::spawn(state.store.clone(), state.config.webhooks.clone())?;
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -75,6 +76,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             spool.abort();
         }
         scheduler.abort();
+        webhooks.abort();
         store.close().await;
         Ok(())
     })

@@ -20,6 +20,8 @@
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
 //! - [`master`]: lines, sections and rolling stock, every version kept.
+//! - [`events`], [`subscriptions`]: the event log as pages and streams;
+//!   webhook subscriptions (their delivery is `crate::webhook`'s).
 //! - [`network`]: the master data as tracks are assessed against it, cached.
 //! - [`app`], [`actor`], [`error`], [`pool`]: the service's state, who asks,
 //!   what can go wrong, and the blocking pool.
@@ -50,6 +52,7 @@ pub mod replay;
 pub mod status;
 pub mod status_events;
 pub mod submit;
+pub mod subscriptions;
 pub mod vortex_watch;
 
 pub use actor::Actor;

@@ -13,6 +13,10 @@
 //! - [`event_model`], [`event_store`]: the event log (issue 16) and its
 //!   [`EventStore`] trait, part of every store; `entry_events`: the
 //!   events of appended chain entries.
+//! - [`subscription_model`], [`subscription_store`]: webhook
+//!   subscriptions, their cursors, leases and delivery attempts (issue 16),
+//!   the [`SubscriptionStore`] trait, part of every store;
+//!   `subscription_sql`: its statements, one text for both backends.
 //! - `shared`: what both dialects compute the same way (chain links,
 //!   preconditions, stored names).
 
@@ -25,6 +29,9 @@ mod postgres;
 pub mod radar;
 mod shared;
 mod sqlite;
+pub mod subscription_model;
+mod subscription_sql;
+pub mod subscription_store;
 
 pub use contract::Store;
 pub use event_model::*;
@@ -33,6 +40,8 @@ pub use model::*;
 pub use postgres::PostgresStore;
 pub use radar::{RadarProductRow, RadarProducts};
 pub use sqlite::SqliteStore;
+pub use subscription_model::*;
+pub use subscription_store::SubscriptionStore;
 
 use std::sync::Arc;
 

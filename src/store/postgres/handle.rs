@@ -36,4 +36,12 @@ impl PostgresStore {
             listener: Listener::new(database_url),
         })
     }
+
+    /// Start a write transaction (the chain's lock is taken by the writes
+    /// that need it).
+    pub(super) async fn write_tx(
+        &self,
+    ) -> Result<sqlx::Transaction<'static, sqlx::Postgres>, StoreError> {
+        Ok(self.pool.begin().await?)
+    }
 }

@@ -642,3 +642,5 @@ impl Store for PostgresStore {
         self.pool.close().await;
     }
 }
+
+crate::store::subscription_sql::subscription_store_impl!(handle::PostgresStore);

@@ -609,3 +609,5 @@ impl Store for SqliteStore {
         self.pool.close().await;
     }
 }
+
+crate::store::subscription_sql::subscription_store_impl!(handle::SqliteStore);
