@@ -63,19 +63,37 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
         lease_until: Some(lease),
         ..row.clone()
     };
+    // The step's event is appended in the step's transaction: with the
+    // stored step, never with a refused one.
+    let event = |row: &store::DynamicCheckRow| store::NewEvent {
+        event_type: store::EventType::DynamicCheckProgress,
+        effective_at: row.updated_at,
+        recorded_at: row.updated_at,
+        line_id: None,
+        section_id: None,
+        dedupe_key: None,
+        payload: "{}".into(),
+    };
+    let events_before = s.last_event_id().await.unwrap();
     let running = step(DynamicCheckState::Running, 1, r#"{"sections_total":1}"#);
     assert!(
-        s.advance_dynamic_check(&running, DynamicCheckState::Queued)
+        s.advance_dynamic_check(&running, DynamicCheckState::Queued, Some(&event(&running)))
             .await
             .unwrap()
     );
     // A writer that still believes the check queued loses.
     let refused = step(DynamicCheckState::Refused, 2, "{}");
     assert!(
-        !s.advance_dynamic_check(&refused, DynamicCheckState::Queued)
+        !s.advance_dynamic_check(&refused, DynamicCheckState::Queued, Some(&event(&refused)))
             .await
             .unwrap()
     );
+    let appended = s
+        .events_after(events_before, &store::EventFilter::default(), 10)
+        .await
+        .unwrap();
+    assert_eq!(appended.len(), 1, "one event, the stored step's");
+    assert_eq!(appended[0].event.effective_at, running.updated_at);
     assert!(s.renew_dynamic_check_lease(row.id, lease).await.unwrap());
     let stored = s.dynamic_check(row.id).await.unwrap().unwrap();
     assert_eq!(stored.state, DynamicCheckState::Running);
@@ -89,7 +107,7 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
 
     let failed = step(DynamicCheckState::Failed, 3, r#"{"error":"failed"}"#);
     assert!(
-        s.advance_dynamic_check(&failed, DynamicCheckState::Running)
+        s.advance_dynamic_check(&failed, DynamicCheckState::Running, None)
             .await
             .unwrap()
     );
@@ -97,7 +115,7 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
     for late in [DynamicCheckState::Running, DynamicCheckState::Done] {
         let late = step(late, 4, r#"{"late":true}"#);
         assert!(
-            !s.advance_dynamic_check(&late, DynamicCheckState::Running)
+            !s.advance_dynamic_check(&late, DynamicCheckState::Running, None)
                 .await
                 .unwrap()
         );
@@ -105,7 +123,7 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
     assert!(!s.renew_dynamic_check_lease(row.id, lease).await.unwrap());
     let done = step(DynamicCheckState::Done, 4, "{}");
     assert!(
-        s.advance_dynamic_check(&done, DynamicCheckState::Failed)
+        s.advance_dynamic_check(&done, DynamicCheckState::Failed, None)
             .await
             .is_err(),
         "a transition out of a final state is not even tried"

@@ -4,10 +4,13 @@
 //! staleness of a vortex (its dedupe key is the vortex and its newest
 //! scan, so instances racing append it once).
 //!
-//! They are appended after the state they report is stored, in their own
-//! transaction: an instance stopped in between loses that event (the
-//! check's state and the chain are unaffected; `docs/events.md` says so).
-//! A failure to append is logged, never fails the check or the watch.
+//! A check's event is appended in the transaction that stores its step
+//! (`Store::advance_dynamic_check`): no step without its event, no event
+//! without its step. `vortex.stale` reports no stored state: the watch
+//! computes staleness from the stored scans on every pass and appends the
+//! event with its dedupe key, so a pass after a crash (or another
+//! instance's) appends an event a crashed pass did not; a failure to
+//! append it is logged and retried by the next pass.
 
 use crate::store::{
     DynamicCheckEventPayload, DynamicCheckRow, EventType, NewEvent, Store, UnseenVortex,
@@ -21,8 +24,8 @@ pub struct CheckCounts {
     pub escalations: usize,
 }
 
-/// Append the event of a check's stored step.
-pub async fn record(store: &dyn Store, row: &DynamicCheckRow, counts: CheckCounts) {
+/// The event of a check's step `row` (to be stored with it).
+pub fn step_event(row: &DynamicCheckRow, counts: CheckCounts) -> NewEvent {
     let payload = DynamicCheckEventPayload {
         check_id: row.id,
         radar_id: row.radar_id.clone(),
@@ -38,7 +41,7 @@ pub async fn record(store: &dyn Store, row: &DynamicCheckRow, counts: CheckCount
     } else {
         EventType::DynamicCheckProgress
     };
-    append(store, event_type, row.updated_at, None, &payload).await;
+    new_event(event_type, row.updated_at, None, &payload)
 }
 
 /// Append a `vortex.stale` event for each of `stale` not reported in its
@@ -67,14 +70,13 @@ pub async fn report_stale(store: &dyn Store, stale: &[UnseenVortex]) {
     }
 }
 
-async fn append<T: serde::Serialize>(
-    store: &dyn Store,
+fn new_event<T: serde::Serialize>(
     event_type: EventType,
     effective_at: time::OffsetDateTime,
     dedupe_key: Option<String>,
     payload: &T,
-) {
-    let event = NewEvent {
+) -> NewEvent {
+    NewEvent {
         event_type,
         effective_at,
         recorded_at: now_utc_millis(),
@@ -82,7 +84,17 @@ async fn append<T: serde::Serialize>(
         section_id: None,
         dedupe_key,
         payload: serde_json::to_string(payload).expect("a payload serialises"),
-    };
+    }
+}
+
+async fn append<T: serde::Serialize>(
+    store: &dyn Store,
+    event_type: EventType,
+    effective_at: time::OffsetDateTime,
+    dedupe_key: Option<String>,
+    payload: &T,
+) {
+    let event = new_event(event_type, effective_at, dedupe_key, payload);
     if let Err(e) = store.append_event(&event).await {
         tracing::error!(event = event_type.as_str(), error = %e, "event not appended");
     }

@@ -225,10 +225,13 @@ pub trait Store:
     /// be allowed to become `row.state`, [`DynamicCheckState::may_become`]):
     /// whether it was stored. False, with nothing written, when the check
     /// was ended meanwhile (marked failed as interrupted by an instance).
+    /// `event` (the step's `dynamic_check.*` event), when given, is
+    /// appended in the same transaction, so only with the stored step.
     async fn advance_dynamic_check(
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Set the lease of a check still queued or running to `until`:

@@ -190,18 +190,21 @@ async fn save(
         report: report_json(report),
         ..row.clone()
     };
-    if !store.advance_dynamic_check(&next, row.state).await? {
-        tracing::warn!(check = %row.id, from = row.state.as_str(), to = state.as_str(),
-            "late dynamic check result refused: the check was ended meanwhile (marked failed); not stored");
-        return Ok(false);
-    }
-    *row = next;
     let counts = crate::service::dynamic_events::CheckCounts {
         checked: report.sections.len(),
         total: report.sections_total,
         escalations: report.escalations.len(),
     };
-    crate::service::dynamic_events::record(store, row, counts).await;
+    let event = crate::service::dynamic_events::step_event(&next, counts);
+    if !store
+        .advance_dynamic_check(&next, row.state, Some(&event))
+        .await?
+    {
+        tracing::warn!(check = %row.id, from = row.state.as_str(), to = state.as_str(),
+            "late dynamic check result refused: the check was ended meanwhile (marked failed); not stored");
+        return Ok(false);
+    }
+    *row = next;
     Ok(true)
 }
 

@@ -47,10 +47,14 @@ pub(super) async fn insert(pool: &PgPool, row: &DynamicCheckRow) -> Result<(), S
     Ok(())
 }
 
+/// The compare-and-set of a step, and its event (when given) in the same
+/// transaction, under the chain's lock (event ids are commit order):
+/// appended only when the step is stored.
 pub(super) async fn advance(
     pool: &PgPool,
     row: &DynamicCheckRow,
     from: DynamicCheckState,
+    event: Option<&crate::store::NewEvent>,
 ) -> Result<bool, StoreError> {
     if !from.may_become(row.state) {
         return Err(StoreError::Internal(format!(
@@ -59,7 +63,11 @@ pub(super) async fn advance(
             row.state.as_str()
         )));
     }
-    let done = sqlx::query(
+    let mut tx = pool.begin().await?;
+    if event.is_some() {
+        lock_chain(&mut tx).await?;
+    }
+    let stored = sqlx::query(
         "UPDATE dynamic_checks SET state = $1, updated_at = $2, report = $3 WHERE id = $4 AND state = $5",
     )
     .bind(row.state.as_str())
@@ -67,10 +75,15 @@ pub(super) async fn advance(
     .bind(&row.report)
     .bind(row.id)
     .bind(from.as_str())
-    .execute(pool)
+    .execute(&mut *tx)
     .await?
-    .rows_affected();
-    Ok(done == 1)
+    .rows_affected()
+        == 1;
+    if stored && let Some(event) = event {
+        super::events::insert_events(&mut tx, std::slice::from_ref(event)).await?;
+    }
+    tx.commit().await?;
+    Ok(stored)
 }
 
 pub(super) async fn renew(

@@ -592,8 +592,9 @@ impl Store for PostgresStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::advance(&self.pool, row, from).await
+        checks::advance(&self.pool, row, from, event).await
     }
 
     async fn renew_dynamic_check_lease(

@@ -70,10 +70,13 @@ pub(super) async fn insert(pool: &SqlitePool, row: &DynamicCheckRow) -> Result<(
     }
 }
 
+/// The compare-and-set of a step, and its event (when given) in the same
+/// transaction: appended only when the step is stored.
 pub(super) async fn advance(
     pool: &SqlitePool,
     row: &DynamicCheckRow,
     from: DynamicCheckState,
+    event: Option<&crate::store::NewEvent>,
 ) -> Result<bool, StoreError> {
     if !from.may_become(row.state) {
         return Err(StoreError::Internal(format!(
@@ -90,7 +93,13 @@ pub(super) async fn advance(
     .bind(&row.report)
     .bind(row.id.to_string())
     .bind(from.as_str());
-    one_row(pool, query).await
+    let mut tx = write_tx(pool).await?;
+    let stored = query.execute(&mut *tx).await?.rows_affected() == 1;
+    if stored && let Some(event) = event {
+        super::events::insert_events(&mut tx, std::slice::from_ref(event)).await?;
+    }
+    tx.commit().await?;
+    Ok(stored)
 }
 
 pub(super) async fn renew(

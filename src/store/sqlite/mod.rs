@@ -558,8 +558,13 @@ impl Store for SqliteStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::advance(&self.pool, row, from).await
+        let stored = checks::advance(&self.pool, row, from, event).await?;
+        if stored && event.is_some() {
+            self.wakeups.bump();
+        }
+        Ok(stored)
     }
 
     async fn renew_dynamic_check_lease(
