@@ -231,7 +231,7 @@ pub trait Store:
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
-        event: Option<&crate::store::NewEvent>,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Set the lease of a check still queued or running to `until`:

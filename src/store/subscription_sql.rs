@@ -1,4 +1,4 @@
-//! The SQL of [`crate::store::SubscriptionStore`], one text for both
+//! The SQL of [`crate::store::subscription_store::SubscriptionStore`], one text for both
 //! backends (`$N` placeholders, which SQLite reads as numbered ones too),
 //! and the decoding of a subscription row from either.
 
@@ -129,13 +129,13 @@ where
 macro_rules! subscription_store_impl {
     ($store:ty) => {
         #[async_trait::async_trait]
-        impl crate::store::SubscriptionStore for $store {
+        impl crate::store::subscription_store::SubscriptionStore for $store {
             async fn put_subscription(
                 &self,
-                w: &crate::store::SubscriptionWrite,
-            ) -> Result<bool, crate::store::StoreError> {
+                w: &crate::store::subscription_model::SubscriptionWrite,
+            ) -> Result<bool, crate::store::model::StoreError> {
                 use crate::store::subscription_sql as sql;
-                let now = crate::store::unix_ms(w.now);
+                let now = crate::store::subscription_model::unix_ms(w.now);
                 let (line, section) = (
                     w.filter.line_id.as_ref().map(|l| l.as_str()),
                     w.filter.section_id.as_ref().map(|s| s.as_str()),
@@ -171,7 +171,10 @@ macro_rules! subscription_store_impl {
 
             async fn subscriptions(
                 &self,
-            ) -> Result<Vec<crate::store::Subscription>, crate::store::StoreError> {
+            ) -> Result<
+                Vec<crate::store::subscription_model::Subscription>,
+                crate::store::model::StoreError,
+            > {
                 use crate::store::subscription_sql as sql;
                 sqlx::query(sql::SELECT_ALL)
                     .fetch_all(&self.pool)
@@ -184,7 +187,10 @@ macro_rules! subscription_store_impl {
             async fn subscription(
                 &self,
                 id: &str,
-            ) -> Result<Option<crate::store::Subscription>, crate::store::StoreError> {
+            ) -> Result<
+                Option<crate::store::subscription_model::Subscription>,
+                crate::store::model::StoreError,
+            > {
                 use crate::store::subscription_sql as sql;
                 sqlx::query(sql::SELECT_ONE)
                     .bind(id)
@@ -198,7 +204,7 @@ macro_rules! subscription_store_impl {
             async fn delete_subscription(
                 &self,
                 id: &str,
-            ) -> Result<bool, crate::store::StoreError> {
+            ) -> Result<bool, crate::store::model::StoreError> {
                 let mut tx = self.write_tx().await?;
                 let n = sqlx::query(crate::store::subscription_sql::DELETE)
                     .bind(id)
@@ -213,7 +219,7 @@ macro_rules! subscription_store_impl {
                 &self,
                 id: &str,
                 secret: &str,
-            ) -> Result<bool, crate::store::StoreError> {
+            ) -> Result<bool, crate::store::model::StoreError> {
                 let mut tx = self.write_tx().await?;
                 let n = sqlx::query(crate::store::subscription_sql::ROTATE)
                     .bind(id)
@@ -228,14 +234,17 @@ macro_rules! subscription_store_impl {
             async fn claim_due(
                 &self,
                 now: time::OffsetDateTime,
-                lease: crate::store::Lease,
-            ) -> Result<Vec<crate::store::Subscription>, crate::store::StoreError> {
+                lease: crate::store::subscription_model::Lease,
+            ) -> Result<
+                Vec<crate::store::subscription_model::Subscription>,
+                crate::store::model::StoreError,
+            > {
                 use crate::store::subscription_sql as sql;
                 let mut tx = self.write_tx().await?;
                 let rows = sqlx::query(sql::CLAIM)
-                    .bind(crate::store::unix_ms(now))
+                    .bind(crate::store::subscription_model::unix_ms(now))
                     .bind(lease.owner.to_string())
-                    .bind(crate::store::unix_ms(lease.until))
+                    .bind(crate::store::subscription_model::unix_ms(lease.until))
                     .fetch_all(&mut *tx)
                     .await?;
                 tx.commit().await?;
@@ -245,11 +254,11 @@ macro_rules! subscription_store_impl {
             async fn record_attempt(
                 &self,
                 id: &str,
-                lease: crate::store::Lease,
-                a: &crate::store::DeliveryAttempt,
-            ) -> Result<bool, crate::store::StoreError> {
+                lease: crate::store::subscription_model::Lease,
+                a: &crate::store::subscription_model::DeliveryAttempt,
+            ) -> Result<bool, crate::store::model::StoreError> {
+                use crate::store::subscription_model::unix_ms;
                 use crate::store::subscription_sql as sql;
-                use crate::store::unix_ms;
                 let owner = lease.owner.to_string();
                 let at = unix_ms(a.attempted_at);
                 let next = a.next_attempt_at.map(unix_ms);
@@ -293,10 +302,10 @@ macro_rules! subscription_store_impl {
             async fn advance_cursor(
                 &self,
                 id: &str,
-                lease: crate::store::Lease,
+                lease: crate::store::subscription_model::Lease,
                 through: i64,
-            ) -> Result<bool, crate::store::StoreError> {
-                use crate::store::unix_ms;
+            ) -> Result<bool, crate::store::model::StoreError> {
+                use crate::store::subscription_model::unix_ms;
                 let mut tx = self.write_tx().await?;
                 let n = sqlx::query(crate::store::subscription_sql::DELIVERED)
                     .bind(id)
@@ -315,7 +324,7 @@ macro_rules! subscription_store_impl {
                 &self,
                 id: &str,
                 owner: uuid::Uuid,
-            ) -> Result<(), crate::store::StoreError> {
+            ) -> Result<(), crate::store::model::StoreError> {
                 let mut tx = self.write_tx().await?;
                 sqlx::query(crate::store::subscription_sql::RELEASE)
                     .bind(id)
@@ -330,7 +339,10 @@ macro_rules! subscription_store_impl {
                 &self,
                 id: &str,
                 limit: i64,
-            ) -> Result<Vec<crate::store::DeliveryAttempt>, crate::store::StoreError> {
+            ) -> Result<
+                Vec<crate::store::subscription_model::DeliveryAttempt>,
+                crate::store::model::StoreError,
+            > {
                 use crate::store::subscription_sql as sql;
                 sqlx::query(sql::SELECT_ATTEMPTS)
                     .bind(id)

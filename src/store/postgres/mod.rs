@@ -592,7 +592,7 @@ impl Store for PostgresStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
-        event: Option<&crate::store::NewEvent>,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
         checks::advance(&self.pool, row, from, event).await
     }

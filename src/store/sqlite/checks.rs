@@ -76,7 +76,7 @@ pub(super) async fn advance(
     pool: &SqlitePool,
     row: &DynamicCheckRow,
     from: DynamicCheckState,
-    event: Option<&crate::store::NewEvent>,
+    event: Option<&crate::store::event_model::NewEvent>,
 ) -> Result<bool, StoreError> {
     if !from.may_become(row.state) {
         return Err(StoreError::Internal(format!(

@@ -558,7 +558,7 @@ impl Store for SqliteStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
-        event: Option<&crate::store::NewEvent>,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
         let stored = checks::advance(&self.pool, row, from, event).await?;
         if stored && event.is_some() {
