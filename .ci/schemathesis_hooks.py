@@ -75,6 +75,11 @@ CROSS_FIELD_RULES = [
     (r"", "not a readable product: "),
     (r"", "cannot be mapped: "),
     (r"/tracks/\d+/observed_at", ""),  # a track of the product far from the clock
+    # Webhook subscriptions (service/subscriptions.rs): the schema's pattern
+    # states scheme, authority and no white space; the URL grammar of the
+    # host and port (WHATWG URL, the `url` crate) is the parser's rule.
+    (r"/url", "not a URL"),
+    (r"/url", "must name a host"),
 ]
 
 # The computed and state-dependent rules whose detail is not a fixed text

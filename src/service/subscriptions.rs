@@ -26,8 +26,11 @@ pub const MAX_ATTEMPTS_PAGE: i64 = 1000;
 #[serde(deny_unknown_fields)]
 pub struct SubscriptionRequest {
     /// Where each event is POSTed: an `http` or `https` URL without
-    /// credentials (production receivers should be `https`).
-    #[schema(max_length = 2048)]
+    /// credentials or white space (production receivers should be `https`).
+    #[schema(
+        max_length = 2048,
+        pattern = "^[Hh][Tt][Tt][Pp][Ss]?://[^\\s@/?#]+([/?#]\\S*)?$"
+    )]
     pub url: String,
     /// Only events of these types; empty or absent: every type.
     #[serde(default)]
@@ -247,11 +250,31 @@ fn check_id(id: &str) -> Result<(), ServiceError> {
 }
 
 /// A receiver URL: `http` or `https`, with a host, without credentials
-/// (they would be shown to every administrator listing subscriptions).
+/// (they would be shown to every administrator listing subscriptions) or
+/// white space. The text itself is checked first, as the schema's pattern
+/// states it (the URL parser would strip white space and read `@` as
+/// credentials), then parsed.
 fn check_url(text: &str) -> Result<(), ServiceError> {
     let invalid = |why: &str| Err(ServiceError::invalid("/url", why));
     if text.chars().count() > MAX_URL_LEN {
         return invalid("longer than 2048 characters");
+    }
+    if text.chars().any(char::is_whitespace) {
+        return invalid("must not contain white space");
+    }
+    let lower = text.to_ascii_lowercase();
+    let Some(rest) = lower
+        .strip_prefix("http://")
+        .or_else(|| lower.strip_prefix("https://"))
+    else {
+        return invalid("must be an http or https URL");
+    };
+    let authority = rest.split(['/', '?', '#']).next().unwrap_or_default();
+    if authority.contains('@') {
+        return invalid("must not carry credentials");
+    }
+    if authority.is_empty() {
+        return invalid("must name a host");
     }
     let Ok(url) = url::Url::parse(text) else {
         return invalid("not a URL");
@@ -324,6 +347,8 @@ mod tests {
             "file:///etc/passwd",
             "javascript:alert(1)",
             "http://user:pw@x/",
+            "http://x/\thook",
+            "http:///hook",
             "not a url",
         ] {
             assert!(check_url(bad).is_err(), "{bad}");
