@@ -75,11 +75,14 @@ CROSS_FIELD_RULES = [
     (r"", "not a readable product: "),
     (r"", "cannot be mapped: "),
     (r"/tracks/\d+/observed_at", ""),  # a track of the product far from the clock
-    # Webhook subscriptions (service/subscriptions.rs): the schema's pattern
-    # states scheme, authority and no white space; the URL grammar of the
-    # host and port (WHATWG URL, the `url` crate) is the parser's rule.
+    # Webhook subscriptions (service/subscriptions.rs): the URL grammar
+    # (http or https, a host, no credentials or white space, then WHATWG
+    # URL as the `url` crate parses it) is not stated as a schema pattern.
     (r"/url", "not a URL"),
     (r"/url", "must name a host"),
+    (r"/url", "must be an http or https URL"),
+    (r"/url", "must not carry credentials"),
+    (r"/url", "must not contain white space"),
 ]
 
 # The computed and state-dependent rules whose detail is not a fixed text

@@ -25,12 +25,10 @@ pub const MAX_ATTEMPTS_PAGE: i64 = 1000;
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SubscriptionRequest {
-    /// Where each event is POSTed: an `http` or `https` URL without
-    /// credentials or white space (production receivers should be `https`).
-    #[schema(
-        max_length = 2048,
-        pattern = "^[Hh][Tt][Tt][Pp][Ss]?://[^\\s@/?#]+([/?#]\\S*)?$"
-    )]
+    /// Where each event is POSTed: an `http` or `https` URL with a host,
+    /// without credentials or white space (production receivers should be
+    /// `https`); any other text is a 422 at `/url`.
+    #[schema(max_length = 2048)]
     pub url: String,
     /// Only events of these types; empty or absent: every type.
     #[serde(default)]
@@ -251,9 +249,8 @@ fn check_id(id: &str) -> Result<(), ServiceError> {
 
 /// A receiver URL: `http` or `https`, with a host, without credentials
 /// (they would be shown to every administrator listing subscriptions) or
-/// white space. The text itself is checked first, as the schema's pattern
-/// states it (the URL parser would strip white space and read `@` as
-/// credentials), then parsed.
+/// white space. The text itself is checked first (the URL parser would
+/// strip white space and read `@` as credentials), then parsed.
 fn check_url(text: &str) -> Result<(), ServiceError> {
     let invalid = |why: &str| Err(ServiceError::invalid("/url", why));
     if text.chars().count() > MAX_URL_LEN {
