@@ -72,6 +72,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             state.service.clone(),
             state.config.event_tick(),
         );
+        let webhooks = crate::webhook::spawn(state.store.clone(), state.config.webhooks.clone())?;
         crate::server::serve(
             listener,
             crate::server::app(state),
@@ -84,6 +85,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             spool.abort();
         }
         scheduler.abort();
+        webhooks.abort();
         store.close().await;
         Ok(())
     });

@@ -11,7 +11,12 @@ use uuid::Uuid;
 /// Everything the service keeps.
 #[async_trait]
 pub trait Store:
-    crate::store::radar::RadarProducts + crate::store::event_store::EventStore + Send + Sync + 'static
+    crate::store::radar::RadarProducts
+    + crate::store::event_store::EventStore
+    + crate::store::subscription_store::SubscriptionStore
+    + Send
+    + Sync
+    + 'static
 {
     /// Which backend this is.
     fn backend(&self) -> Backend;
@@ -224,10 +229,13 @@ pub trait Store:
     /// be allowed to become `row.state`, [`DynamicCheckState::may_become`]):
     /// whether it was stored. False, with nothing written, when the check
     /// was ended meanwhile (marked failed as interrupted by an instance).
+    /// `event` (the step's `dynamic_check.*` event), when given, is
+    /// appended in the same transaction, so only with the stored step.
     async fn advance_dynamic_check(
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Set the lease of a check still queued or running to `until`:

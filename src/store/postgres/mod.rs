@@ -592,8 +592,9 @@ impl Store for PostgresStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::advance(&self.pool, row, from).await
+        checks::advance(&self.pool, row, from, event).await
     }
 
     async fn renew_dynamic_check_lease(
@@ -660,3 +661,5 @@ impl Store for PostgresStore {
         self.pool.close().await;
     }
 }
+
+crate::store::subscription_sql::subscription_store_impl!(handle::PostgresStore);

@@ -557,8 +557,13 @@ impl Store for SqliteStore {
         &self,
         row: &DynamicCheckRow,
         from: DynamicCheckState,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::advance(&self.pool, row, from).await
+        let stored = checks::advance(&self.pool, row, from, event).await?;
+        if stored && event.is_some() {
+            self.wakeups.bump();
+        }
+        Ok(stored)
     }
 
     async fn renew_dynamic_check_lease(
@@ -626,3 +631,5 @@ impl Store for SqliteStore {
         self.pool.close().await;
     }
 }
+
+crate::store::subscription_sql::subscription_store_impl!(handle::SqliteStore);
