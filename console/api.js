@@ -61,10 +61,13 @@ export const api = {
   line: (id) => call(`/v1/lines/${encodeURIComponent(id)}`),
   lineStatus: (id, at) =>
     call(`/v1/status?line=${encodeURIComponent(id)}${at ? `&at=${rfc3339(at)}` : ''}`),
+  sectionStatus: (id, at) =>
+    call(`/v1/sections/${encodeURIComponent(id)}/status${at ? `?at=${rfc3339(at)}` : ''}`),
   decision: (id) => call(`/v1/decisions/${id}`),
   history: (section) => call(`/v1/decisions?section=${encodeURIComponent(section)}&limit=500`),
   release: (id, reason) => call(`/v1/decisions/${id}/release`, { method: 'POST', body: { reason } }),
   replay: (id) => call(`/v1/decisions/${id}/replay`, { method: 'POST' }),
   verify: () => call('/v1/audit/verify'),
+  events: (after, limit, types) => call(`/v1/events?after=${after}&limit=${limit}&types=${types}`),
   dynamicCheck: (id) => call(`/v1/dynamic-checks/${id}`),
 };

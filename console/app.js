@@ -27,22 +27,33 @@ const state = {
   records: new Map(),
   selected: null,
   stopLive: null,
-  refreshing: null,
+  /** Sections named by events, to be read again. */
+  pending: new Set(),
+  /** The newest dynamic-check progress per vortex (from the events). */
+  checks: new Map(),
+  /** The timer that reads the pending sections again after a failure. */
+  retry: null,
 };
 
 function setLive(mode, error) {
   const live = $('live');
   const text = {
-    polling: 'live: polling every second',
+    polling: 'live: polling every second (no event stream)',
     streaming: 'live: event stream',
     lost: `connection lost${error ? ` (${error.message})` : ''} — retrying`,
   }[mode];
   live.textContent = text;
   live.className = `live ${mode}`;
+  live.dataset.state = mode;
   $('banner').hidden = mode !== 'lost';
   $('banner').textContent = mode === 'lost' ? `Connection to the service lost: the statuses shown may be out of date. ${error ? error.message : ''}` : '';
   if (error instanceof ApiError && error.status === 401) signOut('The token is no longer accepted.');
+  // Back on the stream: read what an event named while a read failed.
+  if (mode === 'streaming') readPending().catch(() => {});
 }
+
+/** The key of a vortex (anything with `radar_id` and `vortex_id`). */
+const vortexKey = (v) => `${v.radar_id}\u0000${v.vortex_id}`;
 
 /** The time the slider shows: null for now, else a Date. */
 function shownTime() {
@@ -57,32 +68,131 @@ function showSliderTime() {
     : 'now';
 }
 
-/** Re-read every line's status at the time shown; re-render what changed. */
-async function refresh() {
-  if (state.refreshing) return state.refreshing;
-  state.refreshing = (async () => {
+/** Tasks that read and draw statuses run one after the other. */
+let queue = Promise.resolve();
+function serial(task) {
+  const run = queue.then(task);
+  queue = run.catch(() => {});
+  return run;
+}
+
+/** Draw `statuses` (SectionStatus answers): only the sections whose status changed. */
+async function apply(statuses) {
+  const changed = [];
+  for (const s of statuses) {
+    const key = JSON.stringify([s.recommendation, s.speed_kmh, s.governing, s.covering, s.stale_tracks.map((t) => t.vortex_id)]);
+    const before = state.shown.get(s.section_id);
+    if (before && before.key === key) continue;
+    changed.push({ key, status: s });
+  }
+  // A section counts as shown only once it is drawn: a failure here is
+  // drawn again on the next read.
+  for (const { key, status: s } of changed) {
+    state.map.setStatus(s.section_id, s, await standingSafe(s));
+    state.table.setStatus(s.section_id, s);
+    state.shown.set(s.section_id, { key, status: s });
+  }
+  await showVortices(shownTime());
+  if (changed.some((c) => c.status.section_id === state.selected)) await select(state.selected);
+}
+
+/** Re-read every line's status at the time shown (`GET /v1/status`). */
+function refresh() {
+  return serial(async () => {
     const at = shownTime();
     const answers = await Promise.all(state.lines.map((l) => api.lineStatus(l.id, at)));
-    const changed = [];
-    for (const answer of answers) {
-      for (const s of answer.sections) {
-        const key = JSON.stringify([s.recommendation, s.speed_kmh, s.governing, s.covering, s.stale_tracks.map((t) => t.vortex_id)]);
-        const before = state.shown.get(s.section_id);
-        if (before && before.key === key) continue;
-        changed.push({ key, status: s });
+    await apply(answers.flatMap((a) => a.sections));
+  });
+}
+
+/**
+ * Re-read the sections events named (`GET /v1/sections/{id}/status`); on
+ * a failure they stay pending and are read again a second later.
+ */
+function readPending() {
+  return serial(async () => {
+    const ids = [...state.pending];
+    state.pending.clear();
+    if (!ids.length) return;
+    const at = shownTime();
+    try {
+      await apply(await Promise.all(ids.map((id) => api.sectionStatus(id, at))));
+    } catch (e) {
+      for (const id of ids) state.pending.add(id);
+      if (!state.retry) {
+        state.retry = setTimeout(() => {
+          state.retry = null;
+          readPending().catch(() => {});
+        }, 1000);
       }
+      throw e;
     }
-    // A section counts as shown only once it is drawn: a failure here is
-    // drawn again on the next refresh.
-    for (const { key, status: s } of changed) {
-      state.map.setStatus(s.section_id, s, await standingSafe(s));
-      state.table.setStatus(s.section_id, s);
-      state.shown.set(s.section_id, { key, status: s });
+  });
+}
+
+/**
+ * A batch of events from the stream: shown in the event list; the
+ * sections they name are read again (every section when the time shown is
+ * not now: a decision may change any prediction); a dynamic check's
+ * progress is kept for the panel.
+ */
+async function onEvents(events) {
+  let all = false;
+  let panel = false;
+  for (const e of events) {
+    showEvent(e);
+    if (e.type.startsWith('dynamic_check.')) {
+      state.checks.set(vortexKey(e.payload), e.payload);
+      const g = state.selected && state.shown.get(state.selected)?.status.governing;
+      panel ||= Boolean(g && g.radar_id === e.payload.radar_id && g.vortex_id === e.payload.vortex_id);
     }
-    await showVortices(at);
-    if (changed.some((c) => c.status.section_id === state.selected)) await select(state.selected);
-  })();
-  try { await state.refreshing; } finally { state.refreshing = null; }
+    if (e.type === 'vortex.stale') all = true;
+    if (!e.section_id) continue;
+    if (e.type === 'section.status_changed' || e.type.startsWith('decision.')) {
+      if (shownTime() === null) state.pending.add(e.section_id); else all = true;
+    }
+  }
+  if (all) await refresh();
+  await readPending();
+  // The open panel shows the check's progress.
+  if (panel && state.selected) await select(state.selected);
+}
+
+/** How far back the page looks for dynamic checks when it starts, in events. */
+const RECENT_EVENTS = 1000;
+
+/**
+ * The dynamic checks among the last events before `newest` (one page of
+ * the log): only an escalation's record names its check, so the page
+ * learns of a check that escalated nothing from its events alone.
+ */
+async function recent(newest) {
+  const types = 'dynamic_check.progress,dynamic_check.finished';
+  const after = Math.max(0, newest - RECENT_EVENTS);
+  const page = await api.events(after, RECENT_EVENTS, types);
+  for (const e of page.events) state.checks.set(vortexKey(e.payload), e.payload);
+}
+
+/** The event list: newest first, the last 50. */
+function showEvent(e) {
+  const list = $('events');
+  const li = document.createElement('li');
+  li.dataset.eventId = e.id;
+  li.dataset.type = e.type;
+  if (e.section_id) li.dataset.section = e.section_id;
+  const p = e.payload;
+  const word = (st) => (st.recommendation ? `${st.recommendation}${st.speed_kmh != null ? ` ${st.speed_kmh} km/h` : ''}` : 'clear');
+  const what = {
+    'section.status_changed': () => `${p.section_id}: ${word(p.old)} → ${word(p.new)}`,
+    'track.received': () => `vortex ${p.vortex_id}: ${p.decision_ids.length} decisions`,
+    'vortex.stale': () => `vortex ${p.vortex_id}: no scan since ${p.newest_scan_at.slice(11, 19)}`,
+  }[e.type];
+  const detail = what ? what()
+    : e.type.startsWith('dynamic_check.') ? `vortex ${p.vortex_id}: ${p.state}, ${p.sections_checked} of ${p.sections_total} sections, ${p.escalations} escalations`
+      : `${e.section_id || ''} ${p.recommendation || ''}${p.speed_kmh != null ? ` ${p.speed_kmh} km/h` : ''}`;
+  li.textContent = `#${e.id} ${e.effective_at.slice(11, 19)} ${e.type} ${detail}`;
+  list.prepend(li);
+  while (list.children.length > 50) list.lastElementChild.remove();
 }
 
 /** A decision record, read once (records never change). */
@@ -109,7 +219,7 @@ async function showVortices(at) {
   for (const { status } of state.shown.values()) {
     for (const c of status.covering) {
       if (c.kind === 'release') continue;
-      const key = `${c.radar_id}\u0000${c.vortex_id}`;
+      const key = vortexKey(c);
       if (!byVortex.has(key)) byVortex.set(key, new Map());
       byVortex.get(key).set(c.decision_id, c);
     }
@@ -177,17 +287,25 @@ async function startConsole(who) {
   state.lines = await Promise.all(list.map((l) => api.line(l.id)));
   for (const l of state.lines) for (const f of l.line.features) state.features.set(f.id, f);
   const onSelect = (id) => select(id).catch(showError);
-  state.map = new LineMap($('map'), { onSelect });
+  const tiles = document.querySelector('meta[name="tg-tile-url"]');
+  state.map = new LineMap($('map'), { onSelect, tileUrl: tiles && tiles.content });
   state.map.draw(state.lines);
   state.table = new SectionTable($('sections'), {
     onSelect, lineFilter: $('filter-line'), statusFilter: $('filter-status'),
   });
   state.table.draw(state.lines);
-  state.panel = new SectionPanel({ role: who.role, onChanged: () => refresh().catch(showError) });
+  state.panel = new SectionPanel({
+    role: who.role,
+    onChanged: () => refresh().catch(showError),
+    checkOf: (g) => state.checks.get(vortexKey(g)),
+  });
   legend();
   showSliderTime();
   if (who.role === 'admin') return;
-  state.stopLive = startLive({ refresh, onState: setLive });
+  state.stopLive = startLive({ refresh, recent, onEvents, onState: setLive });
+  // The vortices move on while the time shown is now (no request: the
+  // records are read already).
+  setInterval(() => showVortices(shownTime()).catch(showError), 10000);
 }
 
 function showError(e) {

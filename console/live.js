@@ -1,47 +1,118 @@
-// Live updates, behind one interface: `startLive({ refresh, onState })`.
+// Live updates, behind one interface:
+// `startLive({ refresh, recent, onEvents, onState })`.
 //
-// When the service answers `GET /v1/events` (the event stream, SSE), the
-// page reads it with fetch() — EventSource cannot send the Authorization
-// header — and refreshes on every event, reconnecting with Last-Event-ID
-// after a loss. When it answers 404 (no event stream in this build) the
-// page polls: `refresh()` every second. Either way `refresh()` re-reads the
-// statuses and re-renders only what changed, and `onState` hears
-// 'polling' | 'streaming' | 'lost' (with the error).
+// The page reads the service's event stream (`GET /v1/events` with
+// `Accept: text/event-stream`, docs/events.md) with fetch() — EventSource
+// cannot send the Authorization header — and hands every batch of events
+// to `onEvents`. It starts from the newest event there is (after one full
+// `refresh()`, and `recent(newest)` for what the page wants of the events
+// before), and after a loss it reconnects with `Last-Event-ID`: the
+// service then sends exactly the events it missed, so nothing changed
+// while the connection was down goes unseen. Only when the service has no
+// stream (404, a build without it) does the page poll: `refresh()` every
+// second. `onState` hears 'streaming' | 'polling' | 'lost' (with the error).
 
-import { storedToken } from './api.js';
+import { call, storedToken, ApiError } from './api.js';
 
 const POLL_MS = 1000;
-// With the stream, statuses still change as windows open and close: a
-// slower timer re-reads them meanwhile.
-const STREAM_TICK_MS = 5000;
 const RECONNECT_MS = 1000;
+/** Events arriving within this of each other are handed over as one batch. */
+const BATCH_MS = 50;
 
 /** Start live updates; returns a function that stops them. */
-export function startLive({ refresh, onState }) {
+export function startLive(page) {
   const control = { stopped: false, abort: new AbortController() };
-  probe(control).then((hasStream) => {
-    if (control.stopped) return;
-    if (hasStream) stream(control, refresh, onState);
-    else poll(control, refresh, onState);
-  });
+  run(control, page);
   return () => {
     control.stopped = true;
     control.abort.abort();
   };
 }
 
-/** Whether the service has the event stream (`GET /v1/events` not 404). */
-async function probe(control) {
-  try {
-    const r = await fetch('/v1/events?limit=1', {
-      headers: { Authorization: `Bearer ${storedToken()}`, Accept: 'application/json' },
-      signal: control.abort.signal,
-      cache: 'no-store',
-    });
-    return r.ok;
-  } catch {
-    return false;
+const delay = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+/** Stream (reconnecting after a loss), or poll when there is no stream. */
+async function run(control, { refresh, recent, onEvents, onState }) {
+  let lastId = null;
+  while (!control.stopped) {
+    try {
+      if (lastId === null) {
+        const head = await newestEventId();
+        if (head === null) return poll(control, refresh, onState);
+        await Promise.all([refresh(), recent(head)]);
+        lastId = head;
+      }
+      const r = await openStream(lastId, control.abort.signal);
+      if (r.status === 404) return poll(control, refresh, onState);
+      if (!r.ok || !r.body) throw new ApiError(r.status, null);
+      onState('streaming');
+      const batch = batcher(onEvents, (e) => onState('lost', e));
+      await readEvents(r.body, (event) => {
+        if (event.id !== undefined) lastId = event.id;
+        if (event.data !== undefined) batch(JSON.parse(event.data));
+      });
+      throw new Error('the event stream ended');
+    } catch (e) {
+      if (control.stopped) return;
+      onState('lost', e);
+      await delay(RECONNECT_MS);
+    }
   }
+}
+
+/** The stream of the events after `lastId`. */
+function openStream(lastId, signal) {
+  return fetch('/v1/events', {
+    headers: {
+      Authorization: `Bearer ${storedToken()}`,
+      Accept: 'text/event-stream',
+      'Last-Event-ID': String(lastId),
+    },
+    signal,
+    cache: 'no-store',
+  });
+}
+
+/** Whether the log holds an event with an id above `after`. */
+async function anyAfter(after) {
+  const page = await call(`/v1/events?after=${after}&limit=1`);
+  return page.events.length > 0;
+}
+
+/**
+ * The id of the newest event (0: none yet), or null when the service has
+ * no event stream (404). Ids increase in commit order, so "an event after
+ * x" is true below the newest id and false from it on: doubling x, then
+ * bisecting, finds it in O(log n) one-event pages.
+ */
+async function newestEventId() {
+  try {
+    if (!(await anyAfter(0))) return 0;
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 404) return null;
+    throw e;
+  }
+  let lo = 0, hi = 1; // an event after lo; none after hi (once found)
+  while (await anyAfter(hi)) [lo, hi] = [hi, hi * 2];
+  while (hi - lo > 1) {
+    const mid = Math.floor((lo + hi) / 2);
+    if (await anyAfter(mid)) lo = mid; else hi = mid;
+  }
+  return hi;
+}
+
+/** Collect events and hand them to `onEvents` as one batch a moment later. */
+function batcher(onEvents, onError) {
+  let pending = [];
+  return (event) => {
+    pending.push(event);
+    if (pending.length > 1) return;
+    setTimeout(() => {
+      const events = pending;
+      pending = [];
+      Promise.resolve().then(() => onEvents(events)).catch(onError);
+    }, BATCH_MS);
+  };
 }
 
 /** Poll: one refresh a second, never two at once. */
@@ -59,38 +130,10 @@ function poll(control, refresh, onState) {
   tick();
 }
 
-/** Read the event stream; refresh on each event; reconnect after a loss. */
-function stream(control, refresh, onState) {
-  let lastId = null;
-  const timer = setInterval(() => refresh().catch((e) => onState('lost', e)), STREAM_TICK_MS);
-  const connect = async () => {
-    while (!control.stopped) {
-      try {
-        const headers = { Authorization: `Bearer ${storedToken()}`, Accept: 'text/event-stream' };
-        if (lastId !== null) headers['Last-Event-ID'] = lastId;
-        const r = await fetch('/v1/events', { headers, signal: control.abort.signal, cache: 'no-store' });
-        if (!r.ok || !r.body) throw new Error(`event stream: HTTP ${r.status}`);
-        onState('streaming');
-        await refresh();
-        await readEvents(r.body, (event) => {
-          if (event.id !== undefined) lastId = event.id;
-          refresh().catch((e) => onState('lost', e));
-        });
-        throw new Error('event stream ended');
-      } catch (e) {
-        if (control.stopped) break;
-        onState('lost', e);
-        await new Promise((resolve) => setTimeout(resolve, RECONNECT_MS));
-      }
-    }
-    clearInterval(timer);
-  };
-  connect();
-}
-
 /**
  * Parse `text/event-stream` (WHATWG HTML §9.2.6): events end at a blank
- * line; `id:`, `event:` and `data:` fields; lines starting ':' are comments.
+ * line; `id:`, `event:` and `data:` fields; lines starting ':' are comments
+ * (the service's heartbeats).
  */
 async function readEvents(body, onEvent) {
   const reader = body.pipeThrough(new TextDecoderStream()).getReader();

@@ -5,6 +5,11 @@
 //   x = R·(λ − λ₀)·cos φ₀,  y = −R·(φ − φ₀)   (R = 6 371 008.8 m, angles in rad)
 // Over a line's extent (tens of km) its scale error is below 1 %.
 // Zoom and pan change the viewBox (wheel, drag, + / − buttons, arrow keys).
+//
+// Optional map tiles (`--console-tile-url`): XYZ Web Mercator tiles, each
+// drawn as an SVG image on the rectangle its corners project to, under
+// everything else. Within one tile (at the zoom chosen, a few km) the
+// difference between Mercator and this projection is far below a pixel.
 
 const SVG = 'http://www.w3.org/2000/svg';
 const R = 6371008.8;
@@ -45,9 +50,11 @@ export function marker(shape, parent) {
 }
 
 export class LineMap {
-  constructor(svg, { onSelect }) {
+  constructor(svg, { onSelect, tileUrl }) {
     this.svg = svg;
     this.onSelect = onSelect;
+    this.tileUrl = tileUrl || null;
+    this.tileKey = null;
     this.sections = new Map();
     this.bounds = null;
     this.origin = null;
@@ -55,6 +62,10 @@ export class LineMap {
     this.base = el('g', { class: 'sections' }, svg);
     this.vortexLayer = el('g', { class: 'vortices' }, svg);
     svg.insertBefore(this.vortexLayer, this.base);
+    if (this.tileUrl) {
+      this.tileLayer = el('g', { class: 'tiles' }, svg);
+      svg.insertBefore(this.tileLayer, this.vortexLayer);
+    }
     this.labels = el('g', { class: 'labels' }, svg);
     this.bindZoom();
   }
@@ -63,6 +74,40 @@ export class LineMap {
   project([lon, lat]) {
     const [lon0, lat0] = this.origin;
     return [R * (lon - lon0) * RAD * Math.cos(lat0 * RAD), -R * (lat - lat0) * RAD];
+  }
+
+  /** [lon, lat] of x, y in metres (the inverse of `project`). */
+  unproject([x, y]) {
+    const [lon0, lat0] = this.origin;
+    return [lon0 + x / (R * Math.cos(lat0 * RAD)) / RAD, lat0 - y / R / RAD];
+  }
+
+  /**
+   * Draw the tiles covering the view (with a margin) at the zoom whose
+   * ground resolution, 2πR·cos φ₀ / (256·2^z) m per pixel, is nearest the
+   * view's.
+   */
+  drawTiles() {
+    if (!this.tileUrl || !this.origin) return;
+    const circumference = 2 * Math.PI * R * Math.cos(this.origin[1] * RAD);
+    const z = Math.max(0, Math.min(19, Math.round(Math.log2(circumference / (256 * this.metresPerPixel())))));
+    const [x, y, w, h] = this.view;
+    const [west, north] = this.unproject([x - w / 2, y - h / 2]);
+    const [east, south] = this.unproject([x + 1.5 * w, y + 1.5 * h]);
+    const [x0, x1] = [Math.floor(tileX(west, z)), Math.floor(tileX(east, z))];
+    const [y0, y1] = [Math.floor(tileY(north, z)), Math.floor(tileY(south, z))];
+    const key = `${z}/${x0}/${x1}/${y0}/${y1}`;
+    if (key === this.tileKey || (x1 - x0 + 1) * (y1 - y0 + 1) > 200) return;
+    this.tileKey = key;
+    this.tileLayer.replaceChildren();
+    for (let tx = x0; tx <= x1; tx++) {
+      for (let ty = y0; ty <= y1; ty++) {
+        const [left, top] = this.project([tileLon(tx, z), tileLat(ty, z)]);
+        const [right, bottom] = this.project([tileLon(tx + 1, z), tileLat(ty + 1, z)]);
+        const href = this.tileUrl.replace('{z}', z).replace('{x}', tx).replace('{y}', ty);
+        el('image', { href, x: left, y: top, width: right - left, height: bottom - top, preserveAspectRatio: 'none' }, this.tileLayer);
+      }
+    }
   }
 
   /** Draw every section of the line documents `lines` ({id, line: GeoJSON}). */
@@ -176,6 +221,7 @@ export class LineMap {
     this.view = [x, y, w, h];
     this.svg.setAttribute('viewBox', this.view.join(' '));
     this.place();
+    this.drawTiles();
   }
 
   /** Fit the lines (and 6 km around them) into the view. */
@@ -266,6 +312,13 @@ export function vortexPath(track, horizonS) {
   if (out[out.length - 1].tau < end) out.push(knots[knots.length - 1]);
   return out;
 }
+
+/** Web Mercator tile numbers of a longitude / latitude at zoom z (XYZ tiles). */
+const tileX = (lon, z) => ((lon + 180) / 360) * 2 ** z;
+const tileY = (lat, z) => ((1 - Math.asinh(Math.tan(lat * RAD)) / Math.PI) / 2) * 2 ** z;
+/** The longitude / latitude of a tile's north-west corner. */
+const tileLon = (x, z) => (x / 2 ** z) * 360 - 180;
+const tileLat = (y, z) => Math.atan(Math.sinh(Math.PI * (1 - (2 * y) / 2 ** z))) / RAD;
 
 /** The position at `tau` along the knots (linear between them). */
 function positionAt(knots, tau) {

@@ -84,9 +84,10 @@ function stockTable(evaluation) {
 }
 
 export class SectionPanel {
-  constructor({ role, onChanged }) {
+  constructor({ role, onChanged, checkOf }) {
     this.role = role;
     this.onChanged = onChanged;
+    this.checkOf = checkOf;
     this.sectionId = null;
     this.governing = null;
     $('panel-close').addEventListener('click', () => this.close());
@@ -100,14 +101,18 @@ export class SectionPanel {
     });
   }
 
+  /** Close the panel; the focus goes back where it was when it opened. */
   close() {
     this.sectionId = null;
     $('panel').hidden = true;
+    if (this.opener && this.opener.isConnected) this.opener.focus();
+    this.opener = null;
   }
 
   /** Show section `id` (its `feature`) at `status`; reads its decisions. */
   async show(id, feature, status) {
     const first = this.sectionId !== id;
+    if (first && !$('panel').contains(document.activeElement)) this.opener = document.activeElement;
     this.sectionId = id;
     this.governing = status && status.governing;
     $('panel').hidden = false;
@@ -119,7 +124,8 @@ export class SectionPanel {
     if (this.sectionId !== id) return;
     const body = $('panel-body');
     body.replaceChildren(...this.summary(status, record));
-    if (record && record.record.kind === 'escalation') body.appendChild(await this.dynamic(record, id));
+    const check = this.checkId(record);
+    if (check) body.appendChild(await this.dynamic(check, id));
     this.showHistory(history.decisions);
     const releasable = this.role === 'dispatcher' && this.governing && this.governing.kind !== 'release';
     $('release-box').hidden = !releasable;
@@ -160,16 +166,28 @@ export class SectionPanel {
     return out;
   }
 
-  /** The dynamic check that stored an escalation: progress and results. */
-  async dynamic(record, id) {
-    const box = node('section', null, { class: 'dynamic' });
+  /**
+   * The dynamic check of the governing decision: the one that stored it
+   * (an escalation), else the newest the event stream reported for its
+   * vortex (a check still running, or one that escalated nothing).
+   */
+  checkId(record) {
+    if (record && record.record.kind === 'escalation') return record.record.dynamic_check_id;
+    const reported = this.governing && this.checkOf(this.governing);
+    return reported ? reported.check_id : null;
+  }
+
+  /** A dynamic check's progress and its results for section `id`. */
+  async dynamic(checkId, id) {
+    const box = node('section', null, { class: 'dynamic', id: 'dynamic' });
     box.appendChild(node('h3', 'Dynamic check (42-DOF)'));
     try {
-      const check = await api.dynamicCheck(record.record.dynamic_check_id);
+      const check = await api.dynamicCheck(checkId);
       const mine = (check.sections || []).find((s) => s.section_id === id);
       box.appendChild(facts([
         ['State', `${check.state}${check.overdue ? ' (overdue)' : ''}`],
         ['Progress', `${(check.sections || []).length} of ${check.sections_total} sections, ${check.simulations} simulations`],
+        ['Escalations', `${(check.escalations || []).length}${mine ? (mine.escalated ? ', this section escalated' : ', not this section') : ''}`],
         ['D_max here', mine ? fixed(mine.d_max, 3) : '—'],
         ['DAF here', mine ? fixed(mine.daf, 3) : '—'],
       ]));

@@ -67,6 +67,9 @@ export class SectionTable {
     if (!tr) return;
     const name = status && status.recommendation ? status.recommendation : 'clear';
     tr.dataset.status = name;
+    // When the row was last drawn (ms since the epoch): the browser test
+    // measures the time from a change to the page with it.
+    tr.dataset.shownAt = String(Date.now());
     tr.className = `st-${name.toLowerCase()}`;
     const cell = tr.cells[3];
     cell.replaceChildren();

@@ -71,6 +71,13 @@ pub struct ServiceConfig {
     /// Heartbeat period of the event stream, seconds.
     #[arg(long, env = "TG_EVENT_HEARTBEAT_S", default_value_t = 15.0)]
     pub event_heartbeat_s: f64,
+    /// Map tiles under the console's lines: an XYZ tile URL template with
+    /// `{z}`, `{x}` and `{y}` (Web Mercator "slippy map" tiles, e.g.
+    /// `https://tiles.example.org/{z}/{x}/{y}.png`). The console's CSP then
+    /// admits images from that origin only. Without it the map is the lines
+    /// alone (`docs/console.md`).
+    #[arg(long, env = "TG_CONSOLE_TILE_URL")]
+    pub console_tile_url: Option<String>,
 }
 
 /// The origin of checkpoints when none is configured.
@@ -93,6 +100,7 @@ impl std::fmt::Debug for ServiceConfig {
             .field("checkpoint_origin", &self.checkpoint_origin)
             .field("event_tick_ms", &self.event_tick_ms)
             .field("event_heartbeat_s", &self.event_heartbeat_s)
+            .field("console_tile_url", &self.console_tile_url)
             .finish()
     }
 }
@@ -116,7 +124,41 @@ impl ServiceConfig {
         if self.body_limit_bytes == 0 {
             return Err("--body-limit-bytes must be > 0".into());
         }
+        self.console_tile_origin()?;
         Ok(())
+    }
+
+    /// The origin (`scheme://host[:port]`) of the console's tile server,
+    /// None when none is configured; an error when the template is not an
+    /// http(s) URL with `{z}`, `{x}` and `{y}`.
+    pub fn console_tile_origin(&self) -> Result<Option<String>, String> {
+        let Some(template) = &self.console_tile_url else {
+            return Ok(None);
+        };
+        let bad = |why: &str| Err(format!("--console-tile-url {template:?}: {why}"));
+        if let Some(p) = ["{z}", "{x}", "{y}"]
+            .iter()
+            .find(|p| !template.contains(**p))
+        {
+            return bad(&format!("has no {p}"));
+        }
+        if template
+            .chars()
+            .any(|c| c.is_whitespace() || c.is_control())
+        {
+            return bad("has white space");
+        }
+        let example = template
+            .replace("{z}", "0")
+            .replace("{x}", "0")
+            .replace("{y}", "0");
+        match url::Url::parse(&example) {
+            Ok(u) if matches!(u.scheme(), "http" | "https") && u.host_str().is_some() => {
+                Ok(Some(u.origin().ascii_serialization()))
+            }
+            Ok(_) => bad("is not an http(s) URL with a host"),
+            Err(e) => bad(&e.to_string()),
+        }
     }
 
     pub fn request_timeout(&self) -> Duration {
@@ -149,6 +191,42 @@ impl Default for ServiceConfig {
             checkpoint_origin: DEFAULT_CHECKPOINT_ORIGIN.into(),
             event_tick_ms: 1000,
             event_heartbeat_s: 15.0,
+            console_tile_url: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiles(url: &str) -> Result<Option<String>, String> {
+        ServiceConfig {
+            console_tile_url: Some(url.into()),
+            ..ServiceConfig::default()
+        }
+        .console_tile_origin()
+    }
+
+    #[test]
+    fn a_tile_url_names_its_origin_or_is_refused() {
+        assert_eq!(ServiceConfig::default().console_tile_origin(), Ok(None));
+        assert_eq!(
+            tiles("https://tiles.example.org/{z}/{x}/{y}.png?key=a&s=b"),
+            Ok(Some("https://tiles.example.org".into()))
+        );
+        assert_eq!(
+            tiles("http://127.0.0.1:9000/t/{z}/{x}/{y}"),
+            Ok(Some("http://127.0.0.1:9000".into()))
+        );
+        for bad in [
+            "https://tiles.example.org/{z}/{x}.png",
+            "ftp://tiles.example.org/{z}/{x}/{y}.png",
+            "data:,{z}{x}{y}",
+            "https://tiles.example.org/{z}/{x}/{y}.png 'unsafe-inline'",
+            "/{z}/{x}/{y}.png",
+        ] {
+            assert!(tiles(bad).is_err(), "{bad}");
         }
     }
 }

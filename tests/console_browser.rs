@@ -14,6 +14,10 @@ mod assets;
 #[path = "console_browser/browser.rs"]
 mod browser;
 mod common;
+#[path = "console_browser/live.rs"]
+mod live;
+#[path = "console_browser/tiles.rs"]
+mod tiles;
 
 use browser::Browser;
 use common::{TestApp, TestDb, load_sample_data, track_now};
@@ -28,7 +32,7 @@ fn time_of(v: &Value) -> OffsetDateTime {
 }
 
 /// The text the page shows for a recommendation (as `table.js` writes it).
-fn shown(recommendation: &Value, speed_kmh: &Value) -> String {
+pub fn shown(recommendation: &Value, speed_kmh: &Value) -> String {
     match (recommendation.as_str(), speed_kmh.as_f64()) {
         (None, _) => "clear".into(),
         (Some("RESTRICT"), Some(v)) => format!("RESTRICT {v} km/h"),
@@ -53,12 +57,13 @@ fn near_track() -> Value {
 
 struct Scene {
     app: TestApp,
+    scheduler: tokio::task::JoinHandle<()>,
     dispatcher: String,
     operator: String,
     auditor: String,
 }
 
-async fn sign_in(b: &Browser, token: &str, role: &str) {
+pub async fn sign_in(b: &Browser, token: &str, role: &str) {
     b.type_into("#token", token).await;
     b.click("#signin-button").await;
     b.wait_text("#who", |t| t.ends_with(&format!("({role})")))
@@ -72,8 +77,16 @@ async fn sign_out(b: &Browser) {
 }
 
 async fn status_of(s: &Scene, section: &str) -> Value {
+    status_at(s, section, None).await
+}
+
+/// The service's status of `section` at `at` (None: now).
+async fn status_at(s: &Scene, section: &str, at: Option<OffsetDateTime>) -> Value {
+    let query = at
+        .map(|t| format!("?at={}", t.format(&Rfc3339).unwrap().replace('+', "%2B")))
+        .unwrap_or_default();
     s.app
-        .get(&format!("/v1/sections/{section}/status"))
+        .get(&format!("/v1/sections/{section}/status{query}"))
         .bearer_auth(&s.operator)
         .send()
         .await
@@ -83,19 +96,29 @@ async fn status_of(s: &Scene, section: &str) -> Value {
         .unwrap()
 }
 
-/// Submit the track; wait until the page shows every section the answer
-/// made active as the answer says, and every other section clear.
-async fn live_update(b: &Browser, s: &Scene) -> Value {
-    let r = s
-        .app
+/// A track's answer and what the page must show for it.
+pub struct Submitted {
+    pub answer: Value,
+    /// The sections it made active (window started), with their status text.
+    pub active: BTreeMap<String, String>,
+    /// When the answer came ([`live::now_ms`]).
+    pub answered_ms: i64,
+}
+
+/// Submit the near track; wait until the page shows every section the
+/// answer made active as the answer says (table and map label), and every
+/// other section clear.
+pub async fn submit_and_see(b: &Browser, app: &TestApp, dispatcher: &str) -> Submitted {
+    let r = app
         .post("/v1/vortex-tracks")
-        .bearer_auth(&s.dispatcher)
+        .bearer_auth(dispatcher)
         .json(&near_track())
         .send()
         .await
         .unwrap();
     assert_eq!(r.status(), 201);
     let answer: Value = r.json().await.unwrap();
+    let answered_ms = live::now_ms();
     let now = OffsetDateTime::now_utc();
     let mut expected = BTreeMap::new();
     for sec in answer["sections"].as_array().unwrap() {
@@ -132,7 +155,22 @@ async fn live_update(b: &Browser, s: &Scene) -> Value {
         let css = format!("text.label[data-section=\"{id}\"]");
         b.wait_text(&css, |t| t == format!("{id} {want}")).await;
     }
-    answer
+    Submitted {
+        answer,
+        active: expected,
+        answered_ms,
+    }
+}
+
+/// Submit the track on the streaming page: the crossing sections change
+/// through the stream, within 2 s, with no status poll.
+async fn live_update(b: &Browser, s: &Scene) -> Value {
+    live::wait_streaming(b).await;
+    live::forget_requests(b).await;
+    let seen = submit_and_see(b, &s.app, &s.dispatcher).await;
+    let ids: Vec<&String> = seen.active.keys().collect();
+    live::came_through_stream(b, &ids, seen.answered_ms).await;
+    seen.answer
 }
 
 /// Filter the table by status, then sort it by status: the rows shown are
@@ -222,25 +260,12 @@ async fn time_slider(b: &Browser, s: &Scene, answer: &Value) {
         .unwrap();
     let id = sec["section_id"].as_str().unwrap();
     let end = time_of(&sec["window"]["end"]);
-    let minutes = ((end - now).whole_seconds() / 60 + 2) as u64;
+    let minutes = (end - now).whole_seconds() / 60 + 2;
     assert!(
         minutes <= 60,
         "the window ends beyond the slider: {minutes} min"
     );
-    let at = (end + time::Duration::seconds(1)).format(&Rfc3339).unwrap();
-    let later: Value = s
-        .app
-        .get(&format!(
-            "/v1/sections/{id}/status?at={}",
-            at.replace('+', "%2B")
-        ))
-        .bearer_auth(&s.operator)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let later = status_at(s, id, Some(end + time::Duration::seconds(1))).await;
     assert_eq!(later["recommendation"], Value::Null, "{later}");
     let before = shown(
         &sec["evaluation"]["recommendation"],
@@ -248,6 +273,63 @@ async fn time_slider(b: &Browser, s: &Scene, answer: &Value) {
     );
     let row = format!("#sections tr[data-section=\"{id}\"] td:nth-child(4)");
     b.wait_text(&row, |t| t == before).await;
+    set_slider(b, minutes).await;
+    b.wait_text(&row, |t| t == "clear").await;
+    b.shot("slider").await;
+    b.click("#now").await;
+    b.wait_text(&row, |t| t == before).await;
+}
+
+/// A second vortex, 12 km west of CL-15 and moving east: its corridor
+/// reaches the line minutes from now. A section clear now shows the
+/// answer's STOP / RESTRICT with the slider a minute past the window's
+/// start (as `status?at=` says too), and clear again at "now".
+async fn window_opens(b: &Browser, s: &Scene) {
+    let mut t = track_now(include_str!("../data/tracks/crossing-bridge.json"), 0);
+    t["vortex_id"] = json!("V-0002");
+    t["centre"] = json!({"lat_deg": 38.94, "lon_deg": 139.71});
+    let r = s
+        .app
+        .post("/v1/vortex-tracks")
+        .bearer_auth(&s.dispatcher)
+        .json(&t)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let answer: Value = r.json().await.unwrap();
+    let now = OffsetDateTime::now_utc();
+    let sec = answer["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x["evaluation"]["recommendation"] != "CONTINUE")
+        .filter(|x| time_of(&x["window"]["start"]) > now + time::Duration::minutes(1))
+        .min_by_key(|x| time_of(&x["window"]["start"]))
+        .unwrap_or_else(|| panic!("no window opening later: {answer}"));
+    let id = sec["section_id"].as_str().unwrap();
+    let start = time_of(&sec["window"]["start"]);
+    let minutes = (start - now).whole_seconds() / 60 + 2;
+    let at = now + time::Duration::minutes(minutes);
+    assert!(minutes <= 60, "the window opens beyond the slider");
+    assert!(at < time_of(&sec["window"]["end"]), "{sec}");
+    let want = shown(
+        &sec["evaluation"]["recommendation"],
+        &sec["evaluation"]["speed_kmh"],
+    );
+    let then = status_at(s, id, Some(at)).await;
+    assert_eq!(shown(&then["recommendation"], &then["speed_kmh"]), want);
+    let row = format!("#sections tr[data-section=\"{id}\"] td:nth-child(4)");
+    b.wait_text(&row, |t| t == "clear").await;
+    set_slider(b, minutes).await;
+    b.wait_text(&row, |t| t == want).await;
+    b.shot("window-opens").await;
+    b.click("#now").await;
+    b.wait_text(&row, |t| t == "clear").await;
+}
+
+/// Move the slider to `minutes` from now, as a pointer would.
+async fn set_slider(b: &Browser, minutes: i64) {
     b.js(
         "const s = document.getElementById('slider'); s.value = arguments[0]; \
          s.dispatchEvent(new Event('input'));",
@@ -258,10 +340,139 @@ async fn time_slider(b: &Browser, s: &Scene, answer: &Value) {
         t.starts_with(&format!("now + {minutes} min"))
     })
     .await;
-    b.wait_text(&row, |t| t == "clear").await;
-    b.shot("slider").await;
-    b.click("#now").await;
-    b.wait_text(&row, |t| t == before).await;
+}
+
+/// The holding places marked H are the sections whose governing decision
+/// says a standing train is safe there (`GET /v1/status`, then each
+/// governing record's `standing_safe`).
+async fn holding_places(b: &Browser, s: &Scene) {
+    let line: Value = s
+        .app
+        .get("/v1/status?line=coastal")
+        .bearer_auth(&s.operator)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let mut want = Vec::new();
+    for sec in line["sections"].as_array().unwrap() {
+        let g = &sec["governing"];
+        if g.is_null() || g["kind"] == "release" {
+            continue;
+        }
+        let d = g["decision_id"].as_str().unwrap();
+        let record: Value = s
+            .app
+            .get(&format!("/v1/decisions/{d}"))
+            .bearer_auth(&s.operator)
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if record["record"]["assessment"]["section"]["evaluation"]["standing_safe"] == true {
+            want.push(sec["section_id"].clone());
+        }
+    }
+    assert!(!want.is_empty(), "no holding place to see: {line}");
+    b.wait_for(
+        "the holding places",
+        "return [...document.querySelectorAll('text.holding')]\
+           .filter((t) => t.textContent === 'H').map((t) => t.dataset.section);",
+        |v| v == &json!(want),
+    )
+    .await;
+}
+
+/// WebDriver key codes.
+const TAB: &str = "\u{e004}";
+const ENTER: &str = "\u{e007}";
+const ESCAPE: &str = "\u{e00c}";
+const ARROW_LEFT: &str = "\u{e012}";
+const ARROW_RIGHT: &str = "\u{e014}";
+
+async fn press(b: &Browser, key: &str) {
+    let e = b.client.active_element().await.unwrap();
+    e.send_keys(key).await.unwrap();
+}
+
+/// The focused element's id, or its section for a table row.
+async fn focused(b: &Browser) -> Value {
+    b.js(
+        "const e = document.activeElement; return e.tagName === 'TR' ? `row ${e.dataset.section}` : e.id;",
+        vec![],
+    )
+    .await
+}
+
+/// With the keyboard alone: Tab from the filters reaches the table rows;
+/// Enter opens a row's panel and focuses it; Tab reaches its close button,
+/// Enter on it closes the panel and gives the focus back to the row; Space
+/// opens it again, Escape closes it. The slider moves with the arrow keys.
+async fn keyboard(b: &Browser) {
+    b.js("document.getElementById('filter-status').focus();", vec![])
+        .await;
+    let mut row = None;
+    for _ in 0..12 {
+        press(b, TAB).await;
+        if let Some(r) = focused(b)
+            .await
+            .as_str()
+            .and_then(|f| f.strip_prefix("row "))
+        {
+            row = Some(r.to_string());
+            break;
+        }
+    }
+    let id = row.expect("Tab reaches a table row");
+    let on_row = json!(format!("row {id}"));
+    press(b, ENTER).await;
+    b.wait_text("#panel-title", |t| t.starts_with(&id)).await;
+    b.wait_for(
+        "the panel focused",
+        "return document.activeElement.id;",
+        |v| v == "panel",
+    )
+    .await;
+    press(b, TAB).await;
+    assert_eq!(focused(b).await, "panel-close");
+    press(b, ENTER).await;
+    assert!(!b.displayed("#panel").await);
+    assert_eq!(focused(b).await, on_row);
+    press(b, " ").await;
+    b.wait_for(
+        "the panel focused",
+        "return document.activeElement.id;",
+        |v| v == "panel",
+    )
+    .await;
+    press(b, ESCAPE).await;
+    assert!(!b.displayed("#panel").await);
+    assert_eq!(focused(b).await, on_row);
+    b.js("document.getElementById('slider').focus();", vec![])
+        .await;
+    press(b, ARROW_RIGHT).await;
+    b.wait_text("#slider-time", |t| t.starts_with("now + 1 min"))
+        .await;
+    press(b, ARROW_LEFT).await;
+    b.wait_text("#slider-time", |t| t == "now").await;
+}
+
+/// At the window's size the page needs no horizontal scrolling, and the
+/// map and the table are on screen.
+async fn fits(b: &Browser) {
+    let v = b
+        .js(
+            "const inView = (id) => { const r = document.getElementById(id).getBoundingClientRect(); \
+               return r.width > 0 && r.left >= 0 && r.right <= window.innerWidth && r.top < window.innerHeight; }; \
+             return [document.documentElement.scrollWidth <= window.innerWidth, inView('map'), inView('sections')];",
+            vec![],
+        )
+        .await;
+    assert_eq!(v, json!([true, true, true]), "the page does not fit");
 }
 
 /// Release a STOP section's decision as dispatcher, after the confirmation.
@@ -341,13 +552,15 @@ async fn auditor_view(b: &Browser, s: &Scene, answer: &Value) {
 }
 
 async fn scene(db: &TestDb) -> Scene {
-    let app = TestApp::spawn(db).await;
+    let app = TestApp::spawn_with(db, live::config(), |r| r).await;
+    let scheduler = live::scheduler(&app);
     load_sample_data(&app).await;
     let dispatcher = app.token(Role::Dispatcher).await;
     let operator = app.token(Role::Operator).await;
     let auditor = app.token(Role::Auditor).await;
     Scene {
         app,
+        scheduler,
         dispatcher,
         operator,
         auditor,
@@ -364,24 +577,45 @@ async fn console_scenario(db: &TestDb, screenshots: bool) {
     b.wait_text("#signin-title", |t| t == "Sign in").await;
     b.shot("sign-in").await;
     sign_in(&b, &s.dispatcher, "dispatcher").await;
+    tiles::no_tiles(&b).await;
     let answer = live_update(&b, &s).await;
     b.shot("live-stop-restrict").await;
+    fits(&b).await;
     table_filter_and_sort(&b, &answer).await;
+    keyboard(&b).await;
     section_panel(&b, &answer).await;
+    holding_places(&b, &s).await;
     b.shot("section-panel").await;
     time_slider(&b, &s, &answer).await;
+    window_opens(&b, &s).await;
     release(&b, &s, &answer).await;
     b.shot("released").await;
     operator_view(&b, &s, &answer).await;
     auditor_view(&b, &s, &answer).await;
     b.viewport(820, 1180).await;
     b.wait_text("#live", |t| t.starts_with("live")).await;
+    fits(&b).await;
     b.shot("tablet").await;
     b.viewport(1280, 800).await;
-    s.app.shutdown().await;
-    b.wait_text("#live", |t| t.starts_with("connection lost"))
-        .await;
-    b.shot("connection-lost").await;
+    let sec = first(&answer, "RESTRICT");
+    let changed = (
+        sec["section_id"].as_str().unwrap(),
+        sec["decision_id"].as_str().unwrap(),
+    );
+    live::lost_and_resumed(
+        &b,
+        db,
+        (&mut s.app, &mut s.scheduler),
+        &s.dispatcher,
+        changed,
+    )
+    .await;
+    if screenshots {
+        // Once: what the page does does not depend on the backend.
+        live::polls_without_stream(&b).await;
+        tiles::tiles_under_the_lines(&b).await;
+    }
+    s.scheduler.abort();
     b.close().await;
 }
 

@@ -160,6 +160,12 @@ impl TestApp {
         Self::spawn_full(db, config, Default::default(), extend).await
     }
 
+    /// Start the service on `addr`: again where a stopped one listened, so
+    /// that its clients (a browser page) reconnect to it.
+    pub async fn spawn_at(db: &TestDb, config: ServiceConfig, addr: SocketAddr) -> TestApp {
+        Self::start(db, config, Default::default(), |r| r, addr).await
+    }
+
     /// Start the service with a decision-layer configuration.
     pub async fn spawn_deciding(db: &TestDb, decisions: DecisionConfig) -> TestApp {
         Self::spawn_full(db, ServiceConfig::default(), decisions, |r| r).await
@@ -171,13 +177,24 @@ impl TestApp {
         decisions: DecisionConfig,
         extend: impl FnOnce(axum::Router) -> axum::Router,
     ) -> TestApp {
+        let any_port = SocketAddr::from(([127, 0, 0, 1], 0));
+        Self::start(db, config, decisions, extend, any_port).await
+    }
+
+    async fn start(
+        db: &TestDb,
+        config: ServiceConfig,
+        decisions: DecisionConfig,
+        extend: impl FnOnce(axum::Router) -> axum::Router,
+        addr: SocketAddr,
+    ) -> TestApp {
         let store = store::connect(db.url()).await.expect("connect");
         store.migrate().await.expect("migrate");
         let grace = config.shutdown_grace();
         let state =
             tornado_guard::server::state_for(store.clone(), config, decisions).expect("state");
         let router = extend(tornado_guard::server::app(state));
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let listener = tokio::net::TcpListener::bind(addr).await.unwrap();
         let addr = listener.local_addr().unwrap();
         let (tx, rx) = oneshot::channel::<()>();
         let server = tokio::spawn(async move {

@@ -39,6 +39,8 @@ pub async fn served_as_declared() {
         let csp = h["content-security-policy"].to_str().unwrap();
         assert!(csp.contains("script-src 'self'") && csp.contains("connect-src 'self'"));
         assert!(!csp.contains("unsafe-inline"));
+        // No tile server configured: images from the service alone.
+        assert!(csp.contains("img-src 'self' data:;"), "{csp}");
         let etag = h["etag"].to_str().unwrap().to_string();
         let again = app
             .get(path)
@@ -128,20 +130,20 @@ pub fn calls_only_declared_endpoints() {
     let called = called_paths();
     // The whoami, status and release calls at least (a parser that finds
     // nothing must not pass).
-    for needed in ["/v1/whoami", "/v1/status", "/v1/decisions/{}/release"] {
+    for needed in [
+        "/v1/whoami",
+        "/v1/status",
+        "/v1/decisions/{}/release",
+        "/v1/events",
+    ] {
         assert!(
             called.iter().any(|(_, p)| p == needed),
             "{needed} not found in the scripts"
         );
     }
     for (file, path) in &called {
-        if paths.iter().any(|t| matches(t, path)) {
-            continue;
-        }
-        // The event stream is another branch's endpoint: live.js probes it
-        // and uses it only where the service answers it.
         assert!(
-            *file == "live.js" && path == "/v1/events",
+            paths.iter().any(|t| matches(t, path)),
             "{file} calls {path}, which the OpenAPI document does not describe"
         );
     }
