@@ -62,7 +62,7 @@ export const api = {
   lineStatus: (id, at) =>
     call(`/v1/status?line=${encodeURIComponent(id)}${at ? `&at=${rfc3339(at)}` : ''}`),
   sectionStatus: (id, at) =>
-    call(`/v1/sections/${encodeURIComponent(id)}/status${at ? `?at=${rfc3339(at)}` : ''}`),
+    call(`/v1/sections/${encodeURIComponent(id)}/status?${at ? `at=${rfc3339(at)}` : ''}`),
   decision: (id) => call(`/v1/decisions/${id}`),
   history: (section) => call(`/v1/decisions?section=${encodeURIComponent(section)}&limit=500`),
   release: (id, reason) => call(`/v1/decisions/${id}/release`, { method: 'POST', body: { reason } }),
