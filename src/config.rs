@@ -71,6 +71,9 @@ pub struct ServiceConfig {
     /// Heartbeat period of the event stream, seconds.
     #[arg(long, env = "TG_EVENT_HEARTBEAT_S", default_value_t = 15.0)]
     pub event_heartbeat_s: f64,
+    /// Risk runs (`POST /v1/risk/runs`, `docs/risk.md`).
+    #[command(flatten)]
+    pub risk: crate::service::risk_runs::settings::RiskRunSettings,
 }
 
 /// The origin of checkpoints when none is configured.
@@ -93,6 +96,7 @@ impl std::fmt::Debug for ServiceConfig {
             .field("checkpoint_origin", &self.checkpoint_origin)
             .field("event_tick_ms", &self.event_tick_ms)
             .field("event_heartbeat_s", &self.event_heartbeat_s)
+            .field("risk", &self.risk)
             .finish()
     }
 }
@@ -116,7 +120,7 @@ impl ServiceConfig {
         if self.body_limit_bytes == 0 {
             return Err("--body-limit-bytes must be > 0".into());
         }
-        Ok(())
+        self.risk.validate()
     }
 
     pub fn request_timeout(&self) -> Duration {
@@ -149,6 +153,7 @@ impl Default for ServiceConfig {
             checkpoint_origin: DEFAULT_CHECKPOINT_ORIGIN.into(),
             event_tick_ms: 1000,
             event_heartbeat_s: 15.0,
+            risk: Default::default(),
         }
     }
 }

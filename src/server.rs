@@ -39,7 +39,8 @@ pub fn state_for(
     config: ServiceConfig,
     decisions: DecisionConfig,
 ) -> anyhow::Result<AppState> {
-    let mut service = Service::new(store.clone(), decisions);
+    let mut service =
+        Service::new(store.clone(), decisions).with_risk_settings(config.risk.clone());
     if let Some(signer) = checkpoint_signer(&config)? {
         tracing::info!(key_id = signer.key_id(), origin = %config.checkpoint_origin, "audit checkpoints are signed");
         service = service.with_checkpoint_signer(signer);

@@ -23,6 +23,7 @@ pub mod physics;
 pub mod problem;
 pub mod radar;
 pub mod replay;
+pub mod risk;
 pub mod rolling_stock;
 pub mod state;
 pub mod status;
@@ -64,6 +65,7 @@ use utoipa_axum::routes;
         (name = "audit", description = "Stored decisions and the hash chain"),
         (name = "events", description = "What changed, once per change, in commit order: JSON pages and a Server-Sent Events stream (docs/events.md)"),
         (name = "physics", description = "The physical models, directly"),
+        (name = "risk", description = "Tornado risk of a line: Monte Carlo runs over the SPC record, in the background (docs/risk.md)"),
         (name = "meta", description = "Metrics and the API contract"),
         (name = "console", description = "The operator console: a page and its assets, no data (docs/console.md)"),
     )
@@ -111,6 +113,9 @@ fn api_routes() -> (OpenApiRouter<AppState>, OpenApiRouter<AppState>) {
         .routes(routes!(tracks::submit_track))
         .routes(routes!(radar::submit_product))
         .routes(routes!(dynamic::get_dynamic_check))
+        .routes(routes!(risk::submit_run))
+        .routes(routes!(risk::get_run))
+        .routes(routes!(risk::get_run_csv))
         .routes(routes!(status::get_section_status))
         .routes(routes!(status::get_line_status))
         .routes(routes!(status::release))

@@ -334,6 +334,8 @@ problem_responses! {
     NotADecisionId = 400, "Not a decision id";
     /// The path id is not a check id.
     NotACheckId = 400, "Not a check id";
+    /// The path id is not a risk run id.
+    NotARunId = 400, "Not a run id";
 
     // 401: every authenticated endpoint.
     /// No or unknown bearer token.
@@ -352,6 +354,8 @@ problem_responses! {
     MayNotReadStatus = 403, "Role may not read status";
     /// The role may not read dynamic checks.
     MayNotReadChecks = 403, "Role may not read checks";
+    /// Only administrators and auditors read risk runs.
+    MayNotReadRiskRuns = 403, "Role may not read risk runs";
 
     // 404: no such resource.
     /// No such decision.
@@ -364,6 +368,8 @@ problem_responses! {
     NoSuchRollingStock = 404, "No such rolling stock";
     /// No such dynamic check.
     NoSuchCheck = 404, "No such check";
+    /// No such risk run.
+    NoSuchRiskRun = 404, "No such risk run";
 
     // 409: the request conflicts with the stored state.
     /// A vortex track with the same identity but another body is stored.
@@ -376,6 +382,8 @@ problem_responses! {
     ChainHasHole = 409, "The stored chain has a gap or a malformed hash, or lost or changed entries this instance had read";
     /// A release cannot be replayed.
     ReplayOfRelease = 409, "A release (it has nothing to re-evaluate)";
+    /// The risk run is not done: it has no CSV yet.
+    RiskRunNotDone = 409, "The run is not done";
 
     // 412 and 428: optimistic concurrency of master data.
     /// `If-Match` does not name the current version.
@@ -405,12 +413,17 @@ problem_responses! {
     /// A radar product that does not decode (the block and byte offset
     /// named) or map to tracks, or a track of it that is invalid.
     InvalidProduct = 422, "Not a readable Level-III vortex product (block and byte offset named), or an invalid track of it";
+    /// Invalid fields of a risk run, N above this instance's bound, or a
+    /// region, line or configuration the run cannot be prepared for.
+    InvalidRiskRun = 422, "Invalid fields, N above this instance's bound, or a region or line the run cannot use";
     /// An invalid filter of the decision list.
     InvalidFilter = 422, "Invalid filter";
 
     // 503: a dependency is unavailable.
     /// The database is unavailable.
     DbUnavailable = 503, "Database unavailable";
+    /// The database is unavailable, or the SPC record (`--risk-record`) cannot be read.
+    RiskNotConfigured = 503, "Database unavailable, or the tornado record not readable";
     /// The database is unavailable; nothing was stored.
     DbUnavailableNothingStored = 503, "Database unavailable; nothing stored";
     /// The database is unavailable (it holds the rolling stock named by `vehicle_id`).

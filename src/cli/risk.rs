@@ -17,7 +17,7 @@ use crate::risk::dynamic::simulate_crossing;
 use crate::risk::estimate::{RiskConfig, Run};
 use crate::risk::line_model::{LineModel, network_of};
 use crate::risk::tally::RiskResult;
-use crate::risk::{plot, record, sweep};
+use crate::risk::{plot, record, report, sweep};
 use anyhow::{Context, anyhow, bail};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -70,6 +70,10 @@ pub struct RunArgs {
     /// A JSON RiskConfig (rules, traffic, radar); flags below override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// A JSON DecisionConfig for the rule's `ops::assess` (default: the
+    /// service's defaults); a run of the HTTP endpoint records the one it used.
+    #[arg(long)]
+    pub decisions: Option<PathBuf>,
     #[arg(long)]
     pub tornadoes: Option<u64>,
     #[arg(long)]
@@ -174,7 +178,12 @@ fn run_risk(a: &RunArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     let network = IndexedNetwork::new(network_of(line, stock.clone()));
     let model = LineModel::new(&network).map_err(|e| anyhow!(e))?;
-    let decision = DecisionConfig::default();
+    let decision: DecisionConfig = match &a.decisions {
+        Some(p) => serde_json::from_str(&std::fs::read_to_string(p)?)
+            .with_context(|| format!("{}", p.display()))?,
+        None => DecisionConfig::default(),
+    };
+    decision.validate().map_err(|e| anyhow!(e))?;
     let run =
         Run::new(&config, &model, &climatology, &network, &decision).map_err(|e| anyhow!(e))?;
     std::fs::create_dir_all(&a.out)?;
@@ -295,49 +304,7 @@ fn summary(r: &RiskResult) -> serde_json::Value {
 }
 
 fn write_outputs(out: &Path, result: &RiskResult, climatology: &Climatology) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(out.join("sections.csv"))?;
-    w.write_record([
-        "section_id",
-        "km_start",
-        "km_end",
-        "line_speed_kmh",
-        "critical_wind_ms",
-        "crossings_per_year",
-        "dangers_per_year",
-        "p_overturn_per_year",
-        "p_overturn_ci95_low",
-        "p_overturn_ci95_high",
-        "p_overturn_rule_per_year",
-        "p_overturn_rule_ci95_low",
-        "p_overturn_rule_ci95_high",
-        "stop_train_minutes_per_year",
-        "restrict_train_minutes_per_year",
-        "alarms_per_year",
-        "false_alarms_per_year",
-    ])?;
-    for s in &result.sections {
-        let f = |x: f64| format!("{x:.6e}");
-        w.write_record([
-            s.section_id.clone(),
-            s.km_start.to_string(),
-            s.km_end.to_string(),
-            s.line_speed_kmh.to_string(),
-            format!("{:.3}", s.critical_wind_ms),
-            f(s.crossings_per_year.per_year),
-            f(s.dangers_per_year),
-            f(s.overturn.per_year),
-            f(s.overturn.ci95_low),
-            f(s.overturn.ci95_high),
-            f(s.overturn_with_rule.per_year),
-            f(s.overturn_with_rule.ci95_low),
-            f(s.overturn_with_rule.ci95_high),
-            f(s.stop_train_minutes_per_year),
-            f(s.restrict_train_minutes_per_year),
-            f(s.alarms_per_year),
-            f(s.false_alarms_per_year),
-        ])?;
-    }
-    w.flush()?;
+    std::fs::write(out.join("sections.csv"), report::sections_csv(result)?)?;
     let json = serde_json::json!({"climatology": climatology.statistics, "region": climatology.region, "result": result});
     std::fs::write(
         out.join("result.json"),

@@ -59,6 +59,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             )?),
             None => None,
         };
+        let risk = crate::service::risk_runs::worker::spawn_risk_worker(state.service.clone());
         let scheduler = crate::service::status_events::spawn_status_scheduler(
             state.service.clone(),
             state.config.event_tick(),
@@ -75,6 +76,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             spool.abort();
         }
         scheduler.abort();
+        risk.abort();
         store.close().await;
         Ok(())
     })

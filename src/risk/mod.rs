@@ -12,7 +12,7 @@
 //! - [`rule`]: the radar and the service's decision rule;
 //! - [`estimate`], [`tally`]: the run, its ordered sums, the estimates and intervals;
 //! - [`dynamic`]: the 42-DOF model on the worst crossings;
-//! - [`plot`]: the report's figures (SVG text).
+//! - [`plot`]: the report's figures (SVG text); [`report`]: the per-section CSV.
 //! - [`sweep`]: risk against detection probability and lead time.
 //!
 //! `docs/risk.md` states every assumption with its source.
@@ -26,6 +26,7 @@ pub mod line_model;
 pub mod params;
 pub mod plot;
 pub mod record;
+pub mod report;
 pub mod rule;
 pub mod sample;
 pub mod sweep;

@@ -38,16 +38,20 @@ use std::sync::Mutex;
 use time::OffsetDateTime;
 
 /// The radar that feeds the rule.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RadarModel {
     /// p, probability a tornado is detected (e.g. 0.83, a hit rate).
+    #[schema(minimum = 0, maximum = 1, default = 0.83)]
     pub detection_probability: f64,
     /// σ of the detected centre, m, each axis.
+    #[schema(minimum = 0, maximum = 20000, default = 500)]
     pub position_error_m: f64,
     /// Lead time before the tornado first reaches the line, s.
+    #[schema(minimum = 0, maximum = 3600, default = 600)]
     pub lead_time_s: f64,
     /// A decision protects trains only this long after it is issued, s.
+    #[schema(minimum = 0, maximum = 1800, default = 120)]
     pub reaction_s: f64,
 }
 

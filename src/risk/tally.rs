@@ -110,7 +110,7 @@ pub fn keep_worst(worst: &mut Vec<WorstCrossing>, keep: usize) {
 }
 
 /// An annual frequency with its 95 % interval, and the annual probability.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Estimate {
     pub per_year: f64,
     pub ci95_low: f64,
@@ -136,13 +136,15 @@ impl Estimate {
 }
 
 /// One section's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SectionRisk {
     pub section_id: String,
     pub km_start: f64,
     pub km_end: f64,
     pub line_speed_kmh: f64,
-    /// U_cr (D = 1, worst direction, governing rolling stock) at line speed, m/s.
+    /// U_cr (D = 1, worst direction, governing rolling stock) at line speed,
+    /// m/s; null (infinite) in a tunnel.
+    #[schema(value_type = Option<f64>)]
     pub critical_wind_ms: f64,
     /// Tornado paths crossing the section per year.
     pub crossings_per_year: Estimate,
@@ -158,7 +160,7 @@ pub struct SectionRisk {
 }
 
 /// A whole run's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RiskResult {
     pub tornadoes: u64,
     pub seed: u64,

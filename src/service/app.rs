@@ -6,6 +6,7 @@ use crate::radar::tracks::config::RadarTrackConfig;
 use crate::service::block_cache::ChainBlocks;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
+use crate::service::risk_runs::settings::{RiskRunSettings, RiskRunner};
 use crate::service::vortex_watch::VortexWatch;
 use crate::store::Store;
 use std::sync::Arc;
@@ -28,6 +29,8 @@ pub struct Service {
     pub(super) chain_blocks: Arc<ChainBlocks>,
     /// The parameters of the mapping of radar products to tracks.
     pub radar_mapping: Arc<RadarTrackConfig>,
+    /// This instance's risk runs: settings, the SPC record, the worker's wake-up.
+    pub(super) risk: Arc<RiskRunner>,
 }
 
 impl Service {
@@ -44,7 +47,14 @@ impl Service {
             watch: Arc::default(),
             chain_blocks: Arc::default(),
             radar_mapping: Arc::default(),
+            risk: Arc::new(RiskRunner::new(RiskRunSettings::default())),
         }
+    }
+
+    /// The service running risk runs with `settings`.
+    pub fn with_risk_settings(mut self, settings: RiskRunSettings) -> Self {
+        self.risk = Arc::new(RiskRunner::new(settings));
+        self
     }
 
     /// The service signing audit checkpoints with `signer`.

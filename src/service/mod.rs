@@ -19,6 +19,7 @@
 //!   [`status_events`]: the scheduler of section status changes.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
+//! - [`risk_runs`]: tornado risk runs of a line (queued, claimed by one instance, computed in the background).
 //! - [`master`]: lines, sections and rolling stock, every version kept.
 //! - [`network`]: the master data as tracks are assessed against it, cached.
 //! - [`app`], [`actor`], [`error`], [`pool`]: the service's state, who asks,
@@ -47,6 +48,7 @@ pub mod pool;
 pub mod radar;
 pub mod release;
 pub mod replay;
+pub mod risk_runs;
 pub mod status;
 pub mod status_events;
 pub mod submit;

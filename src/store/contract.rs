@@ -11,7 +11,12 @@ use uuid::Uuid;
 /// Everything the service keeps.
 #[async_trait]
 pub trait Store:
-    crate::store::radar::RadarProducts + crate::store::event_store::EventStore + Send + Sync + 'static
+    crate::store::radar::RadarProducts
+    + crate::store::risk_runs::RiskRuns
+    + crate::store::event_store::EventStore
+    + Send
+    + Sync
+    + 'static
 {
     /// Which backend this is.
     fn backend(&self) -> Backend;

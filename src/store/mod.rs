@@ -10,6 +10,7 @@
 //!   receipts, dynamic checks, errors).
 //! - [`contract`]: the [`Store`] trait.
 //! - [`radar`]: stored NEXRAD products ([`RadarProducts`], a part of every store).
+//! - [`risk_runs`]: tornado risk runs, claimed by one instance ([`RiskRuns`], a part of every store).
 //! - [`event_model`], [`event_store`]: the event log (issue 16) and its
 //!   [`EventStore`] trait, part of every store; `entry_events`: the
 //!   events of appended chain entries.
@@ -23,6 +24,7 @@ pub mod event_store;
 pub mod model;
 mod postgres;
 pub mod radar;
+pub mod risk_runs;
 mod shared;
 mod sqlite;
 
@@ -32,6 +34,7 @@ pub use event_store::EventStore;
 pub use model::*;
 pub use postgres::PostgresStore;
 pub use radar::{RadarProductRow, RadarProducts};
+pub use risk_runs::{RiskRunEnd, RiskRunRow, RiskRunState, RiskRuns};
 pub use sqlite::SqliteStore;
 
 use std::sync::Arc;

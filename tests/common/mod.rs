@@ -157,12 +157,27 @@ impl TestApp {
         config: ServiceConfig,
         extend: impl FnOnce(axum::Router) -> axum::Router,
     ) -> TestApp {
-        Self::spawn_full(db, config, Default::default(), extend).await
+        Self::spawn_full(db, config, Default::default(), extend, |_| ()).await
     }
 
     /// Start the service with a decision-layer configuration.
     pub async fn spawn_deciding(db: &TestDb, decisions: DecisionConfig) -> TestApp {
-        Self::spawn_full(db, ServiceConfig::default(), decisions, |r| r).await
+        Self::spawn_full(db, ServiceConfig::default(), decisions, |r| r, |_| ()).await
+    }
+
+    /// Start the service with its risk-run worker (as `serve` does), which
+    /// stops with the test's runtime.
+    pub async fn spawn_with_risk_worker(db: &TestDb, config: ServiceConfig) -> TestApp {
+        Self::spawn_full(
+            db,
+            config,
+            Default::default(),
+            |r| r,
+            |state| {
+                tornado_guard::service::risk_runs::worker::spawn_risk_worker(state.service.clone());
+            },
+        )
+        .await
     }
 
     async fn spawn_full(
@@ -170,12 +185,14 @@ impl TestApp {
         config: ServiceConfig,
         decisions: DecisionConfig,
         extend: impl FnOnce(axum::Router) -> axum::Router,
+        start: impl FnOnce(&tornado_guard::api::state::AppState),
     ) -> TestApp {
         let store = store::connect(db.url()).await.expect("connect");
         store.migrate().await.expect("migrate");
         let grace = config.shutdown_grace();
         let state =
             tornado_guard::server::state_for(store.clone(), config, decisions).expect("state");
+        start(&state);
         let router = extend(tornado_guard::server::app(state));
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();

@@ -36,6 +36,7 @@ mod events;
 mod handle;
 mod listener;
 mod radar;
+mod risk_runs;
 mod rows;
 mod status;
 

@@ -52,6 +52,7 @@ mod events;
 mod handle;
 mod master;
 mod radar;
+mod risk_runs;
 mod rows;
 mod status;
 
