@@ -75,6 +75,14 @@ CROSS_FIELD_RULES = [
     (r"", "not a readable product: "),
     (r"", "cannot be mapped: "),
     (r"/tracks/\d+/observed_at", ""),  # a track of the product far from the clock
+    # Risk runs (service/risk_runs): the instance's bound on N, year and box
+    # order, and what the record holds for the region (stored data).
+    (r"/tornadoes", "exceeds this instance's bound"),
+    (r"/to_year", "must not be before from_year"),
+    (r"/region/lat_max", "must be greater than lat_min"),
+    (r"/region/lon_max", "must be greater than lon_min"),
+    (r"/region", "the region holds no tornado of the record"),
+    (r"/region", "no area is known for state"),
 ]
 
 # The computed and state-dependent rules whose detail is not a fixed text

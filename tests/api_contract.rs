@@ -157,6 +157,17 @@ fn endpoints() -> Vec<(&'static str, &'static str, Value)> {
             "/v1/physics/rtri/curve",
             json!({"vehicle": vehicle}),
         ),
+        // After the line above is stored (the run names it).
+        (
+            "POST",
+            "/v1/risk/runs",
+            json!({"line_id": "coastal", "region": {"kind": "state", "code": "OK", "area_km2": 181037.0},
+                   "from_year": 1950, "to_year": 2018, "tornadoes": 1000, "seed": 1,
+                   "traffic": {"trains_per_hour": 4.0, "train_length_m": 200.0},
+                   "translation_speed_ms": 15.0,
+                   "radar": {"detection_probability": 0.83, "position_error_m": 500.0,
+                             "lead_time_s": 600.0, "reaction_s": 120.0}}),
+        ),
     ]
 }
 

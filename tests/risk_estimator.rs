@@ -160,3 +160,53 @@ fn the_rule_never_raises_the_risk() {
     }
     assert!(removed > 0.0);
 }
+
+/// The dynamic sample (`risk run --dynamic K`): the K crossings kept over
+/// the chunks of a run are the K largest margins of the whole run (the same
+/// as the first K of a longer list kept), and the 42-DOF model runs on
+/// them: on the worst, a result, and with its vortex at half the wind
+/// (V_max and V_m halved) a lower D_max (the aerodynamic loads grow with
+/// the square of the wind, `physics.md` §3).
+#[test]
+fn the_dynamic_sample_is_the_worst_crossings_simulated() {
+    use tornado_guard::risk::dynamic::simulate_crossing;
+    let line = sample_line();
+    let network = IndexedNetwork::new(network_of(line.clone(), stock()));
+    let model = LineModel::new(&network).unwrap();
+    let decision = DecisionConfig::default();
+    let worst = |keep: usize| {
+        let config = RiskConfig {
+            worst_kept: keep,
+            ..sample_config(7, 2500)
+        };
+        let run = Run::new(&config, &model, oklahoma(), &network, &decision).unwrap();
+        run.sums(&|_| ()).worst
+    };
+    let (three, thirty) = (worst(3), worst(30));
+    assert_eq!(thirty.len(), 30);
+    assert_eq!(three[..], thirty[..3]);
+    assert!(thirty.windows(2).all(|w| w[0].margin_ms >= w[1].margin_ms));
+
+    let w = three[0];
+    let section = &model.sections[w.section];
+    let props = &line
+        .features
+        .iter()
+        .find(|f| f.id == section.id)
+        .unwrap()
+        .properties;
+    let vehicle = stock()
+        .into_iter()
+        .find(|v| v.id == props.rolling_stock[0])
+        .unwrap();
+    let strong = simulate_crossing(&w, section, &vehicle, props.structure.kind);
+    let mut half = w;
+    half.tornado.vortex.v_max_ms *= 0.5;
+    half.tornado.vortex.v_m_ms *= 0.5;
+    let weak = simulate_crossing(&half, section, &vehicle, props.structure.kind);
+    let (Some(strong_d), Some(weak_d)) = (strong.d_max, weak.d_max) else {
+        panic!("the model failed: {strong:?} {weak:?}");
+    };
+    assert!(strong_d.is_finite() && weak_d > 0.0, "{strong:?} {weak:?}");
+    assert!(weak_d < strong_d, "{weak_d} !< {strong_d}");
+}

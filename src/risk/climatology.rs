@@ -46,10 +46,9 @@ pub const STATE_AREAS_KM2: &[(&str, f64)] = &[
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Region {
     /// Tornadoes that started in a state (its two-letter code in the
-    /// record); `area_km2` overrides the Census table (which lists the
+    /// record, e.g. `OK`); `area_km2` overrides the Census table (which lists the
     /// states of [`STATE_AREAS_KM2`]).
     State {
-        #[schema(pattern = "^[A-Z]{2}$")]
         code: String,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         #[schema(exclusive_minimum = 0, maximum = 10000000)]

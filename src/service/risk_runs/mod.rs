@@ -35,8 +35,11 @@ use uuid::Uuid;
 
 /// The least N of a run (fewer tornadoes give no interval worth the name).
 pub const MIN_TORNADOES: u64 = 1_000;
-/// The largest bound an instance may set (`--risk-max-tornadoes`).
-pub const MAX_TORNADOES: u64 = 10_000_000;
+/// The largest bound an instance may set (`--risk-max-tornadoes`), the
+/// schema's maximum.
+pub const MAX_TORNADOES: u64 = 1_000_000;
+/// The largest seed (2⁵³ − 1: every JSON reader keeps it exact).
+const MAX_SEED: u64 = (1 << 53) - 1;
 
 /// Who may ask for a run: administrators, who keep the lines it reads; a
 /// run holds a core for up to a minute, so no operational role may queue one.
@@ -183,37 +186,101 @@ pub struct RiskRunView {
 }
 
 impl RiskRunRequest {
-    /// The rules that relate fields or depend on this instance's bound.
+    /// Every bound the schema states, and the rules that relate fields or
+    /// depend on this instance's bound.
     fn check(&self, max_tornadoes: u64) -> Result<(), ServiceError> {
         let mut errors = Vec::new();
-        if self.to_year < self.from_year {
+        let mut within = |pointer: &str, v: f64, (lo, hi): (f64, f64)| {
+            if !(lo..=hi).contains(&v) {
+                errors.push(FieldError::new(
+                    pointer,
+                    format!("must be within [{lo}, {hi}]"),
+                ));
+            }
+        };
+        let years = (first_year().into(), last_year().into());
+        within("/from_year", self.from_year.into(), years);
+        within("/to_year", self.to_year.into(), years);
+        let n = (MIN_TORNADOES as f64, MAX_TORNADOES as f64);
+        within("/tornadoes", self.tornadoes as f64, n);
+        within("/seed", self.seed as f64, (0.0, MAX_SEED as f64));
+        within(
+            "/traffic/trains_per_hour",
+            self.traffic.trains_per_hour,
+            (0.0, 60.0),
+        );
+        within(
+            "/traffic/train_length_m",
+            self.traffic.train_length_m,
+            (10.0, 2000.0),
+        );
+        within(
+            "/translation_speed_ms",
+            self.translation_speed_ms,
+            (1.0, 50.0),
+        );
+        if let Some(r) = &self.radar {
+            within(
+                "/radar/detection_probability",
+                r.detection_probability,
+                (0.0, 1.0),
+            );
+            within(
+                "/radar/position_error_m",
+                r.position_error_m,
+                (0.0, 20_000.0),
+            );
+            within("/radar/lead_time_s", r.lead_time_s, (0.0, 3600.0));
+            within("/radar/reaction_s", r.reaction_s, (0.0, 1800.0));
+        }
+        match self.region {
+            Region::State {
+                area_km2: Some(a), ..
+            } if !(a > 0.0 && a <= 1e7) => errors.push(FieldError::new(
+                "/region/area_km2",
+                "must be within (0, 10000000]",
+            )),
+            Region::State { .. } => {}
+            Region::Box {
+                lat_min,
+                lat_max,
+                lon_min,
+                lon_max,
+            } => {
+                let mut within = |pointer: &str, v: f64, hi: f64| {
+                    if !(-hi..=hi).contains(&v) {
+                        errors.push(FieldError::new(
+                            pointer,
+                            format!("must be within [-{hi}, {hi}]"),
+                        ));
+                    }
+                };
+                within("/region/lat_min", lat_min, 90.0);
+                within("/region/lat_max", lat_max, 90.0);
+                within("/region/lon_min", lon_min, 180.0);
+                within("/region/lon_max", lon_max, 180.0);
+                if lat_max <= lat_min {
+                    errors.push(FieldError::new(
+                        "/region/lat_max",
+                        "must be greater than lat_min",
+                    ));
+                }
+                if lon_max <= lon_min {
+                    errors.push(FieldError::new(
+                        "/region/lon_max",
+                        "must be greater than lon_min",
+                    ));
+                }
+            }
+        }
+        if errors.is_empty() && self.to_year < self.from_year {
             errors.push(FieldError::new("/to_year", "must not be before from_year"));
         }
-        if self.tornadoes > max_tornadoes {
+        if errors.is_empty() && self.tornadoes > max_tornadoes {
             errors.push(FieldError::new(
                 "/tornadoes",
                 format!("exceeds this instance's bound of {max_tornadoes} (--risk-max-tornadoes)"),
             ));
-        }
-        if let Region::Box {
-            lat_min,
-            lat_max,
-            lon_min,
-            lon_max,
-        } = self.region
-        {
-            if lat_max <= lat_min {
-                errors.push(FieldError::new(
-                    "/region/lat_max",
-                    "must be greater than lat_min",
-                ));
-            }
-            if lon_max <= lon_min {
-                errors.push(FieldError::new(
-                    "/region/lon_max",
-                    "must be greater than lon_min",
-                ));
-            }
         }
         match errors.is_empty() {
             true => Ok(()),
