@@ -79,8 +79,10 @@ CROSS_FIELD_RULES = [
     # order, and what the record holds for the region (stored data).
     (r"/tornadoes", "exceeds this instance's bound"),
     (r"/to_year", "must not be before from_year"),
-    (r"/region/lat_max", "must be greater than lat_min"),
-    (r"/region/lon_max", "must be greater than lon_min"),
+    (r"/region/bbox/lat_max", "must be greater than lat_min"),
+    (r"/region/bbox/lon_max", "must be greater than lon_min"),
+    (r"/region", "give exactly one of state and bbox"),
+    (r"/region/area_km2", "give area_km2 only with state"),
     (r"/region", "the region holds no tornado of the record"),
     (r"/region", "no area is known for state"),
 ]

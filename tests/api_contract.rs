@@ -161,7 +161,7 @@ fn endpoints() -> Vec<(&'static str, &'static str, Value)> {
         (
             "POST",
             "/v1/risk/runs",
-            json!({"line_id": "coastal", "region": {"kind": "state", "code": "OK", "area_km2": 181037.0},
+            json!({"line_id": "coastal", "region": {"state": "OK", "area_km2": 181037.0},
                    "from_year": 1950, "to_year": 2018, "tornadoes": 1000, "seed": 1,
                    "traffic": {"trains_per_hour": 4.0, "train_length_m": 200.0},
                    "translation_speed_ms": 15.0,

@@ -39,7 +39,7 @@ fn config(lease_s: f64) -> ServiceConfig {
 fn request() -> Value {
     json!({
         "line_id": "coastal",
-        "region": {"kind": "state", "code": "OK"},
+        "region": {"state": "OK"},
         "tornadoes": 4096,
         "seed": 7,
         "traffic": {"trains_per_hour": 6, "train_length_m": 250},

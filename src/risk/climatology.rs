@@ -42,28 +42,20 @@ pub const STATE_AREAS_KM2: &[(&str, f64)] = &[
 ];
 
 /// Which tornadoes of the record form the climatology.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Region {
-    /// Tornadoes that started in a state (its two-letter code in the
-    /// record, e.g. `OK`); `area_km2` overrides the Census table (which lists the
-    /// states of [`STATE_AREAS_KM2`]).
+    /// Tornadoes that started in a state; `area_km2` overrides the table.
     State {
         code: String,
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        #[schema(exclusive_minimum = 0, maximum = 10000000)]
         area_km2: Option<f64>,
     },
-    /// Tornadoes that started inside a box, degrees (`lat_min < lat_max`,
-    /// `lon_min < lon_max`).
+    /// Tornadoes that started inside a box, degrees.
     Box {
-        #[schema(minimum = -90, maximum = 90)]
         lat_min: f64,
-        #[schema(minimum = -90, maximum = 90)]
         lat_max: f64,
-        #[schema(minimum = -180, maximum = 180)]
         lon_min: f64,
-        #[schema(minimum = -180, maximum = 180)]
         lon_max: f64,
     },
 }

@@ -82,6 +82,64 @@ impl Default for TrafficRequest {
     }
 }
 
+/// A box of latitudes and longitudes, degrees (`lat_min < lat_max`,
+/// `lon_min < lon_max`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BoxRegion {
+    #[schema(minimum = -90, maximum = 90)]
+    pub lat_min: f64,
+    #[schema(minimum = -90, maximum = 90)]
+    pub lat_max: f64,
+    #[schema(minimum = -180, maximum = 180)]
+    pub lon_min: f64,
+    #[schema(minimum = -180, maximum = 180)]
+    pub lon_max: f64,
+}
+
+/// The region of the record: exactly one of `state` (the tornadoes that
+/// started in it) and `bbox` (those that started inside it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RegionRequest {
+    /// A state's two-letter code in the record (e.g. `OK`); its area is the
+    /// US Census Bureau's unless `area_km2` is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state: Option<String>,
+    /// The state's area, km² (only with `state`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0, maximum = 10000000)]
+    pub area_km2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bbox: Option<BoxRegion>,
+}
+
+impl RegionRequest {
+    /// The climatology's region, or the fields that contradict each other.
+    pub fn region(&self) -> Result<Region, FieldError> {
+        match (&self.state, self.area_km2, self.bbox) {
+            (Some(code), area_km2, None) => Ok(Region::State {
+                code: code.clone(),
+                area_km2,
+            }),
+            (None, None, Some(b)) => Ok(Region::Box {
+                lat_min: b.lat_min,
+                lat_max: b.lat_max,
+                lon_min: b.lon_min,
+                lon_max: b.lon_max,
+            }),
+            (None, Some(_), Some(_)) => Err(FieldError::new(
+                "/region/area_km2",
+                "give area_km2 only with state",
+            )),
+            _ => Err(FieldError::new(
+                "/region",
+                "give exactly one of state and bbox",
+            )),
+        }
+    }
+}
+
 /// A risk run asked for (`POST /v1/risk/runs`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -90,7 +148,7 @@ pub struct RiskRunRequest {
     #[schema(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub line_id: String,
     /// The climatology's region of the SPC record.
-    pub region: Region,
+    pub region: RegionRequest,
     /// First year of the record used (the record holds 1950–2018).
     #[serde(default = "first_year")]
     #[schema(minimum = 1950, maximum = 2018, default = 1950)]
@@ -233,45 +291,42 @@ impl RiskRunRequest {
             within("/radar/lead_time_s", r.lead_time_s, (0.0, 3600.0));
             within("/radar/reaction_s", r.reaction_s, (0.0, 1800.0));
         }
-        match self.region {
-            Region::State {
-                area_km2: Some(a), ..
-            } if !(a > 0.0 && a <= 1e7) => errors.push(FieldError::new(
+        if let Some(a) = self.region.area_km2
+            && !(a > 0.0 && a <= 1e7)
+        {
+            errors.push(FieldError::new(
                 "/region/area_km2",
                 "must be within (0, 10000000]",
-            )),
-            Region::State { .. } => {}
-            Region::Box {
-                lat_min,
-                lat_max,
-                lon_min,
-                lon_max,
-            } => {
-                let mut within = |pointer: &str, v: f64, hi: f64| {
-                    if !(-hi..=hi).contains(&v) {
-                        errors.push(FieldError::new(
-                            pointer,
-                            format!("must be within [-{hi}, {hi}]"),
-                        ));
-                    }
-                };
-                within("/region/lat_min", lat_min, 90.0);
-                within("/region/lat_max", lat_max, 90.0);
-                within("/region/lon_min", lon_min, 180.0);
-                within("/region/lon_max", lon_max, 180.0);
-                if lat_max <= lat_min {
+            ));
+        }
+        if let Some(b) = self.region.bbox {
+            let mut within = |pointer: &str, v: f64, hi: f64| {
+                if !(-hi..=hi).contains(&v) {
                     errors.push(FieldError::new(
-                        "/region/lat_max",
-                        "must be greater than lat_min",
+                        pointer,
+                        format!("must be within [-{hi}, {hi}]"),
                     ));
                 }
-                if lon_max <= lon_min {
-                    errors.push(FieldError::new(
-                        "/region/lon_max",
-                        "must be greater than lon_min",
-                    ));
-                }
+            };
+            within("/region/bbox/lat_min", b.lat_min, 90.0);
+            within("/region/bbox/lat_max", b.lat_max, 90.0);
+            within("/region/bbox/lon_min", b.lon_min, 180.0);
+            within("/region/bbox/lon_max", b.lon_max, 180.0);
+            if b.lat_max <= b.lat_min {
+                errors.push(FieldError::new(
+                    "/region/bbox/lat_max",
+                    "must be greater than lat_min",
+                ));
             }
+            if b.lon_max <= b.lon_min {
+                errors.push(FieldError::new(
+                    "/region/bbox/lon_max",
+                    "must be greater than lon_min",
+                ));
+            }
+        }
+        if let Err(e) = self.region.region() {
+            errors.push(e);
         }
         if errors.is_empty() && self.to_year < self.from_year {
             errors.push(FieldError::new("/to_year", "must not be before from_year"));

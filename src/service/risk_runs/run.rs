@@ -23,7 +23,7 @@ pub fn with_run<T>(
     work: impl FnOnce(&Run) -> T,
 ) -> Result<T, FieldError> {
     let r = &inputs.request;
-    let climatology = Climatology::of(records, r.region.clone(), (r.from_year, r.to_year))
+    let climatology = Climatology::of(records, r.region.region()?, (r.from_year, r.to_year))
         .map_err(|e| FieldError::new("/region", e))?;
     let network = IndexedNetwork::new(network_of(line, stock));
     let model = LineModel::new(&network).map_err(|e| FieldError::new("/line_id", e))?;
