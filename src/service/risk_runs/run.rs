@@ -11,7 +11,7 @@ use crate::risk::estimate::Run;
 use crate::risk::line_model::{LineModel, network_of};
 use crate::risk::record::TornadoRecord;
 use crate::risk::tally::RiskResult;
-use crate::service::risk_runs::RiskRunInputs;
+use crate::service::risk_runs::inputs::RiskRunInputs;
 
 /// Prepare the run of `inputs` over `line` and `stock` and hand it to
 /// `work`; what cannot be prepared is named by the request's field.

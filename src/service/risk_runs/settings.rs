@@ -4,6 +4,7 @@
 use crate::canonical::sha256_hex;
 use crate::risk::record::{TornadoRecord, read_zip};
 use crate::service::error::ServiceError;
+use crate::service::risk_runs::inputs::{MAX_TORNADOES, MIN_TORNADOES};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -60,11 +61,10 @@ impl RiskRunSettings {
         if self.risk_threads == 0 {
             return Err("--risk-threads must be > 0".into());
         }
-        if !(super::MIN_TORNADOES..=super::MAX_TORNADOES).contains(&self.risk_max_tornadoes) {
+        if !(MIN_TORNADOES..=MAX_TORNADOES).contains(&self.risk_max_tornadoes) {
             return Err(format!(
                 "--risk-max-tornadoes must be within [{}, {}]",
-                super::MIN_TORNADOES,
-                super::MAX_TORNADOES
+                MIN_TORNADOES, MAX_TORNADOES
             ));
         }
         Ok(())
