@@ -83,6 +83,16 @@ CROSS_FIELD_RULES = [
     (r"/url", "must be an http or https URL"),
     (r"/url", "must not carry credentials"),
     (r"/url", "must not contain white space"),
+    # Risk runs (service/risk_runs): the instance's bound on N, year and box
+    # order, and what the record holds for the region (stored data).
+    (r"/tornadoes", "exceeds this instance's bound"),
+    (r"/to_year", "must not be before from_year"),
+    (r"/region/bbox/lat_max", "must be greater than lat_min"),
+    (r"/region/bbox/lon_max", "must be greater than lon_min"),
+    (r"/region", "give exactly one of state and bbox"),
+    (r"/region/area_km2", "give area_km2 only with state"),
+    (r"/region", "the region holds no tornado of the record"),
+    (r"/region", "no area is known for state"),
 ]
 
 # The computed and state-dependent rules whose detail is not a fixed text

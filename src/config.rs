@@ -80,6 +80,9 @@ pub struct ServiceConfig {
     pub console_tile_url: Option<String>,
     #[command(flatten)]
     pub webhooks: WebhookConfig,
+    /// Risk runs (`POST /v1/risk/runs`, `docs/risk.md`).
+    #[command(flatten)]
+    pub risk: crate::service::risk_runs::settings::RiskRunSettings,
 }
 
 /// How webhook deliveries run (`crate::webhook`, `docs/events.md`).
@@ -182,6 +185,7 @@ impl std::fmt::Debug for ServiceConfig {
             .field("event_heartbeat_s", &self.event_heartbeat_s)
             .field("webhooks", &self.webhooks)
             .field("console_tile_url", &self.console_tile_url)
+            .field("risk", &self.risk)
             .finish()
     }
 }
@@ -207,7 +211,7 @@ impl ServiceConfig {
         }
         self.webhooks.validate()?;
         self.console_tile_origin()?;
-        Ok(())
+        self.risk.validate()
     }
 
     /// The origin (`scheme://host[:port]`) of the console's tile server,
@@ -275,6 +279,7 @@ impl Default for ServiceConfig {
             event_heartbeat_s: 15.0,
             webhooks: WebhookConfig::default(),
             console_tile_url: None,
+            risk: Default::default(),
         }
     }
 }

@@ -68,6 +68,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             )?),
             None => None,
         };
+        let risk = crate::service::risk_runs::worker::spawn_risk_worker(state.service.clone());
         let scheduler = crate::service::status_events::spawn_status_scheduler(
             state.service.clone(),
             state.config.event_tick(),
@@ -86,6 +87,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         }
         scheduler.abort();
         webhooks.abort();
+        risk.abort();
         store.close().await;
         Ok(())
     });

@@ -7,6 +7,7 @@ use crate::service::block_cache::ChainBlocks;
 use crate::service::dynamic::admission::DynamicRunner;
 use crate::service::network::NetworkCache;
 use crate::service::status_cache::StatusCache;
+use crate::service::risk_runs::settings::{RiskRunSettings, RiskRunner};
 use crate::service::vortex_watch::VortexWatch;
 use crate::store::Store;
 use std::sync::Arc;
@@ -31,6 +32,8 @@ pub struct Service {
     pub radar_mapping: Arc<RadarTrackConfig>,
     /// Line status facts, kept while the chain's head is unchanged.
     pub(super) status_cache: Arc<StatusCache>,
+    /// This instance's risk runs: settings, the SPC record, the worker's wake-up.
+    pub(super) risk: Arc<RiskRunner>,
 }
 
 impl Service {
@@ -48,7 +51,14 @@ impl Service {
             chain_blocks: Arc::default(),
             radar_mapping: Arc::default(),
             status_cache: Arc::default(),
+            risk: Arc::new(RiskRunner::new(RiskRunSettings::default())),
         }
+    }
+
+    /// The service running risk runs with `settings`.
+    pub fn with_risk_settings(mut self, settings: RiskRunSettings) -> Self {
+        self.risk = Arc::new(RiskRunner::new(settings));
+        self
     }
 
     /// The service signing audit checkpoints with `signer`.

@@ -19,6 +19,7 @@
 //!   [`status_events`]: the scheduler of section status changes.
 //! - [`replay`]: re-evaluate a stored decision from its stored inputs.
 //! - [`dynamic`]: the dynamic check in the background (runner, escalation, progress).
+//! - [`risk_runs`]: tornado risk runs of a line (queued, claimed by one instance, computed in the background).
 //! - [`master`]: lines, sections and rolling stock, every version kept.
 //! - [`events`], [`subscriptions`]: the event log as pages and streams;
 //!   webhook subscriptions (their delivery is `crate::webhook`'s).
@@ -50,6 +51,7 @@ pub mod radar;
 pub mod release;
 pub mod replay;
 pub mod section_check;
+pub mod risk_runs;
 pub mod status;
 pub mod status_cache;
 pub mod status_events;

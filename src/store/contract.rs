@@ -14,6 +14,7 @@ pub trait Store:
     crate::store::radar::RadarProducts
     + crate::store::event_store::EventStore
     + crate::store::subscription_store::SubscriptionStore
+    + crate::store::risk_runs::RiskRuns
     + Send
     + Sync
     + 'static

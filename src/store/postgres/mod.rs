@@ -37,6 +37,7 @@ mod events;
 mod handle;
 mod listener;
 mod radar;
+mod risk_runs;
 mod rows;
 mod status;
 
