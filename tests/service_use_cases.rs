@@ -85,7 +85,8 @@ async fn the_use_cases_run_without_http(db: &TestDb) {
         .release(&dispatcher, bridge.decision_id, "checked on site")
         .await
         .unwrap();
-    assert_eq!(release.record["amends"], bridge.decision_id.to_string());
+    let record: serde_json::Value = serde_json::from_str(release.record.get()).unwrap();
+    assert_eq!(record["amends"], bridge.decision_id.to_string());
     let after = When::new(None, None);
     let status = service
         .section_status(&operator, &section, after)

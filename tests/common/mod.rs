@@ -163,7 +163,7 @@ impl TestApp {
     /// Start the service on `addr`: again where a stopped one listened, so
     /// that its clients (a browser page) reconnect to it.
     pub async fn spawn_at(db: &TestDb, config: ServiceConfig, addr: SocketAddr) -> TestApp {
-        Self::start(db, config, Default::default(), |r| r, addr).await
+        Self::launch(db, config, Default::default(), |r| r, |_| (), addr).await
     }
 
     /// Start the service with a decision-layer configuration.
@@ -194,14 +194,17 @@ impl TestApp {
         start: impl FnOnce(&tornado_guard::api::state::AppState),
     ) -> TestApp {
         let any_port = SocketAddr::from(([127, 0, 0, 1], 0));
-        Self::start(db, config, decisions, extend, any_port).await
+        Self::launch(db, config, decisions, extend, start, any_port).await
     }
 
-    async fn start(
+    /// Start the service on `addr`; `start` runs on its state before it
+    /// listens (a background worker, as `serve` starts it).
+    async fn launch(
         db: &TestDb,
         config: ServiceConfig,
         decisions: DecisionConfig,
         extend: impl FnOnce(axum::Router) -> axum::Router,
+        start: impl FnOnce(&tornado_guard::api::state::AppState),
         addr: SocketAddr,
     ) -> TestApp {
         let store = store::connect(db.url()).await.expect("connect");
