@@ -100,7 +100,8 @@ where
     let number = serde_json::Number::deserialize(deserializer)?;
     let whole = match (number.as_i64(), number.as_f64()) {
         (Some(i), _) => Some(i),
-        (None, Some(f)) if f.fract() == 0.0 && f.abs() < 9.0e15 => Some(f as i64),
+        // Every integer up to 2^53 − 1 is exact in a double.
+        (None, Some(f)) if f.fract() == 0.0 && f.abs() <= 9_007_199_254_740_991.0 => Some(f as i64),
         _ => None,
     };
     whole.and_then(|i| T::try_from(i).ok()).ok_or_else(|| {

@@ -124,19 +124,26 @@ pub struct RiskRunRequest {
     /// The climatology's region of the SPC record.
     pub region: RegionRequest,
     /// First year of the record used (the record holds 1950–2018).
-    #[serde(default = "first_year")]
+    #[serde(
+        default = "first_year",
+        deserialize_with = "crate::physics::input::integral"
+    )]
     #[schema(minimum = 1950, maximum = 2018, default = 1950)]
     pub from_year: i32,
     /// Last year of the record used, not before `from_year`.
-    #[serde(default = "last_year")]
+    #[serde(
+        default = "last_year",
+        deserialize_with = "crate::physics::input::integral"
+    )]
     #[schema(minimum = 1950, maximum = 2018, default = 2018)]
     pub to_year: i32,
     /// Simulated tornadoes N, at most this instance's bound
     /// (`--risk-max-tornadoes`, default 1 000 000).
+    #[serde(deserialize_with = "crate::physics::input::integral")]
     #[schema(minimum = 1000, maximum = 1000000)]
     pub tornadoes: u64,
     /// The seed: the same inputs and seed give the same result.
-    #[serde(default = "one")]
+    #[serde(default = "one", deserialize_with = "crate::physics::input::integral")]
     #[schema(minimum = 0, maximum = 9007199254740991_u64, default = 1)]
     pub seed: u64,
     #[serde(default)]
