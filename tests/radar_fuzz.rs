@@ -1,15 +1,17 @@
 //! The decoder against damaged products: the twelve shared products
-//! (`tests/fixtures/nexrad/`) with bytes flipped, inserted and deleted,
+//! (`tests/fixtures/nexrad/`) and the TVS product built from one of them
+//! (`built/`, `support/tvs_fixture.rs`) with bytes flipped, inserted and deleted,
 //! length and offset fields corrupted, and cut short. Whatever the bytes,
 //! `decode` returns (no panic, no allocation beyond the bytes it has: a
 //! length is checked against what remains before anything is allocated for
 //! it), and every failure names its block and a byte offset within (or
 //! just past) the damaged file. What still decodes goes through the
-//! mapping to tracks, which must not panic either.
+//! mapping to tracks, alone and with a storm-tracking companion, which
+//! must not panic either.
 use proptest::prelude::*;
 use tornado_guard::radar::level3::{MAX_UNCOMPRESSED_BYTES, decode};
 
-const PRODUCTS: [&str; 12] = [
+const PRODUCTS: [&str; 13] = [
     "JAX_NST_2021_04_11_19_37_00",
     "KBMX_SDUS34_NMDBMX_201501020205",
     "KBMX_SDUS34_NSTBMX_201501020205",
@@ -22,6 +24,9 @@ const PRODUCTS: [&str; 12] = [
     "LOT_NMD_2021_06_21_04_27_31",
     "SRX_NST_2021_03_25_02_54_45",
     "TBW_NST_2021_04_19_19_02",
+    // The TVS product with a detection built for the tests
+    // (`support/tvs_fixture.rs`), mapped with and without its companion.
+    "built/KBMX_NTVBMX_201501020205_TVS_B4",
 ];
 
 fn products() -> &'static Vec<Vec<u8>> {
@@ -122,17 +127,43 @@ fn apply(bytes: &mut Vec<u8>, d: &Damage) {
     }
 }
 
+/// The decoded, undamaged product `name`.
+fn decoded(name: &str) -> &'static tornado_guard::radar::level3::product::Product {
+    static P: std::sync::OnceLock<Vec<tornado_guard::radar::level3::product::Product>> =
+        std::sync::OnceLock::new();
+    let all = P.get_or_init(|| products().iter().map(|b| decode(b).unwrap()).collect());
+    &all[PRODUCTS.iter().position(|n| *n == name).unwrap()]
+}
+
+/// Every track a mapping made is valid (a scan or an error, never a panic).
+fn valid(
+    scan: Result<tornado_guard::radar::tracks::scan::Scan, impl std::fmt::Debug>,
+) -> Result<(), TestCaseError> {
+    for t in scan.iter().flat_map(|s| &s.tracks) {
+        prop_assert!(t.validate().is_ok(), "{t:?}");
+    }
+    Ok(())
+}
+
 fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
-    let decoded = decode(bytes);
-    if let Ok(product) = &decoded {
-        // The mapping takes whatever decodes: a scan or an error, never a
-        // panic, and every track it makes is valid.
-        if let Ok(scan) = tornado_guard::radar::tracks::scan(product, &Default::default()) {
-            for t in &scan.tracks {
-                prop_assert!(t.validate().is_ok(), "{t:?}");
-            }
+    use tornado_guard::radar::tracks::{scan, scan_of};
+    let decoded_product = decode(bytes);
+    if let Ok(product) = &decoded_product {
+        // The mapping takes whatever decodes, alone and with a storm-tracking
+        // companion: a damaged product with the real KBMX one, a damaged
+        // storm-tracking product as the companion of the built KBMX TVS
+        // product (whose TVS is in its cell B4).
+        let config = Default::default();
+        valid(scan(product, &config))?;
+        let sti = decoded("KBMX_SDUS34_NSTBMX_201501020205");
+        let tvs = decoded("built/KBMX_NTVBMX_201501020205_TVS_B4");
+        if product.description.product_code == 58 {
+            valid(scan_of(tvs, Some(product), &config))?;
+        } else {
+            valid(scan_of(product, Some(sti), &config))?;
         }
     }
+    let decoded = decoded_product;
     if let Err(e) = decoded {
         let limit = if e.decompressed {
             MAX_UNCOMPRESSED_BYTES + 120
@@ -148,8 +179,8 @@ fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    // 12 000 damaged products (12 × 1 000): each decode takes microseconds.
-    #![proptest_config(ProptestConfig { cases: 12_000, failure_persistence: None, ..ProptestConfig::default() })]
+    // 13 000 damaged products (13 × 1 000): each decode takes microseconds.
+    #![proptest_config(ProptestConfig { cases: 13_000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn damaged_products_are_errors_never_panics(
@@ -164,7 +195,7 @@ proptest! {
     }
 }
 
-/// Every prefix of every product (all cut points, 82 670 in all): the
+/// Every prefix of every product (all cut points, 85 412 in all): the
 /// whole product decodes, each shorter one is an error naming an offset no
 /// further than its end, and none panics.
 #[test]

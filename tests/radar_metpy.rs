@@ -9,13 +9,18 @@
 //! dictionaries, `reduce_lists` turning one-element lists into scalars), so
 //! that the comparison walks MetPy's JSON and names the first field that
 //! differs by its JSON pointer. The two agree on all twelve products; no
-//! disagreement had to be explained.
+//! disagreement had to be explained. The same holds for the TVS product
+//! built for the tests (`built/KBMX_NTVBMX_201501020205_TVS_B4`, written by
+//! `support/tvs_fixture.rs`; MetPy's decode of it made with
+//! `built/metpy_decode.py`, which gives the shared products' decodes byte
+//! for byte): MetPy reads its packet 12 as a `TVS` at (−95.0, −87.0) km,
+//! `num_tvs` 1, and its pages as written.
 use serde_json::{Map, Value, json};
 use std::path::PathBuf;
 use tornado_guard::radar::level3::decode;
 use tornado_guard::radar::level3::product::{Packet, Point, Product, SymbolDetail};
 
-const PRODUCTS: [&str; 12] = [
+const PRODUCTS: [&str; 13] = [
     "JAX_NST_2021_04_11_19_37_00",
     "KBMX_SDUS34_NMDBMX_201501020205",
     "KBMX_SDUS34_NSTBMX_201501020205",
@@ -28,6 +33,7 @@ const PRODUCTS: [&str; 12] = [
     "LOT_NMD_2021_06_21_04_27_31",
     "SRX_NST_2021_03_25_02_54_45",
     "TBW_NST_2021_04_19_19_02",
+    "built/KBMX_NTVBMX_201501020205_TVS_B4",
 ];
 
 fn fixture(name: &str) -> PathBuf {

@@ -45,12 +45,28 @@ pub struct RadarTrackConfig {
     /// recorded before it existed read back unchanged.
     #[serde(skip_serializing_if = "is_default_storm_speed")]
     pub max_storm_speed_ms: f64,
+    /// A TVS takes the motion and forecasts of the storm cell the TVS table
+    /// names (from the storm-tracking product of its scan) only when the
+    /// cell's position is at most this far from the TVS; farther, the two
+    /// products disagree and the TVS keeps the unknown motion. Default
+    /// 20 000 m: the TVS algorithm's own `Max Storm Association Dist`, 20.0
+    /// km on the adaptation page of both shared TVS products. Not written
+    /// when default, so that the mappings recorded before it existed read
+    /// back unchanged.
+    #[serde(skip_serializing_if = "is_default_association")]
+    pub max_storm_association_m: f64,
 }
 
 const DEFAULT_MAX_STORM_SPEED_MS: f64 = 35.0;
 
 fn is_default_storm_speed(v: &f64) -> bool {
     *v == DEFAULT_MAX_STORM_SPEED_MS
+}
+
+const DEFAULT_MAX_STORM_ASSOCIATION_M: f64 = 20_000.0;
+
+fn is_default_association(v: &f64) -> bool {
+    *v == DEFAULT_MAX_STORM_ASSOCIATION_M
 }
 
 impl Default for RadarTrackConfig {
@@ -63,6 +79,7 @@ impl Default for RadarTrackConfig {
             rotational_velocity_factor: 2.0,
             max_tornado_core_radius_m: 500.0,
             max_storm_speed_ms: DEFAULT_MAX_STORM_SPEED_MS,
+            max_storm_association_m: DEFAULT_MAX_STORM_ASSOCIATION_M,
         }
     }
 }
@@ -118,6 +135,11 @@ impl RadarTrackConfig {
                 within(self.max_storm_speed_ms, 1.0, 60.0),
                 "1 to 60 m/s (the plausible translation speeds, docs/input-ranges.md)",
             ),
+            (
+                "/max_storm_association_m",
+                within(self.max_storm_association_m, 0.0, 50_000.0),
+                "0 to 50 000 m (0: a TVS never takes a storm cell's motion)",
+            ),
         ];
         match checks.iter().find(|(_, ok, _)| !ok) {
             None => Ok(()),
@@ -139,6 +161,7 @@ mod tests {
         default.validate().unwrap();
         let text = serde_json::to_string(&default).unwrap();
         assert!(!text.contains("max_storm_speed_ms"), "{text}");
+        assert!(!text.contains("max_storm_association_m"), "{text}");
         assert_eq!(
             RadarTrackConfig::from_json(text.as_bytes()).unwrap(),
             default
@@ -162,6 +185,14 @@ mod tests {
                 "/max_tornado_core_radius_m",
             ),
             (r#"{"max_storm_speed_ms": 61}"#, "/max_storm_speed_ms"),
+            (
+                r#"{"max_storm_association_m": 50001}"#,
+                "/max_storm_association_m",
+            ),
+            (
+                r#"{"max_storm_association_m": -1}"#,
+                "/max_storm_association_m",
+            ),
         ] {
             let e = RadarTrackConfig::from_json(json.as_bytes()).unwrap_err();
             assert!(e.starts_with(field), "{json}: {e}");
@@ -171,6 +202,12 @@ mod tests {
             serde_json::to_string(&slower)
                 .unwrap()
                 .contains("\"max_storm_speed_ms\":30")
+        );
+        let nearer = RadarTrackConfig::from_json(br#"{"max_storm_association_m": 5000}"#).unwrap();
+        assert!(
+            serde_json::to_string(&nearer)
+                .unwrap()
+                .contains("\"max_storm_association_m\":5000")
         );
     }
 }

@@ -12,7 +12,7 @@ use crate::radar::tracks::config::RadarTrackConfig;
 use crate::radar::tracks::scan::{
     Dropped, MappingError, azimuth_range, heading_from, knots, position,
 };
-use crate::radar::tracks::storms::StormCell;
+use crate::radar::tracks::storms::{StormCell, moved_with};
 use crate::radar::tracks::table::{MdaRow, average_motion, mda_rows};
 use time::Duration;
 
@@ -225,46 +225,33 @@ fn wind(
 }
 
 /// The predicted path: the MDA forecast position, then the circulation
-/// moved as its storm cell's forecasts move it (the cell's displacement to
-/// each forecast position added to the circulation's position), at the
-/// forecast intervals.
+/// moved as its storm cell's forecasts move it (`storms::moved_with`).
 fn path(
     p: &Product,
     config: &RadarTrackConfig,
     c: &Circulation,
     storm: Option<&StormCell>,
 ) -> Vec<PathPoint> {
-    let t0 = p.description.volume_scan_time;
-    let point = |at: Point, after_s: i64| {
-        let (lat_deg, lon_deg) = position(p, at);
-        PathPoint {
-            // Saturating: a configured lead beyond the calendar is a path
-            // point beyond the horizon (operations.md §5), not a panic.
-            at: t0.saturating_add(Duration::seconds(after_s)),
-            lat_deg,
-            lon_deg,
-        }
-    };
     let mut out: Vec<PathPoint> = c
         .forecast
-        .map(|f| point(f, config.mda_forecast_lead_s))
+        .map(|f| {
+            let (lat_deg, lon_deg) = position(p, f);
+            PathPoint {
+                // Saturating: a configured lead beyond the calendar is a
+                // path point beyond the horizon (operations.md §5), not a
+                // panic.
+                at: p
+                    .description
+                    .volume_scan_time
+                    .saturating_add(Duration::seconds(config.mda_forecast_lead_s)),
+                lat_deg,
+                lon_deg,
+            }
+        })
         .into_iter()
         .collect();
-    for (k, f) in storm
-        .iter()
-        .flat_map(|s| s.forecasts.iter().map(move |f| (s, f)))
-        .enumerate()
-    {
-        let (s, f) = f;
-        let at = Point {
-            x: c.at.x + (f.x - s.at.x),
-            y: c.at.y + (f.y - s.at.y),
-        };
-        let steps = i64::try_from(k + 1).unwrap_or(i64::MAX);
-        out.push(point(
-            at,
-            config.storm_forecast_interval_s.saturating_mul(steps),
-        ));
+    if let Some(s) = storm {
+        out.extend(moved_with(p, config, c.at, s));
     }
     out
 }

@@ -5,18 +5,21 @@
 //!
 //! - Product 141 (MDA): each circulation at or above the strength-rank
 //!   threshold, or TVS-flagged, is a track (`mda`).
-//! - Product 61 (TVS): each TVS or ETVS is a track (`tvs`).
+//! - Product 61 (TVS): each TVS or ETVS is a track (`tvs`), named by the
+//!   storm cell its table gives.
 //! - An empty product is a scan that found nothing: no tracks, no error.
 //! - Product 58 (storm tracking) carries storm cells, not vortices: alone
 //!   it is refused; given with the MDA product of the same radar and volume
 //!   scan ([`scans`]), its forecasts extend the paths of the circulations
-//!   in its cells (`storms`).
+//!   in its cells, and its cells' motion and forecasts are those of the
+//!   TVSs in them (`storms`).
 pub mod config;
 mod mda;
 pub mod scan;
 mod storms;
 mod table;
 mod tvs;
+mod tvs_table;
 
 use crate::radar::level3::product::Product;
 use config::RadarTrackConfig;
@@ -28,8 +31,9 @@ pub fn scan(p: &Product, config: &RadarTrackConfig) -> Result<Scan, MappingError
     scan_with(p, config, &[])
 }
 
-/// The scans of several products: each MDA and TVS product is one, an
-/// MDA product's circulations taking the forecasts of the storm cells of
+/// The scans of several products: each MDA and TVS product is one, its
+/// circulations or TVSs taking the forecasts (a TVS also the motion) of
+/// the storm cells of
 /// the storm-tracking product of the same radar (site and position) and
 /// volume scan, when one is given. Storm-tracking products are only such
 /// companions: alone they yield no scan.
@@ -96,7 +100,7 @@ fn scan_with(
     let radar = radar_id(p, &config.radar_id_prefix)?;
     let (tracks, dropped) = match p.description.product_code {
         141 => mda::tracks(p, &radar, config, storms)?,
-        61 => (tvs::tracks(p, &radar, config)?, Vec::new()),
+        61 => (tvs::tracks(p, &radar, config, storms)?, Vec::new()),
         58 => {
             return Err(MappingError::new(
                 p,

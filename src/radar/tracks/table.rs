@@ -35,7 +35,7 @@ pub struct MdaRow {
 }
 
 /// Fields of a row: `/`, `<` and `>` joined to what follows them.
-fn fields(line: &str) -> Vec<String> {
+pub(super) fn fields(line: &str) -> Vec<String> {
     let mut s = line.to_owned();
     for mark in ["/", "<", ">"] {
         while s.contains(&format!("{mark} ")) {
@@ -45,7 +45,7 @@ fn fields(line: &str) -> Vec<String> {
     s.split_ascii_whitespace().map(str::to_owned).collect()
 }
 
-fn number(field: &str) -> Option<f64> {
+pub(super) fn number(field: &str) -> Option<f64> {
     field
         .trim_start_matches(['<', '>'])
         .parse::<f64>()
@@ -53,7 +53,7 @@ fn number(field: &str) -> Option<f64> {
         .filter(|v| v.is_finite())
 }
 
-fn pair(field: &str) -> Option<(f64, f64)> {
+pub(super) fn pair(field: &str) -> Option<(f64, f64)> {
     let (a, b) = field.split_once('/')?;
     Some((number(a)?, number(b)?))
 }
