@@ -30,7 +30,8 @@ pub struct RadarSource {
     pub mapping: RadarTrackConfig,
     /// SHA-256 of the storm-tracking product (58) of the same radar and
     /// volume scan whose storm cells the mapping used (the 15–60 min
-    /// forecast path); absent: none was used.
+    /// forecast path; for a TVS also its cell's motion); absent: none was
+    /// used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub companion_sha256: Option<String>,
 }

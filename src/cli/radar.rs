@@ -72,8 +72,8 @@ fn now() -> anyhow::Result<OffsetDateTime> {
 }
 
 /// The scans of the files, in the order given: each MDA or TVS product
-/// one, a storm-tracking product the companion of the MDA product of its
-/// radar and volume scan (`radar::tracks::scans`).
+/// one, a storm-tracking product the companion of the MDA and TVS products
+/// of its radar and volume scan (`radar::tracks::scans`).
 pub fn scans(files: &[PathBuf], config: &RadarTrackConfig) -> anyhow::Result<Vec<Scan>> {
     let products = files
         .iter()
@@ -87,7 +87,7 @@ pub fn scans(files: &[PathBuf], config: &RadarTrackConfig) -> anyhow::Result<Vec
         .count();
     if companions > 0 {
         eprintln!(
-            "{companions} storm-tracking product(s): forecasts for the circulations of their scan"
+            "{companions} storm-tracking product(s): forecasts for the circulations, motion and forecasts for the TVSs of their scan"
         );
     }
     for scan in &scans {
