@@ -3,12 +3,14 @@
 //! hold whatever the numbers are.
 
 use tornado_guard::physics::coefficients::Structure;
-use tornado_guard::physics::encounter::Encounter;
+use tornado_guard::physics::encounter::{DEFAULT_AIR_DENSITY, Encounter};
 use tornado_guard::physics::input::Input;
 use tornado_guard::physics::rolling_stock::RollingStock;
 use tornado_guard::physics::simulation::{
-    EncounterError, EncounterResult, EncounterSettings, Side, simulate_encounter,
+    EncounterError, EncounterResult, EncounterSettings, Side, Span, SteadyMethod,
+    simulate_encounter,
 };
+use tornado_guard::physics::vortex::VortexModel;
 
 fn stock() -> RollingStock {
     serde_json::from_str(include_str!("../data/rolling-stock/commuter-lead-car.json")).unwrap()
@@ -245,4 +247,50 @@ fn bad_input_names_the_field() {
     v.body_mass_kg = f64::NAN;
     let p = pointers(simulate_encounter(&v, &table2(), Structure::Flat, None, &s));
     assert_eq!(p, ["vehicle/body_mass_kg"]);
+}
+
+/// The dynamic check's [`Span::Trimmed`] against the full run it stands
+/// for, on case 2 of `benches/dynamic_case.rs` (commuter lead car on a
+/// bridge, Burgers–Rott R_c = 26 m, V_max = 25 m/s, c_t = 0.24, 93 km/h,
+/// ψ = 63°, y = 26 m): the bench measured |ΔD_max| = 1.9e-5 on 17 s of
+/// simulated time against 99 s. The bound is the issue-17 criterion (1e-3);
+/// what the test pins beyond it: the span is recorded, the trimmed run is
+/// shorter than a third of the full one, and D_S comes from the equilibrium.
+#[test]
+fn trimmed_span_agrees_with_the_full_run() {
+    let encounter = Encounter {
+        model: VortexModel::BurgersRott,
+        core_radius_m: 26.0,
+        v_max_ms: 25.0,
+        c_t: Some(0.24),
+        v_m_ms: None,
+        train_speed_kmh: 93.0,
+        psi_deg: 63.0,
+        y_m: 26.0,
+        rotation: 1,
+        air_density_kg_m3: DEFAULT_AIR_DENSITY,
+    };
+    let at = |span| {
+        let settings = EncounterSettings {
+            span,
+            ..EncounterSettings::default()
+        };
+        simulate_encounter(&stock(), &encounter, Structure::Bridge, None, &settings).unwrap()
+    };
+    let (full, trimmed) = (at(Span::Full), at(Span::Trimmed));
+    let delta = (full.d_max.filtered.wheel - trimmed.d_max.filtered.wheel).abs();
+    assert!(delta <= 1e-3, "|ΔD_max| = {delta:e}");
+    assert_eq!((full.span, trimmed.span), (Span::Full, Span::Trimmed));
+    assert!(
+        trimmed.simulated_s < full.simulated_s / 3.0,
+        "trimmed {} s against full {} s",
+        trimmed.simulated_s,
+        full.simulated_s
+    );
+    assert_eq!(full.d_s.method, SteadyMethod::SettledRun);
+    assert_eq!(trimmed.d_s.method, SteadyMethod::Equilibrium);
+    let ds = (full.d_s.d.wheel - trimmed.d_s.d.wheel).abs();
+    assert!(ds <= 1e-3, "|ΔD_S| = {ds:e}");
+    // the trimmed pass lies within the full window
+    assert!(trimmed.pass_s[0] >= full.pass_s[0] && trimmed.pass_s[1] <= full.pass_s[1]);
 }

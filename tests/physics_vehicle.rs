@@ -6,7 +6,7 @@
 
 use tornado_guard::physics::response::DMetrics;
 use tornado_guard::physics::rolling_stock::RollingStock;
-use tornado_guard::physics::vehicle::bodies::{Coords, N_DOF, State};
+use tornado_guard::physics::vehicle::bodies::{self, Coords, N_DOF, State};
 use tornado_guard::physics::vehicle::equilibrium::{self, Equilibrium};
 use tornado_guard::physics::vehicle::integrate::{self, Method, Settings};
 use tornado_guard::physics::vehicle::parameters::ModelParameters;
@@ -823,4 +823,35 @@ fn spin_rebase_leaves_the_physics_unchanged() {
         r * nalgebra::Vector3::new(s[N_DOF + c + 3], s[N_DOF + c + 4], s[N_DOF + c + 5])
     };
     assert!((omega(&y) - omega(&z)).norm() < 1e-12);
+}
+
+/// `equilibrium::following_state`, the trimmed run's start: under constant
+/// loads it is the steady state at rest (every velocity zero but the
+/// wheelsets' spin-rate perturbations, `steady_state`); under loads that
+/// grow linearly in time, slowly and within the linear range (V4 loads of
+/// 5–6 m/s over 1 s), its velocities are the secant (q(1 s) − q(0)) / 1 s of
+/// the steady states, the closed form of a linear system's quasi-static
+/// motion, to 2 % of the largest.
+#[test]
+fn following_state_moves_with_the_loads() {
+    let v = commuter().with_speed(25.0).expect("speed");
+    let constant = equilibrium::following_state(&v, &|_| v4_loads(5.0), 0.01).unwrap();
+    let steady = equilibrium::steady_state(&v, &v4_loads(5.0)).unwrap();
+    assert!((constant.state - steady.state).amax() < 1e-9);
+    let ramp = |t: f64| v4_loads(5.0).scaled(1.0 + 0.44 * t); // (6/5)² − 1 over 1 s
+    let moving = equilibrium::following_state(&v, &ramp, 0.01).unwrap();
+    let later = equilibrium::steady_state(&v, &ramp(1.0)).unwrap();
+    let secant: Coords = later.state.fixed_rows::<N_DOF>(0) - moving.state.fixed_rows::<N_DOF>(0);
+    let velocity: Coords = moving.state.fixed_rows::<N_DOF>(N_DOF).into_owned();
+    let spin: Vec<usize> = (0..4).map(|w| 6 * bodies::wheelset(w) + 4).collect();
+    let largest = secant.amax();
+    assert!(largest > 0.0);
+    for i in (0..N_DOF).filter(|i| !spin.contains(i)) {
+        assert!(
+            (velocity[i] - secant[i]).abs() <= 0.02 * largest,
+            "coordinate {i}: velocity {} against secant {}",
+            velocity[i],
+            secant[i]
+        );
+    }
 }

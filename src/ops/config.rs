@@ -1,6 +1,7 @@
 //! Every default of `operations.md`, as configuration: validated at start,
 //! recorded with each decision.
 
+use crate::physics::simulation::Span;
 use crate::physics::vortex::VortexModel;
 use clap::Args;
 use serde::{Deserialize, Serialize};
@@ -116,6 +117,18 @@ pub struct DecisionConfig {
     #[arg(skip = true)]
     #[serde(default, skip_serializing_if = "is_false")]
     pub track_parts_rule: bool,
+    /// The span of the dynamic check's simulations (`physics::simulation::Span`):
+    /// not a setting, always `trimmed` in this service (equilibrium start,
+    /// trimmed pass, D_S as an equilibrium; `docs/vehicle-model.md`
+    /// "Trimmed span"). Absent from a record written before it: `full`, as
+    /// that check was computed (and written back without the field).
+    #[arg(skip = Span::Trimmed)]
+    #[serde(default, skip_serializing_if = "is_full_span")]
+    pub dynamic_span: Span,
+}
+
+fn is_full_span(span: &Span) -> bool {
+    *span == Span::Full
 }
 
 fn is_false(v: &bool) -> bool {
@@ -190,6 +203,7 @@ impl Default for DecisionConfig {
             dynamic_queue: default_dynamic_queue(),
             dynamic_lease_s: default_dynamic_lease_s(),
             track_parts_rule: true,
+            dynamic_span: Span::Trimmed,
         }
     }
 }

@@ -303,6 +303,7 @@ impl Simulator {
     fn settings(&self) -> EncounterSettings {
         EncounterSettings {
             step_s: self.config.dynamic_step_s,
+            span: self.config.dynamic_span,
             ..EncounterSettings::default()
         }
     }

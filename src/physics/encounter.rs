@@ -319,7 +319,7 @@ impl Kinematics {
     /// (scanned at Δt = R_c/(20 V_r)), so that a load whose far-field value
     /// vanishes (M_Z, M_Y, or every load in a pure head wind) still has a scale;
     /// no scale is below 1e-9 of the largest.
-    fn load_scale(&self, car: &StripCar, far: &Loads) -> Loads {
+    pub(in crate::physics) fn load_scale(&self, car: &StripCar, far: &Loads) -> Loads {
         let rc = self.vortex.spec.core_radius;
         let v_r = self.relative_speed();
         let dt = rc / (20.0 * v_r);

@@ -97,6 +97,11 @@ impl DMetrics {
     pub fn worse(a: &Self, b: &Self) -> Self {
         a.max(b)
     }
+
+    /// The metrics of the worse side of the eight D values.
+    pub fn worse_side(d: &[f64; 8]) -> Self {
+        Self::worse(&Self::of_side(d, true), &Self::of_side(d, false))
+    }
 }
 
 /// Per-wheel result.
@@ -145,8 +150,7 @@ impl Response {
 
     /// D_S-style settled metrics from `mean_d`: the worse side.
     pub fn settled(&self) -> Option<DMetrics> {
-        self.mean_d
-            .map(|d| DMetrics::worse(&DMetrics::of_side(&d, true), &DMetrics::of_side(&d, false)))
+        self.mean_d.map(|d| DMetrics::worse_side(&d))
     }
 }
 
@@ -220,6 +224,14 @@ impl ResponseTracker {
             open_stop: [None; 2],
             stop_max: [0.0; 2],
             last: None,
+        }
+    }
+
+    /// Start the wheel-load filters settled on `loads` (N) instead of P₀:
+    /// for a run that starts from an equilibrium under loads.
+    pub fn settle_filters(&mut self, loads: &[f64; 8]) {
+        for (f, &p) in self.filters.iter_mut().zip(loads) {
+            f.reset(p);
         }
     }
 

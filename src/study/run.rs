@@ -10,7 +10,7 @@ use crate::physics::rolling_stock::RollingStock;
 use crate::physics::rtri::{Condition, RtriCase, Section, WindSide};
 use crate::physics::simulation::{
     DEFAULT_EVENT_SUBSTEPS, EncounterError, EncounterResult, EncounterSettings, RunLimits, Side,
-    capped_step, simulate_encounter,
+    Span, capped_step, simulate_encounter,
 };
 use crate::physics::vehicle::Vehicle;
 use crate::study::grid::{Point, PointKey};
@@ -189,6 +189,7 @@ impl Runner {
             event_substeps: self.settings.event_substeps,
             include_series: false,
             limits: self.settings.limits,
+            span: Span::Full,
         };
         match simulate_encounter(&self.stock, &p.encounter(), self.structure, None, &settings) {
             Ok(r) => {

@@ -58,6 +58,8 @@ pub(super) fn encounter_result(
         train_speed_kmh,
         steady: plan.steady,
         window: plan.window,
+        span: plan.span,
+        pass_s: [plan.t_start, plan.t_start + plan.n_pass as f64 * plan.h],
         settle_s: plan.settle,
         simulated_s: plan.settle + plan.n_pass as f64 * plan.h,
         steps: plan.total_steps(),

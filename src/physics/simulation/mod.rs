@@ -31,16 +31,18 @@ mod prepare;
 pub mod result;
 mod run;
 pub mod settings;
+mod trim;
 
 pub(in crate::physics) use prepare::prepare;
 pub use result::{
     BumpStopResult, DMax, DValues, EncounterResult, LiftOff, LiftOffEvent, SeriesPoint, Side,
-    SteadyReference, WheelResult,
+    SteadyMethod, SteadyReference, WheelResult,
 };
 pub use settings::{
     DEFAULT_EVENT_SUBSTEPS, DEFAULT_STEP_S, DEFAULT_STEP_SHARE, EncounterError, EncounterSettings,
     MAX_SIMULATED_S, MAX_STEP_S, MAX_STEPS, RunLimits, SERIES_POINTS, SETTLE_HOLD_S, SETTLE_RAMP_S,
-    STANDING_STEP_S, STEADY_AVERAGE_S, STEADY_PASS_S, capped_step, default_step,
+    STANDING_STEP_S, STEADY_AVERAGE_S, STEADY_PASS_S, Span, TRIM_LOAD_FRACTION, TRIM_TAIL_S,
+    capped_step, default_step,
 };
 
 use crate::physics::aero::StripCar;
@@ -89,7 +91,7 @@ pub fn simulate_encounter_with_progress(
     let eq = p.vehicle.static_equilibrium()?;
     let (h, limit) = run_step(settings.step_s, &p.vehicle, &eq, encounter.train_speed_kmh)?;
     let car = StripCar::new(p.coefficients, encounter.air_density_kg_m3, p.strips);
-    let plan = Plan::new(&p.kin, &car, h, &settings.limits)?;
+    let plan = Plan::new(&p.kin, &car, h, &settings.limits, settings.span)?;
     let table = plan.load_table(&p.kin, &car);
     let (response, series) = run_pass(&p.vehicle, &eq, &table, &plan, settings, progress)?;
     let (d_s, d_s_metrics) = steady_reference(&p, &eq, &car, &table, encounter, h, settings)?;

@@ -5,8 +5,9 @@
 use super::load_table::LoadTable;
 use super::settings::{
     DEFAULT_STEP_S, DEFAULT_STEP_SHARE, EncounterError, EncounterSettings, MAX_STEP_S, RunLimits,
-    SETTLE_HOLD_S, SETTLE_RAMP_S, STEADY_AVERAGE_S, STEADY_PASS_S, default_step,
+    SETTLE_HOLD_S, SETTLE_RAMP_S, STEADY_AVERAGE_S, STEADY_PASS_S, Span, default_step,
 };
+use super::trim::trimmed_span;
 use crate::physics::aero::{StripCar, strip_count};
 use crate::physics::coefficients::{CoefficientSet, Structure};
 use crate::physics::encounter::{Encounter, Kinematics, TimeWindow};
@@ -156,8 +157,11 @@ pub(super) fn run_step(
 /// The grid of a run of step h: settle (ramp + hold) on the step grid, then
 /// the pass t_start + k h, k = 0..=n_pass (the start loads held for
 /// [`STEADY_PASS_S`] when the encounter is steady), then the steady
-/// reference run (ramp + hold + average).
+/// reference run (ramp + hold + average). [`Span::Trimmed`]: no settle (the
+/// run starts from the equilibrium under the loads at t_start), the pass
+/// over the trimmed span, and no steady run planned (D_S is an equilibrium).
 pub(super) struct Plan {
+    pub(super) span: Span,
     pub(super) h: f64,
     pub(super) steady: bool,
     pub(super) window: TimeWindow,
@@ -177,19 +181,28 @@ impl Plan {
         car: &StripCar,
         h: f64,
         limits: &RunLimits,
+        span: Span,
     ) -> Result<Self, EncounterError> {
         let steady = kin.is_steady();
         let window = kin.time_window(car);
-        let (t_start, pass) = if steady {
-            (0.0, STEADY_PASS_S)
-        } else {
-            (window.t_start, window.t_end - window.t_start)
+        let (t_start, pass) = match (steady, span) {
+            (true, _) => (0.0, STEADY_PASS_S),
+            (false, Span::Full) => (window.t_start, window.t_end - window.t_start),
+            (false, Span::Trimmed) => {
+                let (a, b) = trimmed_span(kin, car, &window);
+                (a, b - a)
+            }
         };
-        let settle = SETTLE_RAMP_S + SETTLE_HOLD_S;
+        let (settle, steady_run) = match span {
+            Span::Full => (
+                SETTLE_RAMP_S + SETTLE_HOLD_S,
+                SETTLE_RAMP_S + SETTLE_HOLD_S + STEADY_AVERAGE_S,
+            ),
+            Span::Trimmed => (0.0, 0.0),
+        };
         let n_settle = (settle / h).round() as usize;
         let n_pass = (pass / h).ceil() as usize;
-        let steady_steps =
-            ((SETTLE_RAMP_S + SETTLE_HOLD_S + STEADY_AVERAGE_S) / h).round() as usize;
+        let steady_steps = (steady_run / h).round() as usize;
         let total_steps = n_settle + n_pass + steady_steps;
         let simulated = settle + pass;
         let RunLimits {
@@ -211,6 +224,7 @@ impl Plan {
             )]));
         }
         Ok(Self {
+            span,
             h,
             steady,
             window,

@@ -1,6 +1,7 @@
 //! The result of an encounter simulation (serialised as the API's and the
 //! CLI's JSON).
 
+use super::settings::Span;
 use crate::physics::aero::Loads;
 use crate::physics::coefficients::Structure;
 use crate::physics::data_quality::DataQuality;
@@ -64,6 +65,18 @@ pub struct SteadyReference {
     pub train_speed_kmh: f64,
     /// The steady loads at the reference point.
     pub loads: Loads,
+    /// How D_S was found.
+    pub method: SteadyMethod,
+}
+
+/// How D_S was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SteadyMethod {
+    /// The steady loads ramped in, held and D averaged (`physics.md` §6).
+    SettledRun,
+    /// The car's equilibrium under the steady loads ([`super::Span::Trimmed`]).
+    Equilibrium,
 }
 
 /// One lift-off of one wheel (unfiltered wheel load zero).
@@ -201,6 +214,10 @@ pub struct EncounterResult {
     /// True when |u_rel| < 0.5 m/s: the start loads settled and held.
     pub steady: bool,
     pub window: TimeWindow,
+    /// The whole window or its trimmed span.
+    pub span: Span,
+    /// The pass simulated: its first and last time, s (t = 0: closest approach).
+    pub pass_s: [f64; 2],
     /// Settle before the pass: ramp + hold, s.
     pub settle_s: f64,
     /// Simulated time of the encounter run, settle + pass, s.

@@ -4,16 +4,16 @@
 
 use super::load_table::{LoadTable, RunLoads};
 use super::prepare::{Plan, Prepared};
-use super::result::{SeriesPoint, Side, SteadyReference};
+use super::result::{SeriesPoint, Side, SteadyMethod, SteadyReference};
 use super::settings::{
     EncounterError, EncounterSettings, SERIES_POINTS, SETTLE_HOLD_S, SETTLE_RAMP_S,
-    STEADY_AVERAGE_S,
+    STEADY_AVERAGE_S, Span,
 };
 use crate::physics::aero::{Loads, StripCar};
 use crate::physics::encounter::Encounter;
 use crate::physics::response::{DMetrics, Response, ResponseTracker};
 use crate::physics::vehicle::bodies::State;
-use crate::physics::vehicle::equilibrium::Equilibrium;
+use crate::physics::vehicle::equilibrium::{self, Equilibrium};
 use crate::physics::vehicle::integrate::{self, Grid, Method, Settings, StepObserver, sample};
 use crate::physics::vehicle::{Snapshot, Vehicle, VehicleError};
 use crate::physics::wind_field::UniformWind;
@@ -89,8 +89,15 @@ fn series_point(t: f64, l: &Loads, y: &State, snap: &Snapshot, p0: &[f64; 8]) ->
     }
 }
 
-/// The encounter run from the gravity equilibrium `eq`: settle on the start
-/// loads, then the pass of `table`; the response over the pass and the
+/// The step of the difference that gives a trimmed run's starting velocity
+/// (`equilibrium::following_state`), s: short against the loads' time scale
+/// R_c / V_r ≥ 0.2 s, long against the equilibrium's round-off.
+const FOLLOW_DELTA_S: f64 = 0.01;
+
+/// The encounter run from `start`: [`Span::Full`], the gravity equilibrium
+/// `eq`, settle on the start loads, then the pass of `table`;
+/// [`Span::Trimmed`], the equilibrium under the table's first loads, then the
+/// pass. The response over the pass (D against P₀ of `eq`) and the
 /// decimated series (empty without `include_series`).
 pub(super) fn run_pass(
     vehicle: &Vehicle,
@@ -105,6 +112,15 @@ pub(super) fn run_pass(
         settle: plan.settle,
     };
     let p0 = eq.wheel_loads();
+    let loaded;
+    let start = match plan.span {
+        Span::Full => eq,
+        Span::Trimmed => {
+            let follow = |tau: f64| table.at(table.t0 + tau);
+            loaded = equilibrium::following_state(vehicle, &follow, FOLLOW_DELTA_S)?;
+            &loaded
+        }
+    };
     let mut observer = PassObserver {
         input: &input,
         plan,
@@ -116,6 +132,7 @@ pub(super) fn run_pass(
         series: Vec::new(),
         progress,
     };
+    observer.tracker.settle_filters(&start.wheel_loads());
     let grid = Grid {
         method: Method::Rk4,
         step: plan.h,
@@ -124,7 +141,7 @@ pub(super) fn run_pass(
         static_loads: p0,
     };
     let loads = |tau: f64| input.at(tau);
-    integrate::integrate(vehicle, &eq.state, &loads, &grid, &mut observer)?;
+    integrate::integrate(vehicle, &start.state, &loads, &grid, &mut observer)?;
     Ok((observer.tracker.finish(), observer.series))
 }
 
@@ -153,7 +170,22 @@ pub(super) fn steady_reference(
     };
     let wind = UniformWind::from_direction(encounter.v_max_ms, beta.to_radians());
     let loads = car.loads(&wind, p.kin.train_speed, 0.0);
-    let d = steady_d(h, &p.vehicle, &eq.state, &loads, settings)?;
+    let (d, method) = match settings.span {
+        Span::Full => (
+            steady_d(h, &p.vehicle, &eq.state, &loads, settings)?,
+            SteadyMethod::SettledRun,
+        ),
+        Span::Trimmed => match equilibrium::steady_state(&p.vehicle, &loads) {
+            Ok(steady) => (
+                equilibrium_d(&steady.wheel_loads(), &eq.wheel_loads()),
+                SteadyMethod::Equilibrium,
+            ),
+            Err(_) => (
+                steady_d(h, &p.vehicle, &eq.state, &loads, settings)?,
+                SteadyMethod::SettledRun,
+            ),
+        },
+    };
     let reference = SteadyReference {
         d: d.into(),
         wind_speed_ms: encounter.v_max_ms,
@@ -161,8 +193,15 @@ pub(super) fn steady_reference(
         wind_direction_deg: beta,
         train_speed_kmh: encounter.train_speed_kmh,
         loads,
+        method,
     };
     Ok((reference, d))
+}
+
+/// D of a steady state from its wheel loads P against P₀: D = 1 − P/P₀
+/// per wheel (the filter passes a constant unchanged), the worse side.
+fn equilibrium_d(loads: &[f64; 8], p0: &[f64; 8]) -> DMetrics {
+    DMetrics::worse_side(&std::array::from_fn(|w| 1.0 - loads[w] / p0[w]))
 }
 
 /// D_S (`physics.md` §6): from the gravity equilibrium, the steady loads

@@ -58,6 +58,49 @@ pub const MAX_STEPS: usize = 2_000_000;
 /// Points of the decimated time series: at most this many + 1 (every step of a shorter pass).
 pub const SERIES_POINTS: usize = 2_000;
 
+/// How much of the encounter a run simulates.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    utoipa::ToSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Span {
+    /// `physics.md` §3 as written, the reference: the settle on the start
+    /// loads (ramp [`SETTLE_RAMP_S`], hold [`SETTLE_HOLD_S`]), the whole
+    /// window ±X₀, and D_S by its own settled run.
+    #[default]
+    Full,
+    /// The dynamic check's span: the run starts from the car following the
+    /// loads quasi-statically (its steady state under them, moving with
+    /// them) where they first differ from their window-start value
+    /// by more than [`TRIM_LOAD_FRACTION`] of their scale, and ends
+    /// [`TRIM_TAIL_S`] after they last differ from their window-end value by
+    /// as much; D_S is the equilibrium under the steady loads (the settled
+    /// run when that equilibrium cannot be solved). `docs/vehicle-model.md`
+    /// "Trimmed span" gives its agreement with [`Span::Full`].
+    Trimmed,
+}
+
+/// [`Span::Trimmed`]: the share of a load's scale (its peak magnitude over
+/// the core passage, `Kinematics::load_scale`) by which the loads must
+/// differ from their window-start (window-end) value for the run to start
+/// (end); before, the car follows slowly varying loads quasi-statically.
+/// Chosen by `benches/dynamic_case.rs` (`docs/vehicle-model.md` "Trimmed
+/// span"): with the following start, 0.1 kept |ΔD_max| ≤ 2e-4 of the full
+/// run over its cases, 0.2 let two reach 1.5e-3 and 2.4e-3.
+pub const TRIM_LOAD_FRACTION: f64 = 0.1;
+/// [`Span::Trimmed`]: simulated after the loads last differ from their
+/// window-end value, s: the free motion after the pass, about two periods
+/// of the slowest lightly damped mode (≈ 0.7 Hz, `SETTLE_RAMP_S`).
+pub const TRIM_TAIL_S: f64 = 3.0;
+
 /// How to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EncounterSettings {
@@ -69,6 +112,8 @@ pub struct EncounterSettings {
     pub include_series: bool,
     /// The largest run accepted.
     pub limits: RunLimits,
+    /// The whole encounter ([`Span::Full`]) or its trimmed span.
+    pub span: Span,
 }
 
 impl Default for EncounterSettings {
@@ -78,6 +123,7 @@ impl Default for EncounterSettings {
             event_substeps: DEFAULT_EVENT_SUBSTEPS,
             include_series: false,
             limits: RunLimits::default(),
+            span: Span::Full,
         }
     }
 }

@@ -6,7 +6,7 @@
 //! direction (the whole car rolling along the track), and a backtracking
 //! line search.
 
-use super::bodies::{Coords, N_BODIES, N_DOF, State};
+use super::bodies::{self, Coords, N_BODIES, N_DOF, State};
 use super::{GRAVITY, Loads, Snapshot, Vehicle, VehicleError};
 use nalgebra::SMatrix;
 
@@ -54,7 +54,44 @@ impl Equilibrium {
 
 /// Generalised residual: per body, force then moment about its CG (track axes).
 pub fn residual(vehicle: &Vehicle, q: &Coords, loads: &Loads) -> Coords {
-    let snap = vehicle.evaluate(&state_of(q), loads);
+    residual_of(vehicle, Unknowns::Coordinates, q, loads)
+}
+
+/// What Newton's 42 unknowns are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unknowns {
+    /// The 42 coordinates, every velocity zero: a static equilibrium.
+    Coordinates,
+    /// The coordinates, except that each wheelset's spin angle (neutral in a
+    /// [`Vehicle::spin_invariant`] model) is replaced by its spin-rate
+    /// perturbation ω_y, every other velocity zero: the steady state of a
+    /// running car, whose off-centre wheelsets roll on radii 2 λ y_w apart
+    /// and settle at a small ω_y ([`Vehicle::rebase_spin`]).
+    RunningSpin,
+}
+
+/// Index of wheelset `w`'s spin angle among the coordinates.
+fn spin_index(w: usize) -> usize {
+    6 * bodies::wheelset(w) + 4
+}
+
+impl Unknowns {
+    /// The state of unknowns `x`.
+    fn state(self, x: &Coords) -> State {
+        let mut s = state_of(x);
+        if self == Unknowns::RunningSpin {
+            for w in 0..4 {
+                let i = spin_index(w);
+                s[i] = 0.0;
+                s[N_DOF + i] = x[i];
+            }
+        }
+        s
+    }
+}
+
+fn residual_of(vehicle: &Vehicle, u: Unknowns, x: &Coords, loads: &Loads) -> Coords {
+    let snap = vehicle.evaluate(&u.state(x), loads);
     let mut r = Coords::zeros();
     for k in 0..N_BODIES {
         let w = &snap.wrenches[k];
@@ -75,16 +112,73 @@ pub fn state_of(q: &Coords) -> State {
 
 /// Central-difference Jacobian ∂r/∂q.
 pub fn jacobian(vehicle: &Vehicle, q: &Coords, loads: &Loads) -> SMatrix<f64, N_DOF, N_DOF> {
+    jacobian_of(vehicle, Unknowns::Coordinates, q, loads)
+}
+
+fn jacobian_of(
+    vehicle: &Vehicle,
+    u: Unknowns,
+    x: &Coords,
+    loads: &Loads,
+) -> SMatrix<f64, N_DOF, N_DOF> {
     let mut j = SMatrix::<f64, N_DOF, N_DOF>::zeros();
     let h = fd_step(vehicle);
     for c in 0..N_DOF {
-        let (mut qp, mut qm) = (*q, *q);
-        qp[c] += h;
-        qm[c] -= h;
-        let col = (residual(vehicle, &qp, loads) - residual(vehicle, &qm, loads)) / (2.0 * h);
+        let (mut xp, mut xm) = (*x, *x);
+        xp[c] += h;
+        xm[c] -= h;
+        let col =
+            (residual_of(vehicle, u, &xp, loads) - residual_of(vehicle, u, &xm, loads)) / (2.0 * h);
         j.set_column(c, &col);
     }
     j
+}
+
+/// The steady state of the car running at its speed under constant `loads`:
+/// for a [`Vehicle::spin_invariant`] model, every coordinate constant and
+/// every velocity zero except the wheelsets' spin-rate perturbations
+/// ([`Unknowns::RunningSpin`], solved as Newton's unknowns in place of the
+/// neutral spin angles); otherwise (a standing or slow car, whose wheels
+/// stick on their low-speed spring) the static equilibrium [`solve`]. Under
+/// constant loads a stable car settles there, so its wheel loads are those
+/// of the settled run (`docs/vehicle-model.md` "Trimmed span").
+pub fn steady_state(vehicle: &Vehicle, loads: &Loads) -> Result<Equilibrium, VehicleError> {
+    if !vehicle.spin_invariant() {
+        return solve(vehicle, loads);
+    }
+    let u = Unknowns::RunningSpin;
+    let direct = newton(vehicle, u, loads, &Coords::zeros(), LOOSE_TOLERANCE);
+    direct.map(|s| s.equilibrium).or_else(|error| {
+        let mut result = Err(error);
+        let mut increments = 2;
+        while result.is_err() && increments <= 64 {
+            result = continuation_of(vehicle, u, loads, increments);
+            increments *= 2;
+        }
+        result
+    })
+}
+
+/// The car following slowly varying loads quasi-statically at τ = 0:
+/// the [`steady_state`] under `loads_at(0)`, its velocities those of the
+/// steady state moving with the loads, q̇ = (−3 q(0) + 4 q(δ) − q(2δ)) / 2δ
+/// (the one-sided second-order difference, δ = `delta`), each wheelset's
+/// spin-rate perturbation that of τ = 0. Started from rest instead, a car on
+/// moving loads carries a transient of the velocity it lacks (about q̇ / ω of
+/// its slowest mode) through the whole run.
+pub fn following_state(
+    vehicle: &Vehicle,
+    loads_at: &dyn Fn(f64) -> Loads,
+    delta: f64,
+) -> Result<Equilibrium, VehicleError> {
+    let at = |k: f64| steady_state(vehicle, &loads_at(k * delta));
+    let (mut start, q1, q2) = (at(0.0)?, at(1.0)?.state, at(2.0)?.state);
+    let spins: [usize; 4] = std::array::from_fn(spin_index);
+    for i in (0..N_DOF).filter(|i| !spins.contains(i) || !vehicle.spin_invariant()) {
+        start.state[N_DOF + i] = (-3.0 * start.state[i] + 4.0 * q1[i] - q2[i]) / (2.0 * delta);
+    }
+    start.snapshot = vehicle.evaluate(&start.state, &loads_at(0.0));
+    Ok(start)
 }
 
 /// Solve from the design geometry; if Newton fails, by load continuation
@@ -114,12 +208,22 @@ fn continuation(
     loads: &Loads,
     increments: usize,
 ) -> Result<Equilibrium, VehicleError> {
-    let mut q = Coords::zeros();
+    continuation_of(vehicle, Unknowns::Coordinates, loads, increments)
+}
+
+fn continuation_of(
+    vehicle: &Vehicle,
+    u: Unknowns,
+    loads: &Loads,
+    increments: usize,
+) -> Result<Equilibrium, VehicleError> {
+    let mut x = Coords::zeros();
     let mut last = None;
     for n in 1..=increments {
-        let eq = solve_from(vehicle, &loads.scaled(n as f64 / increments as f64), &q)?;
-        q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
-        last = Some(eq);
+        let scaled = loads.scaled(n as f64 / increments as f64);
+        let eq = newton(vehicle, u, &scaled, &x, LOOSE_TOLERANCE)?;
+        x = eq.unknowns;
+        last = Some(eq.equilibrium);
     }
     last.ok_or(VehicleError::Equilibrium {
         residual: f64::NAN,
@@ -133,35 +237,56 @@ pub fn solve_from(
     loads: &Loads,
     guess: &Coords,
 ) -> Result<Equilibrium, VehicleError> {
-    newton(vehicle, loads, guess, LOOSE_TOLERANCE)
+    newton(
+        vehicle,
+        Unknowns::Coordinates,
+        loads,
+        guess,
+        LOOSE_TOLERANCE,
+    )
+    .map(|s| s.equilibrium)
+}
+
+/// Newton's solution: the equilibrium and its unknowns.
+struct Solved {
+    equilibrium: Equilibrium,
+    unknowns: Coords,
 }
 
 /// Newton from `guess`; a stalled iteration is converged when its residual
 /// is at most `floor` × W (the round-off and saturation floor).
 fn newton(
     vehicle: &Vehicle,
+    u: Unknowns,
     loads: &Loads,
     guess: &Coords,
     floor: f64,
-) -> Result<Equilibrium, VehicleError> {
+) -> Result<Solved, VehicleError> {
     let weight: f64 = vehicle.masses().iter().sum::<f64>() * GRAVITY;
     let tol = RELATIVE_TOLERANCE * weight;
+    let done = |q: &Coords, iterations: usize, residual: f64| {
+        let state = u.state(q);
+        Solved {
+            equilibrium: Equilibrium {
+                state,
+                snapshot: vehicle.evaluate(&state, loads),
+                iterations,
+                residual,
+            },
+            unknowns: *q,
+        }
+    };
     let mut q = *guess;
-    let mut r = residual(vehicle, &q, loads);
+    let mut r = residual_of(vehicle, u, &q, loads);
     let mut norm = r.amax();
     for it in 0..MAX_ITERATIONS {
         if !norm.is_finite() {
             break;
         }
         if norm <= tol {
-            return Ok(Equilibrium {
-                state: state_of(&q),
-                snapshot: vehicle.evaluate(&state_of(&q), loads),
-                iterations: it,
-                residual: norm,
-            });
+            return Ok(done(&q, it, norm));
         }
-        let jac = jacobian(vehicle, &q, loads);
+        let jac = jacobian_of(vehicle, u, &q, loads);
         let svd = jac.svd(true, true);
         let eps = 1e-12 * svd.singular_values.max();
         let Ok(step) = svd.solve(&(-r), eps) else {
@@ -169,17 +294,12 @@ fn newton(
         };
         if step.amax() < STEP_TOLERANCE && norm <= floor * weight {
             // converged to round-off (stiff cases: the residual cannot fall further)
-            return Ok(Equilibrium {
-                state: state_of(&q),
-                snapshot: vehicle.evaluate(&state_of(&q), loads),
-                iterations: it,
-                residual: norm,
-            });
+            return Ok(done(&q, it, norm));
         }
         let mut alpha = 1.0;
         loop {
             let q_try = q + step * alpha;
-            let r_try = residual(vehicle, &q_try, loads);
+            let r_try = residual_of(vehicle, u, &q_try, loads);
             let n_try = r_try.amax();
             if n_try < norm {
                 q = q_try;
@@ -191,12 +311,7 @@ fn newton(
             if alpha < 1e-3 {
                 // no descent left: round-off floor (converged if small) or failure
                 if norm <= floor * weight {
-                    return Ok(Equilibrium {
-                        state: state_of(&q),
-                        snapshot: vehicle.evaluate(&state_of(&q), loads),
-                        iterations: it,
-                        residual: norm,
-                    });
+                    return Ok(done(&q, it, norm));
                 }
                 return Err(VehicleError::Equilibrium {
                     residual: norm,
@@ -259,8 +374,10 @@ impl<'a> Follower<'a> {
         if let Some(eq) = self.chord(loads) {
             return Ok(eq);
         }
-        let eq = newton(self.vehicle, loads, &self.q, FOLLOW_FLOOR)
-            .or_else(|_| newton(self.vehicle, loads, &Coords::zeros(), FOLLOW_FLOOR))
+        let coords = Unknowns::Coordinates;
+        let eq = newton(self.vehicle, coords, loads, &self.q, FOLLOW_FLOOR)
+            .or_else(|_| newton(self.vehicle, coords, loads, &Coords::zeros(), FOLLOW_FLOOR))
+            .map(|s| s.equilibrium)
             .or_else(|e| by_continuation(self.vehicle, loads, e))?;
         self.q = eq.state.fixed_rows::<N_DOF>(0).into_owned();
         self.refresh(loads);
