@@ -4,7 +4,8 @@
 //! as that instance last wrote it) is marked failed by another instance on
 //! the same database — once, however many sweep at the same time — and its
 //! report says so; a check within its deadline and lease, or finished, is
-//! left alone. (`tests/dynamic_killed.rs` kills a real server mid-check.)
+//! left alone; its `dynamic_check.finished` event is on the log once.
+//! (`tests/dynamic_killed.rs` kills a real server mid-check.)
 
 mod common;
 
@@ -111,6 +112,37 @@ async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
     assert_eq!(get(leased.id).await["state"], "running");
     assert_eq!(get(done.id).await["state"], "done");
 
+    // Each claimed check's end is on the event log once, although two
+    // instances raced to claim it, in the shape of the runner's end: state
+    // failed, the reason as the check's report has it (read above through
+    // the API), and the counts of the report the dead instance left
+    // (`left_behind`: 2 sections, none checked, no escalation).
+    let finished = finished_events(&app, &operator).await;
+    for check in [&dead, &unleased] {
+        let of_check: Vec<&Value> = finished
+            .iter()
+            .filter(|e| e["payload"]["check_id"] == check.id.to_string())
+            .collect();
+        assert_eq!(of_check.len(), 1, "one finished event: {finished:?}");
+        let view = get(check.id).await;
+        let e = of_check[0];
+        assert_eq!(e["type"], "dynamic_check.finished");
+        assert_eq!(e["effective_at"], view["updated_at"], "when it was claimed");
+        let expected = json!({
+            "check_id": check.id.to_string(),
+            "radar_id": "R1",
+            "vortex_id": "V1",
+            "observed_at": view["observed_at"],
+            "state": "failed",
+            "sections_checked": 0,
+            "sections_total": 2,
+            "escalations": 0,
+            "error": view["error"],
+        });
+        assert_eq!(e["payload"], expected, "{e}");
+    }
+    assert_eq!(finished.len(), 2, "no event for a check left alone");
+
     // A later sweep finds nothing more.
     let later = now + Duration::seconds(10);
     assert!(a.fail_interrupted_checks(later).await.unwrap().is_empty());
@@ -121,4 +153,19 @@ async fn an_interrupted_check_ends_failed_once(db: &TestDb) {
     let mut expected = vec![alive.id, leased.id];
     expected.sort();
     assert_eq!(late, expected);
+    assert_eq!(finished_events(&app, &operator).await.len(), 4);
+}
+
+/// The `dynamic_check.finished` events of the log, in id order.
+async fn finished_events(app: &TestApp, operator: &str) -> Vec<Value> {
+    let page: Value = app
+        .get("/v1/events?types=dynamic_check.finished&limit=1000")
+        .bearer_auth(operator)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    page["events"].as_array().unwrap().clone()
 }

@@ -4,8 +4,9 @@
 //! build, so the kill falls in the middle of it) is running when the
 //! process is killed; the server restarted on the same database marks it
 //! failed within seconds, because its lease (2 s here) is no longer renewed,
-//! naming why; the section keeps its quasi-static decision (the escalation
-//! the check would have stored is not there: nothing half-written), nothing
+//! naming why, and writes its `dynamic_check.finished` event once; the
+//! section keeps its quasi-static decision (the escalation the check
+//! would have stored is not there: nothing half-written), nothing
 //! stays "running", and the chain verifies. And a runner that is still
 //! alive when another instance marks its check failed (cut off from the
 //! database past its lease) stores nothing more: not its progress, not its
@@ -146,6 +147,25 @@ async fn a_check_killed_mid_run_is_failed_after_the_restart(db: &TestDb) {
     assert!(error.contains("1 unchecked sections stand"), "{error}");
     assert_eq!(check["unchecked"], json!(["DY-01"]));
     assert_eq!(check["escalations"], json!([]));
+    // Its end is on the event log, once, as the runner's end would be:
+    // state failed and the reason just read from the check itself.
+    let path = "/v1/events?types=dynamic_check.finished&limit=1000";
+    let page = get(&client, &second, &operator, path).await;
+    let finished: Vec<&Value> = page["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["payload"]["check_id"] == id.to_string())
+        .collect();
+    assert_eq!(finished.len(), 1, "{page}");
+    let payload = &finished[0]["payload"];
+    assert_eq!(payload["state"], "failed", "{payload}");
+    assert_eq!(payload["error"], error, "{payload}");
+    assert_eq!(
+        (&payload["sections_checked"], &payload["sections_total"]),
+        (&json!(0), &check["sections_total"]),
+        "{payload}"
+    );
 
     // The section shows its quasi-static decision, alone: no escalation
     // was half-stored, and the failed check says it was not confirmed.
@@ -218,7 +238,7 @@ async fn a_late_runner_cannot_overwrite_failed(db: &TestDb) {
         report: r#"{"sections_total":1,"simulations":0,"sections":[],"escalations":[],"unchecked":["DY-01"],"error":"failed: interrupted: by the test"}"#.into(),
         ..seen.clone()
     };
-    assert!(s.claim_dynamic_check(&claimed, &seen).await.unwrap());
+    assert!(s.claim_dynamic_check(&claimed, &seen, None).await.unwrap());
 
     let refused = server.next_where(
         |l| {

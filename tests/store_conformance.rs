@@ -128,7 +128,14 @@ async fn dynamic_checks_are_written_then_updated(db: &TestDb) {
             .is_err(),
         "a transition out of a final state is not even tried"
     );
-    assert!(!s.claim_dynamic_check(&done, &stored).await.unwrap());
+    // A claim of an ended check is refused, and appends no event with it.
+    let events_before = s.last_event_id().await.unwrap();
+    assert!(
+        !s.claim_dynamic_check(&done, &stored, Some(&event(&done)))
+            .await
+            .unwrap()
+    );
+    assert_eq!(s.last_event_id().await.unwrap(), events_before);
     let escalation = common::decision_record("S1", "STOP");
     let appended = s.append_escalation(&escalation, row.id, now).await.unwrap();
     assert!(

@@ -17,14 +17,18 @@ use crate::store::{
     VortexStalePayload, now_utc_millis,
 };
 
-/// How far a check is: sections checked, of how many, escalations stored.
+/// How far a check is: sections checked, of how many, escalations
+/// stored, and why it was refused or failed (its report's `error`).
 pub struct CheckCounts {
     pub checked: usize,
     pub total: usize,
     pub escalations: usize,
+    pub error: Option<String>,
 }
 
-/// The event of a check's step `row` (to be stored with it).
+/// The event of a check's step `row` (to be stored with it): the runner's
+/// steps, and the end of a check marked failed as interrupted
+/// (`Service::fail_interrupted_checks`), which has the same shape.
 pub fn step_event(row: &DynamicCheckRow, counts: CheckCounts) -> NewEvent {
     let payload = DynamicCheckEventPayload {
         check_id: row.id,
@@ -35,6 +39,7 @@ pub fn step_event(row: &DynamicCheckRow, counts: CheckCounts) -> NewEvent {
         sections_checked: counts.checked,
         sections_total: counts.total,
         escalations: counts.escalations,
+        error: counts.error,
     };
     let event_type = if row.state.is_final() {
         EventType::DynamicCheckFinished

@@ -272,11 +272,14 @@ pub trait Store:
     /// check is still queued or running and unchanged (update time and
     /// lease) since it was read as `seen`: whether this caller claimed it
     /// (of instances racing, one does; a runner still renewing its lease
-    /// or storing progress wins over the claim).
+    /// or storing progress wins over the claim). `event` (the check's
+    /// `dynamic_check.finished`), when given, is appended in the same
+    /// transaction, so only by the caller whose claim is stored: once.
     async fn claim_dynamic_check(
         &self,
         row: &DynamicCheckRow,
         seen: &DynamicCheckRow,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Append the escalation `record` found by check `check_id`, in one

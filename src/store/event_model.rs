@@ -251,4 +251,8 @@ pub struct DynamicCheckEventPayload {
     pub sections_total: usize,
     /// Escalations stored so far (each also a `decision.escalated`).
     pub escalations: usize,
+    /// Why the check was refused or failed (its report's `error`, e.g.
+    /// `failed: interrupted: …` for a check whose instance stopped); null
+    /// while it runs and when it is done.
+    pub error: Option<String>,
 }

@@ -173,6 +173,15 @@ pub(super) fn status_rows_sql(in_sections: &str, from: &str) -> String {
     )
 }
 
+/// The claim of an interrupted dynamic check, one text for both backends
+/// (`$N` placeholders): `$1` state, `$2` update time, `$3` report, `$4`
+/// id; only while it is still live and unchanged since it was read (`$5`
+/// its update time, `$6` its lease), so of instances racing one claims it
+/// and a runner still storing progress or renewing its lease wins.
+pub(super) const CLAIM_DYNAMIC_CHECK: &str = "UPDATE dynamic_checks SET state = $1, updated_at = $2, \
+     report = $3 WHERE id = $4 AND state IN ('queued', 'running') AND updated_at = $5 \
+     AND lease_until IS NOT DISTINCT FROM $6";
+
 /// Rows per INSERT statement when appending entries (18 parameters a
 /// row, well inside both databases' limits on bound parameters).
 pub(super) const APPEND_BATCH: usize = 100;

@@ -13,7 +13,10 @@
 //! conditional update in the database (still live, unchanged since read),
 //! so of instances racing one writes, and a runner still storing progress
 //! or renewing its lease wins over it; once claimed, "failed" is final and
-//! a late runner's results are refused by the store.
+//! a late runner's results are refused by the store. The claim appends the
+//! check's `dynamic_check.finished` event (state `failed`, the reason in
+//! `error`, the shape the runner's end has) in its own transaction: the
+//! instance whose claim is stored writes it, once.
 //!
 //! Such a check is not resumed: its job (the network and the assessment it
 //! ran against) lived in the stopped instance's memory, and re-running it
@@ -21,7 +24,8 @@
 
 use crate::audit::record_time;
 use crate::service::app::Service;
-use crate::service::dynamic::{DynamicReport, report_json};
+use crate::service::dynamic::{DynamicReport, counts, report_json};
+use crate::service::dynamic_events::step_event;
 use crate::service::error::ServiceError;
 use crate::store::{DynamicCheckRow, DynamicCheckState};
 use time::{Duration, OffsetDateTime};
@@ -58,7 +62,13 @@ impl Service {
                 report: report_json(&report),
                 ..seen.clone()
             };
-            if store.claim_dynamic_check(&row, &seen).await? {
+            // Its end, as the runner would have written it: in the claim's
+            // transaction, so only by the instance whose claim is stored.
+            let finished = step_event(&row, counts(&report));
+            if store
+                .claim_dynamic_check(&row, &seen, Some(&finished))
+                .await?
+            {
                 tracing::warn!(check = %row.id, radar = %row.radar_id, vortex = %row.vortex_id,
                     unchecked = report.unchecked.len(), "dynamic check interrupted: marked failed");
                 claimed.push(row.id);

@@ -170,6 +170,16 @@ pub fn reference(row: &DynamicCheckRow) -> DynamicCheckRef {
     }
 }
 
+/// What a check's `dynamic_check.*` event says of its `report`.
+pub(crate) fn counts(report: &DynamicReport) -> crate::service::dynamic_events::CheckCounts {
+    crate::service::dynamic_events::CheckCounts {
+        checked: report.sections.len(),
+        total: report.sections_total,
+        escalations: report.escalations.len(),
+        error: report.error.clone(),
+    }
+}
+
 pub(crate) fn report_json(report: &DynamicReport) -> String {
     serde_json::to_string(report).expect("a report serialises")
 }
@@ -190,12 +200,7 @@ async fn save(
         report: report_json(report),
         ..row.clone()
     };
-    let counts = crate::service::dynamic_events::CheckCounts {
-        checked: report.sections.len(),
-        total: report.sections_total,
-        escalations: report.escalations.len(),
-    };
-    let event = crate::service::dynamic_events::step_event(&next, counts);
+    let event = crate::service::dynamic_events::step_event(&next, counts(report));
     if !store
         .advance_dynamic_check(&next, row.state, Some(&event))
         .await?

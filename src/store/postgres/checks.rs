@@ -120,26 +120,36 @@ pub(super) async fn overdue(
     .collect()
 }
 
+/// The claim of an interrupted check ([`crate::store::shared::CLAIM_DYNAMIC_CHECK`])
+/// and its event (when given) in the same transaction, under the chain's
+/// lock (event ids are commit order; taken first, as every append does):
+/// appended only by the caller whose claim is stored.
 pub(super) async fn claim(
     pool: &PgPool,
     row: &DynamicCheckRow,
     seen: &DynamicCheckRow,
+    event: Option<&crate::store::event_model::NewEvent>,
 ) -> Result<bool, StoreError> {
-    let done = sqlx::query(
-        "UPDATE dynamic_checks SET state = $1, updated_at = $2, report = $3 \
-         WHERE id = $4 AND state IN ('queued', 'running') AND updated_at = $5 \
-         AND lease_until IS NOT DISTINCT FROM $6",
-    )
-    .bind(row.state.as_str())
-    .bind(row.updated_at)
-    .bind(&row.report)
-    .bind(row.id)
-    .bind(seen.updated_at)
-    .bind(seen.lease_until)
-    .execute(pool)
-    .await?
-    .rows_affected();
-    Ok(done == 1)
+    let mut tx = pool.begin().await?;
+    if event.is_some() {
+        lock_chain(&mut tx).await?;
+    }
+    let claimed = sqlx::query(crate::store::shared::CLAIM_DYNAMIC_CHECK)
+        .bind(row.state.as_str())
+        .bind(row.updated_at)
+        .bind(&row.report)
+        .bind(row.id)
+        .bind(seen.updated_at)
+        .bind(seen.lease_until)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected()
+        == 1;
+    if claimed && let Some(event) = event {
+        super::events::insert_events(&mut tx, std::slice::from_ref(event)).await?;
+    }
+    tx.commit().await?;
+    Ok(claimed)
 }
 
 /// The escalation appended if check `check_id` is still live, in one

@@ -644,8 +644,9 @@ impl Store for PostgresStore {
         &self,
         row: &DynamicCheckRow,
         seen: &DynamicCheckRow,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::claim(&self.pool, row, seen).await
+        checks::claim(&self.pool, row, seen, event).await
     }
 
     async fn append_escalation(

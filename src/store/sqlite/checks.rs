@@ -133,22 +133,29 @@ pub(super) async fn overdue(
     .collect()
 }
 
+/// The claim of an interrupted check ([`crate::store::shared::CLAIM_DYNAMIC_CHECK`])
+/// and its event (when given) in the same write transaction: appended only
+/// by the caller whose claim is stored.
 pub(super) async fn claim(
     pool: &SqlitePool,
     row: &DynamicCheckRow,
     seen: &DynamicCheckRow,
+    event: Option<&crate::store::event_model::NewEvent>,
 ) -> Result<bool, StoreError> {
-    let query = sqlx::query(
-        "UPDATE dynamic_checks SET state = ?, updated_at = ?, report = ? \
-         WHERE id = ? AND state IN ('queued', 'running') AND updated_at = ? AND lease_until IS ?",
-    )
-    .bind(row.state.as_str())
-    .bind(SortableTime(row.updated_at))
-    .bind(&row.report)
-    .bind(row.id.to_string())
-    .bind(SortableTime(seen.updated_at))
-    .bind(sortable(seen.lease_until));
-    one_row(pool, query).await
+    let query = sqlx::query(crate::store::shared::CLAIM_DYNAMIC_CHECK)
+        .bind(row.state.as_str())
+        .bind(SortableTime(row.updated_at))
+        .bind(&row.report)
+        .bind(row.id.to_string())
+        .bind(SortableTime(seen.updated_at))
+        .bind(sortable(seen.lease_until));
+    let mut tx = write_tx(pool).await?;
+    let claimed = query.execute(&mut *tx).await?.rows_affected() == 1;
+    if claimed && let Some(event) = event {
+        super::events::insert_events(&mut tx, std::slice::from_ref(event)).await?;
+    }
+    tx.commit().await?;
+    Ok(claimed)
 }
 
 /// The escalation appended if check `check_id` is still live, in one

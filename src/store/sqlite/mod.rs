@@ -613,8 +613,13 @@ impl Store for SqliteStore {
         &self,
         row: &DynamicCheckRow,
         seen: &DynamicCheckRow,
+        event: Option<&crate::store::event_model::NewEvent>,
     ) -> Result<bool, StoreError> {
-        checks::claim(&self.pool, row, seen).await
+        let claimed = checks::claim(&self.pool, row, seen, event).await?;
+        if claimed && event.is_some() {
+            self.wakeups.bump();
+        }
+        Ok(claimed)
     }
 
     async fn append_escalation(
