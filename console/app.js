@@ -186,6 +186,8 @@ function showEvent(e) {
     'section.status_changed': () => `${p.section_id}: ${word(p.old)} → ${word(p.new)}`,
     'track.received': () => `vortex ${p.vortex_id}: ${p.decision_ids.length} decisions`,
     'vortex.stale': () => `vortex ${p.vortex_id}: no scan since ${p.newest_scan_at.slice(11, 19)}`,
+    'subscription.failing': () => `webhook ${p.subscription_id}: failing since ${p.failing_since.slice(11, 19)}, stuck at #${p.event_id}`,
+    'subscription.recovered': () => `webhook ${p.subscription_id}: delivering again from #${p.event_id}`,
   }[e.type];
   const detail = what ? what()
     : e.type.startsWith('dynamic_check.') ? `vortex ${p.vortex_id}: ${p.state}, ${p.sections_checked} of ${p.sections_total} sections, ${p.escalations} escalations`

@@ -106,6 +106,11 @@ pub struct WebhookConfig {
     /// The cap of the retry delay, seconds.
     #[arg(long, env = "TG_WEBHOOK_RETRY_MAX_S", default_value_t = 300.0)]
     pub webhook_retry_max_s: f64,
+    /// A subscription whose deliveries have failed for this many seconds
+    /// is marked failing (a `subscription.failing` event); retries go on
+    /// at the cap, and the next delivery marks it recovered.
+    #[arg(long, env = "TG_WEBHOOK_FAILING_AFTER_S", default_value_t = 3600.0)]
+    pub webhook_failing_after_s: f64,
 }
 
 impl WebhookConfig {
@@ -117,9 +122,10 @@ impl WebhookConfig {
             self.webhook_timeout_s,
             self.webhook_lease_s,
             self.webhook_retry_max_s,
+            self.webhook_failing_after_s,
         ];
         if !finite.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err("--webhook-timeout-s, --webhook-lease-s and --webhook-retry-max-s must be finite numbers > 0".into());
+            return Err("--webhook-timeout-s, --webhook-lease-s, --webhook-retry-max-s and --webhook-failing-after-s must be finite numbers > 0".into());
         }
         if self.webhook_lease_s <= self.webhook_timeout_s {
             return Err("--webhook-lease-s must exceed --webhook-timeout-s".into());
@@ -137,6 +143,11 @@ impl WebhookConfig {
 
     pub fn lease(&self) -> Duration {
         Duration::from_secs_f64(self.webhook_lease_s)
+    }
+
+    /// How long deliveries fail before the subscription is marked failing.
+    pub fn failing_after(&self) -> Duration {
+        Duration::try_from_secs_f64(self.webhook_failing_after_s).unwrap_or(Duration::MAX)
     }
 
     /// The delay before attempt `n + 1` after `n` consecutive failures
@@ -159,6 +170,7 @@ impl Default for WebhookConfig {
             webhook_lease_s: 30.0,
             webhook_retry_base_ms: 1000,
             webhook_retry_max_s: 300.0,
+            webhook_failing_after_s: 3600.0,
         }
     }
 }

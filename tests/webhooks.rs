@@ -13,8 +13,15 @@
 //!   lease held) delivers after restart, once the dead lease expires.
 //! - Two instances on one PostgreSQL never deliver to one subscription
 //!   concurrently and deliver each event once.
-//! - A refused subscription (not http(s), credentials, a bad filter, not
-//!   an administrator) is a 4xx naming the field and writes nothing.
+//! - A receiver that always fails, with a short `--webhook-failing-after-s`:
+//!   the subscription is marked failing at the first failed attempt that
+//!   age after its first failure, and one `subscription.failing` event on
+//!   the log says so (not another at the later failures); once the
+//!   receiver answers again one `subscription.recovered` follows. Neither
+//!   is delivered to a webhook, not even to a subscription of every type.
+//! - A refused subscription (not http(s), credentials, a bad filter, a
+//!   type no webhook delivers, not an administrator) is a 4xx naming the
+//!   field and writes nothing.
 //!
 //! The events come from the shipped crossing track (`data/tracks/
 //! crossing-bridge.json`, fictional sample data) over the sample line,
@@ -38,6 +45,7 @@ use tornado_guard::store::{EventFilter, EventType};
 
 on_both_backends!(
     a_failing_receiver_gets_every_event_after_recovery,
+    a_subscription_failing_for_the_age_is_reported_once,
     a_killed_instance_delivers_after_restart,
     a_refused_subscription_writes_nothing,
 );
@@ -63,6 +71,8 @@ struct Received {
 struct Behaviour {
     /// Answer 500 to this many more requests.
     failures_left: u32,
+    /// Answer 500 to every request on these paths.
+    failing_paths: Vec<String>,
     /// Hold every request without answering.
     hang: bool,
     /// Requests being handled now, per path, and the most at once.
@@ -132,8 +142,13 @@ async fn receive(
         *n += 1;
         let now = *n;
         b.most_in_flight = b.most_in_flight.max(now);
-        let fail = b.failures_left > 0;
-        b.failures_left = b.failures_left.saturating_sub(1);
+        let fail = if b.failing_paths.contains(&path) {
+            true
+        } else {
+            let fail = b.failures_left > 0;
+            b.failures_left = b.failures_left.saturating_sub(1);
+            fail
+        };
         (b.hang, fail)
     };
     if hang {
@@ -332,6 +347,184 @@ async fn a_failing_receiver_gets_every_event_after_recovery(db: &TestDb) {
     assert!(sub.get("secret").is_none(), "the secret is shown once");
 }
 
+/// The age after which the instance of the test marks a failing
+/// subscription failing (`TG_WEBHOOK_FAILING_AFTER_S`), s.
+const FAILING_AFTER_S: f64 = 1.5;
+
+/// GET `path` as `token`; the JSON answer.
+async fn get_json(app: &TestApp, token: &str, path: &str) -> Value {
+    let r = app.get(path).bearer_auth(token).send().await.unwrap();
+    assert_eq!(r.status(), 200, "{path}");
+    r.json().await.unwrap()
+}
+
+/// The subscriptions' health events on the log, in id order.
+async fn health_events(app: &TestApp, operator: &str) -> Vec<Value> {
+    let path = "/v1/events?types=subscription.failing,subscription.recovered&limit=1000";
+    get_json(app, operator, path).await["events"]
+        .as_array()
+        .unwrap()
+        .clone()
+}
+
+/// Poll until `done` holds for the health events (at most 30 s); them.
+async fn wait_health(app: &TestApp, operator: &str, done: impl Fn(&[Value]) -> bool) -> Vec<Value> {
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+    loop {
+        let events = health_events(app, operator).await;
+        if done(&events) {
+            return events;
+        }
+        assert!(tokio::time::Instant::now() < deadline, "{events:?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+fn time_of(v: &Value) -> time::OffsetDateTime {
+    let text = v.as_str().unwrap_or_else(|| panic!("not a time: {v}"));
+    time::OffsetDateTime::parse(text, &time::format_description::well_known::Rfc3339).unwrap()
+}
+
+async fn a_subscription_failing_for_the_age_is_reported_once(db: &TestDb) {
+    let app = TestApp::spawn(db).await;
+    load_sample_data(&app).await;
+    let admin = app.token(Role::Admin).await;
+    let operator = app.token(Role::Operator).await;
+    let receiver = Receiver::default();
+    receiver.behaviour.lock().unwrap().failing_paths = vec!["/dispatch".into()];
+    let base = receiver.start().await;
+    subscribe(&app, &admin, "dispatch", &format!("{base}/dispatch")).await;
+    // A subscription of every type, to a receiver that answers: it gets
+    // the track's events but never the health events.
+    let r = app
+        .client
+        .put(app.url("/v1/subscriptions/everything"))
+        .bearer_auth(&admin)
+        .json(&json!({"url": format!("{base}/everything")}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let age = FAILING_AFTER_S.to_string();
+    let _instance = start_instance(db, &[("TG_WEBHOOK_FAILING_AFTER_S", &age)]);
+    let expected = submit_track(&app, 5).await;
+
+    let events = wait_health(&app, &operator, |e| !e.is_empty()).await;
+    let failing = events[0].clone();
+    assert_eq!(failing["type"], "subscription.failing", "{failing}");
+    // Retries go on at the cap (1 s here): wait for two more failed
+    // attempts, then there is still the one event.
+    let attempts_of = |page: &Value| page["deliveries"].as_array().unwrap().clone();
+    let deliveries = "/v1/subscriptions/dispatch/deliveries?limit=1000";
+    let marked_at = attempts_of(&get_json(&app, &admin, deliveries).await).len();
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+    while attempts_of(&get_json(&app, &admin, deliveries).await).len() < marked_at + 2 {
+        assert!(tokio::time::Instant::now() < deadline, "retries stopped");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert_eq!(health_events(&app, &operator).await, vec![failing.clone()]);
+
+    // The payload, from the attempts as the deliveries view lists them
+    // (oldest first here): stuck at the track's first event, failing since
+    // the first failed attempt, marked by the first attempt at least the
+    // age after it, with that attempt's count and error.
+    let mut attempts = attempts_of(&get_json(&app, &admin, deliveries).await);
+    attempts.reverse();
+    assert!(attempts.iter().all(|a| a["delivered"] == false));
+    assert!(attempts.iter().all(|a| a["event_id"] == expected[0]));
+    let since = time_of(&attempts[0]["attempted_at"]);
+    let age = time::Duration::seconds_f64(FAILING_AFTER_S);
+    let marking = attempts
+        .iter()
+        .position(|a| time_of(&a["attempted_at"]) - since >= age)
+        .unwrap();
+    let marker = &attempts[marking];
+    assert_eq!(
+        time_of(&failing["effective_at"]),
+        time_of(&marker["attempted_at"])
+    );
+    let p = &failing["payload"];
+    assert_eq!(p["subscription_id"], "dispatch");
+    assert_eq!(p["event_id"], expected[0]);
+    assert_eq!(time_of(&p["failing_since"]), since);
+    assert_eq!(p["attempts"], marker["attempt"]);
+    assert_eq!(p["attempts"], marking as i64 + 1);
+    assert_eq!(p["last_error"], marker["error"]);
+    assert_eq!(
+        p["last_error"],
+        "the receiver answered 500 Internal Server Error"
+    );
+    let sub = get_json(&app, &admin, "/v1/subscriptions/dispatch").await;
+    assert_eq!(sub["state"], "failing", "{sub}");
+    assert_eq!(time_of(&sub["failing_since"]), since);
+
+    // The subscription of every type moves past the health event without
+    // receiving it.
+    let failing_id = failing["id"].as_i64().unwrap();
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+    while app
+        .store
+        .subscription("everything")
+        .await
+        .unwrap()
+        .unwrap()
+        .delivered_through
+        < failing_id
+    {
+        assert!(tokio::time::Instant::now() < deadline, "cursor stuck");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+
+    // The receiver answers again: every event is delivered, and one
+    // `subscription.recovered` says so, with the failed attempts before.
+    receiver.behaviour.lock().unwrap().failing_paths.clear();
+    receiver
+        .wait_for("/dispatch", &expected, Duration::from_secs(30))
+        .await;
+    let events = wait_health(&app, &operator, |e| e.len() >= 2).await;
+    assert_eq!(events.len(), 2, "{events:?}");
+    assert_eq!(events[0], failing);
+    let recovered = &events[1];
+    assert_eq!(recovered["type"], "subscription.recovered", "{recovered}");
+    let attempts = attempts_of(&get_json(&app, &admin, deliveries).await);
+    let failed = attempts.iter().filter(|a| a["delivered"] == false).count();
+    let delivered_first = attempts
+        .iter()
+        .rev()
+        .find(|a| a["delivered"] == true)
+        .unwrap();
+    let p = &recovered["payload"];
+    assert_eq!(p["subscription_id"], "dispatch");
+    assert_eq!(p["event_id"], expected[0]);
+    assert_eq!(time_of(&p["failing_since"]), since);
+    assert_eq!(p["attempts"], failed as i64);
+    assert_eq!(p["last_error"], Value::Null);
+    assert_eq!(
+        time_of(&recovered["effective_at"]),
+        time_of(&delivered_first["attempted_at"])
+    );
+    let sub = get_json(&app, &admin, "/v1/subscriptions/dispatch").await;
+    assert_eq!(sub["state"], "delivering", "{sub}");
+    assert_eq!(sub["failing_since"], Value::Null);
+
+    // Neither health event reached a receiver.
+    let health_ids = [failing_id, recovered["id"].as_i64().unwrap()];
+    for r in receiver.received() {
+        assert!(
+            !health_ids.contains(&r.event_id),
+            "{} at {}",
+            r.event_id,
+            r.path
+        );
+        let body: Value = serde_json::from_slice(&r.body).unwrap();
+        assert!(!body["type"].as_str().unwrap().starts_with("subscription."));
+    }
+    assert!(
+        !receiver.accepted("/everything").is_empty(),
+        "the subscription of every type got the track's events"
+    );
+}
+
 async fn a_killed_instance_delivers_after_restart(db: &TestDb) {
     let app = TestApp::spawn(db).await;
     load_sample_data(&app).await;
@@ -404,6 +597,11 @@ async fn a_refused_subscription_writes_nothing(db: &TestDb) {
         (
             json!({"url": "http://127.0.0.1/hook", "line": "no such/line"}),
             "/line",
+        ),
+        // On the event log only: no webhook delivers it (docs/events.md).
+        (
+            json!({"url": "http://127.0.0.1/hook", "types": ["decision.created", "subscription.failing"]}),
+            "/types/1",
         ),
     ] {
         let r = put(&admin, "dispatch", body.clone()).await.unwrap();

@@ -60,6 +60,9 @@ pub enum EventPayload {
     VortexStale(crate::store::VortexStalePayload),
     /// `dynamic_check.progress`, `dynamic_check.finished`.
     DynamicCheck(crate::store::DynamicCheckEventPayload),
+    /// `subscription.failing`, `subscription.recovered` (on the log only:
+    /// no webhook delivers them).
+    Subscription(crate::store::SubscriptionEventPayload),
 }
 
 impl EventView {

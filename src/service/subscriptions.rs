@@ -30,15 +30,56 @@ pub struct SubscriptionRequest {
     /// `https`); any other text is a 422 at `/url`.
     #[schema(max_length = 2048)]
     pub url: String,
-    /// Only events of these types; empty or absent: every type.
+    /// Only events of these types; empty or absent: every type webhooks
+    /// deliver (all but `subscription.failing` and
+    /// `subscription.recovered`, which are on the event log only).
     #[serde(default)]
-    pub types: Vec<EventType>,
+    pub types: Vec<WebhookEventType>,
     /// Only events of this line.
     #[schema(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub line: Option<String>,
     /// Only events of this section.
     #[schema(pattern = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")]
     pub section: Option<String>,
+}
+
+/// The event types a webhook delivers: every event type but the
+/// subscriptions' own health events (`subscription.failing`,
+/// `subscription.recovered`), which are on the event log only (a name of
+/// theirs in `types` is a 422 at its index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+pub enum WebhookEventType {
+    #[serde(rename = "decision.created")]
+    DecisionCreated,
+    #[serde(rename = "decision.escalated")]
+    DecisionEscalated,
+    #[serde(rename = "decision.released")]
+    DecisionReleased,
+    #[serde(rename = "section.status_changed")]
+    SectionStatusChanged,
+    #[serde(rename = "vortex.stale")]
+    VortexStale,
+    #[serde(rename = "dynamic_check.progress")]
+    DynamicCheckProgress,
+    #[serde(rename = "dynamic_check.finished")]
+    DynamicCheckFinished,
+    #[serde(rename = "track.received")]
+    TrackReceived,
+}
+
+impl From<WebhookEventType> for EventType {
+    fn from(t: WebhookEventType) -> Self {
+        match t {
+            WebhookEventType::DecisionCreated => EventType::DecisionCreated,
+            WebhookEventType::DecisionEscalated => EventType::DecisionEscalated,
+            WebhookEventType::DecisionReleased => EventType::DecisionReleased,
+            WebhookEventType::SectionStatusChanged => EventType::SectionStatusChanged,
+            WebhookEventType::VortexStale => EventType::VortexStale,
+            WebhookEventType::DynamicCheckProgress => EventType::DynamicCheckProgress,
+            WebhookEventType::DynamicCheckFinished => EventType::DynamicCheckFinished,
+            WebhookEventType::TrackReceived => EventType::TrackReceived,
+        }
+    }
 }
 
 /// How deliveries to a subscription go.
@@ -49,6 +90,11 @@ pub enum DeliveryState {
     Delivering,
     /// The event after the cursor failed; it is retried at `next_attempt_at`.
     Retrying,
+    /// Deliveries have failed for `--webhook-failing-after-s` (since
+    /// `failing_since`; a `subscription.failing` event said so); retries
+    /// go on at the cap, and the next delivery ends it
+    /// (`subscription.recovered`).
+    Failing,
 }
 
 /// A subscription as an administrator reads it (never its secret).
@@ -147,7 +193,7 @@ impl Service {
             id: id.to_string(),
             url: request.url,
             filter: crate::store::EventFilter {
-                types: request.types,
+                types: request.types.into_iter().map(EventType::from).collect(),
                 ..filter
             },
             secret: new_secret(),
@@ -307,7 +353,9 @@ fn view(s: &Subscription) -> SubscriptionView {
         section: s.filter.section_id.as_ref().map(|l| l.to_string()),
         created_at: s.created_at,
         delivered_through: s.delivered_through,
-        state: if s.attempts == 0 {
+        state: if s.marked_failing_at.is_some() {
+            DeliveryState::Failing
+        } else if s.attempts == 0 {
             DeliveryState::Delivering
         } else {
             DeliveryState::Retrying
@@ -333,7 +381,21 @@ fn delivery_view(a: &DeliveryAttempt) -> DeliveryView {
 
 #[cfg(test)]
 mod tests {
-    use super::check_url;
+    use super::{WebhookEventType, check_url};
+    use crate::store::EventType;
+
+    /// A subscription names exactly the types webhooks deliver, by the
+    /// names of the event log.
+    #[test]
+    fn webhook_types_are_the_delivered_event_types() {
+        for t in EventType::ALL {
+            let named = serde_json::from_value::<WebhookEventType>(t.as_str().into());
+            assert_eq!(named.is_ok(), t.delivered_by_webhooks(), "{t:?}");
+            if let Ok(w) = named {
+                assert_eq!(EventType::from(w), t);
+            }
+        }
+    }
 
     #[test]
     fn only_http_and_https_urls_without_credentials() {

@@ -37,10 +37,19 @@ pub enum EventType {
     /// A vortex track was received and its decisions stored.
     #[serde(rename = "track.received")]
     TrackReceived,
+    /// A webhook subscription's deliveries have failed for the configured
+    /// age (`--webhook-failing-after-s`): it is marked failing. On the log
+    /// only, never delivered to a webhook.
+    #[serde(rename = "subscription.failing")]
+    SubscriptionFailing,
+    /// A failing subscription's deliveries go on again. On the log only,
+    /// never delivered to a webhook.
+    #[serde(rename = "subscription.recovered")]
+    SubscriptionRecovered,
 }
 
 impl EventType {
-    pub const ALL: [EventType; 8] = [
+    pub const ALL: [EventType; 10] = [
         EventType::DecisionCreated,
         EventType::DecisionEscalated,
         EventType::DecisionReleased,
@@ -49,6 +58,8 @@ impl EventType {
         EventType::DynamicCheckProgress,
         EventType::DynamicCheckFinished,
         EventType::TrackReceived,
+        EventType::SubscriptionFailing,
+        EventType::SubscriptionRecovered,
     ];
 
     /// The wire and stored name.
@@ -62,7 +73,20 @@ impl EventType {
             EventType::DynamicCheckProgress => "dynamic_check.progress",
             EventType::DynamicCheckFinished => "dynamic_check.finished",
             EventType::TrackReceived => "track.received",
+            EventType::SubscriptionFailing => "subscription.failing",
+            EventType::SubscriptionRecovered => "subscription.recovered",
         }
+    }
+
+    /// Whether webhooks deliver events of this type. The subscriptions'
+    /// own health events are on the log only (stream and pages): a
+    /// receiver's failure is not reported to receivers, so no failing
+    /// subscription feeds events about itself to itself or to another.
+    pub fn delivered_by_webhooks(self) -> bool {
+        !matches!(
+            self,
+            EventType::SubscriptionFailing | EventType::SubscriptionRecovered
+        )
     }
 
     /// The type a stored or requested name names.
@@ -116,6 +140,26 @@ impl EventFilter {
                 .section_id
                 .as_ref()
                 .is_none_or(|s| e.section_id.as_ref() == Some(s))
+    }
+
+    /// The filter a webhook delivers by: this one, without the types
+    /// webhooks never deliver ([`EventType::delivered_by_webhooks`]); an
+    /// empty list (every type) becomes every delivered type. None when no
+    /// type is left (nothing to deliver).
+    pub fn for_webhooks(&self) -> Option<EventFilter> {
+        let types: Vec<EventType> = if self.types.is_empty() {
+            EventType::ALL.to_vec()
+        } else {
+            self.types.clone()
+        };
+        let types: Vec<EventType> = types
+            .into_iter()
+            .filter(|t| t.delivered_by_webhooks())
+            .collect();
+        (!types.is_empty()).then(|| EventFilter {
+            types,
+            ..self.clone()
+        })
     }
 }
 
@@ -255,4 +299,27 @@ pub struct DynamicCheckEventPayload {
     /// `failed: interrupted: …` for a check whose instance stopped); null
     /// while it runs and when it is done.
     pub error: Option<String>,
+}
+
+/// Payload of `subscription.failing` and `subscription.recovered` (on the
+/// log only, never delivered to a webhook).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SubscriptionEventPayload {
+    /// Read it at `/v1/subscriptions/{subscription_id}` (administrators).
+    pub subscription_id: String,
+    /// `subscription.failing`: the event its deliveries are stuck at (no
+    /// later one is sent before it); `subscription.recovered`: the event
+    /// whose delivery succeeded (or the cursor moved over it when no event
+    /// left passes the filters).
+    pub event_id: i64,
+    /// Since when its deliveries fail (the first failed attempt in a row).
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub failing_since: OffsetDateTime,
+    /// Failed attempts in a row, up to and including the last one.
+    pub attempts: i64,
+    /// `subscription.failing`: why the last attempt failed (the receiver's
+    /// status, or the connection error without the URL); null on
+    /// `subscription.recovered`.
+    pub last_error: Option<String>,
 }

@@ -22,6 +22,10 @@ pub struct Subscription {
     pub attempts: i64,
     /// Since when deliveries fail; None when the last attempt succeeded.
     pub failing_since: Option<OffsetDateTime>,
+    /// When it was marked failing (its `subscription.failing` event): its
+    /// deliveries had failed for `--webhook-failing-after-s`; None when it
+    /// is not failing.
+    pub marked_failing_at: Option<OffsetDateTime>,
     /// No attempt before this time.
     pub next_attempt_at: OffsetDateTime,
 }

@@ -33,10 +33,23 @@ pub const CLAIM: &str = "UPDATE webhook_subscriptions SET lease_owner = $2, leas
      AND delivered_through < (SELECT COALESCE(MAX(id), 0) FROM events) RETURNING *";
 
 /// A delivered attempt under the lease: `$1` id, `$2` owner, `$3` event
-/// id, `$4` now (ms), `$5` lease end (ms).
+/// id, `$4` now (ms), `$5` lease end (ms). No longer failing.
 pub const DELIVERED: &str = "UPDATE webhook_subscriptions SET delivered_through = $3, attempts = 0, \
-     failing_since_ms = NULL, next_attempt_ms = $4, lease_until_ms = $5 \
+     failing_since_ms = NULL, failing_marked_ms = NULL, next_attempt_ms = $4, lease_until_ms = $5 \
      WHERE id = $1 AND lease_owner = $2 AND delivered_through < $3";
+
+/// Mark failing, once: `$1` id, `$2` now (ms); only a subscription not
+/// marked yet (run after [`FAILED`] in its transaction, which checked the
+/// lease). The caller appends `subscription.failing` when it changed a row.
+pub const MARK_FAILING: &str = "UPDATE webhook_subscriptions SET failing_marked_ms = $2 \
+     WHERE id = $1 AND failing_marked_ms IS NULL AND failing_since_ms IS NOT NULL";
+
+/// Clear the failing mark under the lease: `$1` id, `$2` owner; only a
+/// subscription marked failing (run before [`DELIVERED`] in its
+/// transaction; the caller appends `subscription.recovered` when it
+/// changed a row).
+pub const CLEAR_FAILING: &str = "UPDATE webhook_subscriptions SET failing_marked_ms = NULL \
+     WHERE id = $1 AND lease_owner = $2 AND failing_marked_ms IS NOT NULL";
 
 /// A failed attempt under the lease: `$1` id, `$2` owner, `$3` attempt
 /// time (ms), `$4` next attempt (ms); the lease is freed.
@@ -98,6 +111,9 @@ where
         failing_since: row
             .try_get::<Option<i64>, _>("failing_since_ms")?
             .map(from_unix_ms),
+        marked_failing_at: row
+            .try_get::<Option<i64>, _>("failing_marked_ms")?
+            .map(from_unix_ms),
         next_attempt_at: from_unix_ms(row.try_get("next_attempt_ms")?),
     })
 }
@@ -123,9 +139,13 @@ where
     })
 }
 
-/// `impl SubscriptionStore` for a backend's store type, which has a `pool`
-/// and a `write_tx()` (on SQLite `BEGIN IMMEDIATE`): the statements above
-/// are the same on both backends, so is the code running them.
+/// `impl SubscriptionStore` for a backend's store type, which has a
+/// `pool`, a `write_tx()` (on SQLite `BEGIN IMMEDIATE`), an `event_tx()`
+/// (a write transaction holding the lock event appends take: on SQLite
+/// the same, on PostgreSQL with the chain's lock), `append_events_on(tx,
+/// events)` and `events_appended()` (the wake-up after the commit): the
+/// statements above are the same on both backends, so is the code running
+/// them.
 macro_rules! subscription_store_impl {
     ($store:ty) => {
         #[async_trait::async_trait]
@@ -256,13 +276,31 @@ macro_rules! subscription_store_impl {
                 id: &str,
                 lease: crate::store::subscription_model::Lease,
                 a: &crate::store::subscription_model::DeliveryAttempt,
+                health: Option<&crate::store::event_model::NewEvent>,
             ) -> Result<bool, crate::store::model::StoreError> {
                 use crate::store::subscription_model::unix_ms;
                 use crate::store::subscription_sql as sql;
                 let owner = lease.owner.to_string();
                 let at = unix_ms(a.attempted_at);
                 let next = a.next_attempt_at.map(unix_ms);
-                let mut tx = self.write_tx().await?;
+                // A transaction that may append the health event takes the
+                // events' lock (on PostgreSQL the chain's) first.
+                let mut tx = match health {
+                    Some(_) => self.event_tx().await?,
+                    None => self.write_tx().await?,
+                };
+                let recovered = match (next, health) {
+                    (None, Some(_)) => {
+                        sqlx::query(sql::CLEAR_FAILING)
+                            .bind(id)
+                            .bind(&owner)
+                            .execute(&mut *tx)
+                            .await?
+                            .rows_affected()
+                            == 1
+                    }
+                    _ => false,
+                };
                 let held = match next {
                     None => sqlx::query(sql::DELIVERED)
                         .bind(id)
@@ -284,6 +322,18 @@ macro_rules! subscription_store_impl {
                     tx.rollback().await?;
                     return Ok(false);
                 }
+                let failing = match (next, health) {
+                    (Some(_), Some(_)) => {
+                        sqlx::query(sql::MARK_FAILING)
+                            .bind(id)
+                            .bind(at)
+                            .execute(&mut *tx)
+                            .await?
+                            .rows_affected()
+                            == 1
+                    }
+                    _ => false,
+                };
                 sqlx::query(sql::INSERT_ATTEMPT)
                     .bind(id)
                     .bind(a.event_id)
@@ -295,7 +345,18 @@ macro_rules! subscription_store_impl {
                     .bind(next)
                     .execute(&mut *tx)
                     .await?;
+                let change = health.filter(|_| recovered || failing);
+                let appended = match change {
+                    Some(event) => !self
+                        .append_events_on(&mut tx, std::slice::from_ref(event))
+                        .await?
+                        .is_empty(),
+                    None => false,
+                };
                 tx.commit().await?;
+                if appended {
+                    self.events_appended();
+                }
                 Ok(true)
             }
 
@@ -304,20 +365,52 @@ macro_rules! subscription_store_impl {
                 id: &str,
                 lease: crate::store::subscription_model::Lease,
                 through: i64,
+                recovered: Option<&crate::store::event_model::NewEvent>,
             ) -> Result<bool, crate::store::model::StoreError> {
                 use crate::store::subscription_model::unix_ms;
-                let mut tx = self.write_tx().await?;
-                let n = sqlx::query(crate::store::subscription_sql::DELIVERED)
+                use crate::store::subscription_sql as sql;
+                let owner = lease.owner.to_string();
+                let mut tx = match recovered {
+                    Some(_) => self.event_tx().await?,
+                    None => self.write_tx().await?,
+                };
+                let was_failing = match recovered {
+                    Some(_) => {
+                        sqlx::query(sql::CLEAR_FAILING)
+                            .bind(id)
+                            .bind(&owner)
+                            .execute(&mut *tx)
+                            .await?
+                            .rows_affected()
+                            == 1
+                    }
+                    None => false,
+                };
+                let n = sqlx::query(sql::DELIVERED)
                     .bind(id)
-                    .bind(lease.owner.to_string())
+                    .bind(&owner)
                     .bind(through)
                     .bind(unix_ms(time::OffsetDateTime::now_utc()))
                     .bind(unix_ms(lease.until))
                     .execute(&mut *tx)
                     .await?
                     .rows_affected();
+                if n != 1 {
+                    tx.rollback().await?;
+                    return Ok(false);
+                }
+                let appended = match recovered.filter(|_| was_failing) {
+                    Some(event) => !self
+                        .append_events_on(&mut tx, std::slice::from_ref(event))
+                        .await?
+                        .is_empty(),
+                    None => false,
+                };
                 tx.commit().await?;
-                Ok(n == 1)
+                if appended {
+                    self.events_appended();
+                }
+                Ok(true)
             }
 
             async fn release_lease(

@@ -5,6 +5,7 @@
 //! other instance's lease holds), delivers in event-id order, and records
 //! each attempt only while it still holds the lease.
 
+use crate::store::event_model::NewEvent;
 use crate::store::model::StoreError;
 use crate::store::subscription_model::{DeliveryAttempt, Lease, Subscription, SubscriptionWrite};
 use async_trait::async_trait;
@@ -44,20 +45,33 @@ pub trait SubscriptionStore: Send + Sync {
     /// lease. False, and nothing written, when the lease is no longer held
     /// (expired and claimed by another instance, or the subscription
     /// deleted).
+    ///
+    /// `health`, when given, is the subscription's health event: with a
+    /// failed attempt its `subscription.failing` (the caller found that
+    /// deliveries have failed for the configured age), appended only if
+    /// this attempt marks the subscription failing (not marked yet); with
+    /// a delivered one its `subscription.recovered`, appended only if this
+    /// attempt clears the mark. In the attempt's transaction, so once per
+    /// failing spell.
     async fn record_attempt(
         &self,
         id: &str,
         lease: Lease,
         attempt: &DeliveryAttempt,
+        health: Option<&NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Move the cursor to `through` under `lease` without an attempt (no
     /// event up to it passes the filter); false when the lease is not held.
+    /// Clears the failing mark; `recovered` (the subscription's
+    /// `subscription.recovered`), when given, is appended in the same
+    /// transaction if it was marked.
     async fn advance_cursor(
         &self,
         id: &str,
         lease: Lease,
         through: i64,
+        recovered: Option<&NewEvent>,
     ) -> Result<bool, StoreError>;
 
     /// Free the lease (the instance has delivered everything due).

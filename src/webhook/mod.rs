@@ -21,8 +21,11 @@
 //!   with jitter (a uniform draw in [½, 1] of that), before the same event
 //!   is tried again; later events wait behind it (order). Each
 //!   subscription has its own task and lease: a failing receiver delays
-//!   only its own deliveries.
+//!   only its own deliveries. After `--webhook-failing-after-s` of
+//!   failures it is marked failing, and recovered at its next delivery,
+//!   each with an event on the log that no webhook delivers ([`health`]).
 
+mod health;
 pub mod signature;
 
 use crate::config::WebhookConfig;
@@ -112,54 +115,86 @@ impl Worker {
     }
 
     async fn deliver_due(&self, sub: &mut Subscription) -> Result<(), crate::store::StoreError> {
+        // Never the subscriptions' own health events (`health`).
+        let filter = sub.filter.for_webhooks();
         loop {
             // Read before the page: every event up to it is committed, so
             // when the page is empty the cursor may move to it.
             let newest = self.store.last_event_id().await?;
-            let events = self
-                .store
-                .events_after(sub.delivered_through, &sub.filter, BATCH)
-                .await?;
+            let events = match &filter {
+                Some(filter) => {
+                    self.store
+                        .events_after(sub.delivered_through, filter, BATCH)
+                        .await?
+                }
+                None => Vec::new(),
+            };
             if events.is_empty() {
                 if newest > sub.delivered_through {
                     // Events the filter does not pass: the cursor moves over them.
-                    let lease = self.lease(now_utc_millis());
-                    self.store.advance_cursor(&sub.id, lease, newest).await?;
+                    let now = now_utc_millis();
+                    let recovered = health::recovered_event(sub, newest, now);
+                    self.store
+                        .advance_cursor(&sub.id, self.lease(now), newest, recovered.as_ref())
+                        .await?;
                 }
                 return self.store.release_lease(&sub.id, self.owner).await;
             }
             for event in &events {
-                let attempt = self.post(sub, event).await;
+                let (attempt, public_error) = self.post(sub, event).await;
                 let now = now_utc_millis();
+                let change = if attempt.delivered() {
+                    health::recovered_event(sub, event.id, attempt.attempted_at)
+                } else {
+                    let failing_after = self.config.failing_after();
+                    let (at, n) = (attempt.attempted_at, attempt.attempt);
+                    health::failing_event(sub, event.id, at, n, public_error, failing_after)
+                };
                 if !self
                     .store
-                    .record_attempt(&sub.id, self.lease(now), &attempt)
+                    .record_attempt(&sub.id, self.lease(now), &attempt, change.as_ref())
                     .await?
                 {
                     tracing::warn!(subscription = %sub.id, "webhook lease lost; another instance delivers");
                     return Ok(());
+                }
+                if let Some(change) = &change {
+                    tracing::warn!(subscription = %sub.id, event_id = event.id,
+                        change = change.event_type.as_str(), "webhook subscription health changed");
                 }
                 if !attempt.delivered() {
                     return Ok(());
                 }
                 sub.delivered_through = event.id;
                 sub.attempts = 0;
+                sub.failing_since = None;
+                sub.marked_failing_at = None;
             }
         }
     }
 
-    /// POST one event; the attempt as it is recorded.
-    async fn post(&self, sub: &Subscription, event: &StoredEvent) -> DeliveryAttempt {
+    /// POST one event; the attempt as it is recorded, and its error
+    /// without the receiver's URL (for the `subscription.failing` event,
+    /// which every event reader sees: a URL may carry a token).
+    async fn post(
+        &self,
+        sub: &Subscription,
+        event: &StoredEvent,
+    ) -> (DeliveryAttempt, Option<String>) {
         let started = std::time::Instant::now();
         let attempted_at = now_utc_millis();
         let result = self.send(sub, event, attempted_at).await;
-        let (status_code, error) = match result {
-            Ok(status) if status.is_success() => (Some(i64::from(status.as_u16())), None),
-            Ok(status) => (
-                Some(i64::from(status.as_u16())),
-                Some(format!("the receiver answered {status}")),
-            ),
-            Err(e) => (None, Some(e)),
+        let (status_code, error, public_error) = match result {
+            Ok(status) if status.is_success() => (Some(i64::from(status.as_u16())), None, None),
+            Ok(status) => {
+                let why = format!("the receiver answered {status}");
+                (
+                    Some(i64::from(status.as_u16())),
+                    Some(why.clone()),
+                    Some(why),
+                )
+            }
+            Err(SendError { error, without_url }) => (None, Some(error), Some(without_url)),
         };
         let failures = sub.attempts + 1;
         let next_attempt_at = error
@@ -168,7 +203,7 @@ impl Worker {
         if let Some(why) = &error {
             tracing::warn!(subscription = %sub.id, event_id = event.id, attempt = failures, error = %why, "webhook delivery failed");
         }
-        DeliveryAttempt {
+        let attempt = DeliveryAttempt {
             event_id: event.id,
             attempt: failures,
             attempted_at,
@@ -176,7 +211,8 @@ impl Worker {
             status_code,
             error,
             next_attempt_at,
-        }
+        };
+        (attempt, public_error)
     }
 
     /// The request: the event as a page shows it, signed over the Unix
@@ -186,9 +222,9 @@ impl Worker {
         sub: &Subscription,
         event: &StoredEvent,
         at: OffsetDateTime,
-    ) -> Result<reqwest::StatusCode, String> {
-        let view = EventView::from_stored(event).map_err(|e| e.to_string())?;
-        let body = serde_json::to_vec(&view).map_err(|e| e.to_string())?;
+    ) -> Result<reqwest::StatusCode, SendError> {
+        let view = EventView::from_stored(event).map_err(|e| SendError::local(&e))?;
+        let body = serde_json::to_vec(&view).map_err(|e| SendError::local(&e))?;
         let signed = signature::signature(&sub.secret, at.unix_timestamp(), &body);
         let response = self
             .client
@@ -204,7 +240,10 @@ impl Worker {
             .body(body)
             .send()
             .await
-            .map_err(|e| error_chain(&e))?;
+            .map_err(|e| SendError {
+                error: error_chain(&e),
+                without_url: error_chain(&e.without_url()),
+            })?;
         Ok(response.status())
     }
 
@@ -213,6 +252,23 @@ impl Worker {
     fn jittered(&self, d: std::time::Duration) -> time::Duration {
         let factor = 0.5 + rand::random::<f64>() * 0.5;
         time::Duration::seconds_f64(d.as_secs_f64() * factor)
+    }
+}
+
+/// Why a request failed: as recorded in the attempt, and without the
+/// receiver's URL.
+struct SendError {
+    error: String,
+    without_url: String,
+}
+
+impl SendError {
+    /// A failure before any request (the event could not be encoded).
+    fn local(e: &dyn std::fmt::Display) -> Self {
+        SendError {
+            error: e.to_string(),
+            without_url: e.to_string(),
+        }
     }
 }
 

@@ -3,6 +3,7 @@
 
 use super::durability;
 use super::listener::Listener;
+use crate::store::event_model::{NewEvent, StoredEvent};
 use crate::store::model::StoreError;
 use sqlx::PgPool;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
@@ -44,4 +45,29 @@ impl PostgresStore {
     ) -> Result<sqlx::Transaction<'static, sqlx::Postgres>, StoreError> {
         Ok(self.pool.begin().await?)
     }
+
+    /// A write transaction that may append events: it takes the chain's
+    /// lock first, the lock event ids are assigned under (commit order),
+    /// held to its end.
+    pub(super) async fn event_tx(
+        &self,
+    ) -> Result<sqlx::Transaction<'static, sqlx::Postgres>, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        super::chain::lock_chain(&mut tx).await?;
+        Ok(tx)
+    }
+
+    /// Append `events` on `conn`, inside an [`Self::event_tx`] (listeners
+    /// are notified at its commit).
+    pub(super) async fn append_events_on(
+        &self,
+        conn: &mut sqlx::PgConnection,
+        events: &[NewEvent],
+    ) -> Result<Vec<StoredEvent>, StoreError> {
+        super::events::insert_events(conn, events).await
+    }
+
+    /// After the commit of appended events: nothing to do, the `pg_notify`
+    /// of [`Self::append_events_on`] wakes every instance's readers.
+    pub(super) fn events_appended(&self) {}
 }

@@ -1,6 +1,7 @@
 //! The SQLite store's handle: its pool, its id and its event wake-ups,
 //! and how it opens the database file.
 
+use crate::store::event_model::{NewEvent, StoredEvent};
 use crate::store::model::StoreError;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -46,5 +47,27 @@ impl SqliteStore {
         &self,
     ) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>, StoreError> {
         Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
+    }
+
+    /// A write transaction that may append events: the write lock of
+    /// [`Self::write_tx`] is the lock event ids are assigned under.
+    pub(super) async fn event_tx(
+        &self,
+    ) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>, StoreError> {
+        self.write_tx().await
+    }
+
+    /// Append `events` on `conn`, inside an [`Self::event_tx`].
+    pub(super) async fn append_events_on(
+        &self,
+        conn: &mut sqlx::SqliteConnection,
+        events: &[NewEvent],
+    ) -> Result<Vec<StoredEvent>, StoreError> {
+        super::events::insert_events(conn, events).await
+    }
+
+    /// After the commit of appended events: wake this process's readers.
+    pub(super) fn events_appended(&self) {
+        self.wakeups.bump();
     }
 }
