@@ -18,7 +18,8 @@
 //!   age after its first failure, and one `subscription.failing` event on
 //!   the log says so (not another at the later failures); once the
 //!   receiver answers again one `subscription.recovered` follows. Neither
-//!   is delivered to a webhook, not even to a subscription of every type.
+//!   is delivered to a webhook, not even to a subscription of every type;
+//!   the event's error, unlike the deliveries view's, omits the URL.
 //! - A refused subscription (not http(s), credentials, a bad filter, a
 //!   type no webhook delivers, not an administrator) is a 4xx naming the
 //!   field and writes nothing.
@@ -46,6 +47,7 @@ use tornado_guard::store::{EventFilter, EventType};
 on_both_backends!(
     a_failing_receiver_gets_every_event_after_recovery,
     a_subscription_failing_for_the_age_is_reported_once,
+    a_failing_event_does_not_show_the_url,
     a_killed_instance_delivers_after_restart,
     a_refused_subscription_writes_nothing,
 );
@@ -329,7 +331,9 @@ async fn a_failing_receiver_gets_every_event_after_recovery(db: &TestDb) {
         assert_eq!(a["attempt"], n as i64 + 1);
         assert_eq!(a["status_code"], 500);
         assert_eq!(a["delivered"], false);
-        assert!(a["next_attempt_at"].as_str().unwrap() > a["attempted_at"].as_str().unwrap());
+        // As times: RFC 3339 texts drop trailing zeros, so "…:29.1Z" sorts
+        // after "…:29.15Z" as text.
+        assert!(time_of(&a["next_attempt_at"]) > time_of(&a["attempted_at"]));
     }
     assert_eq!(oldest[3]["delivered"], true);
     assert_eq!(oldest[3]["attempt"], 4);
@@ -522,6 +526,40 @@ async fn a_subscription_failing_for_the_age_is_reported_once(db: &TestDb) {
     assert!(
         !receiver.accepted("/everything").is_empty(),
         "the subscription of every type got the track's events"
+    );
+}
+
+/// A receiver that cannot be reached, at a URL carrying a token: the
+/// deliveries view (administrators) shows the connection error with the
+/// URL, the `subscription.failing` event (every event reader) the same
+/// error without it.
+async fn a_failing_event_does_not_show_the_url(db: &TestDb) {
+    let app = TestApp::spawn(db).await;
+    load_sample_data(&app).await;
+    let admin = app.token(Role::Admin).await;
+    let operator = app.token(Role::Operator).await;
+    // A port nothing listens on: bound, then closed.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("http://127.0.0.1:{port}/hook?token=tok-4f9a");
+    subscribe(&app, &admin, "dispatch", &url).await;
+    let age = FAILING_AFTER_S.to_string();
+    let _instance = start_instance(db, &[("TG_WEBHOOK_FAILING_AFTER_S", &age)]);
+    submit_track(&app, 5).await;
+    let events = wait_health(&app, &operator, |e| !e.is_empty()).await;
+    let last_error = events[0]["payload"]["last_error"].as_str().unwrap();
+    let deliveries = "/v1/subscriptions/dispatch/deliveries?limit=1";
+    let page = get_json(&app, &admin, deliveries).await;
+    let recorded = page["deliveries"][0]["error"].as_str().unwrap();
+    assert!(recorded.contains("tok-4f9a"), "{recorded}");
+    assert!(!last_error.contains("tok-4f9a"), "{last_error}");
+    assert!(!last_error.contains(&port.to_string()), "{last_error}");
+    assert!(
+        last_error.starts_with("error sending request"),
+        "{last_error}"
     );
 }
 
