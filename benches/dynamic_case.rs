@@ -11,8 +11,9 @@
 //! span) and a summary. The cases are drawn from a fixed seed, so every run
 //! draws the same ones.
 //!
-//! `cargo bench --bench dynamic_case [-- --cases N --repeat R]` (R: the
-//! trimmed run's wall time is the median of R runs; default 3).
+//! `cargo bench --bench dynamic_case [-- --cases N --repeat R --only K,…]`
+//! (R: the trimmed run's wall time is the median of R runs, default 3;
+//! `--only`: just these cases of the N drawn).
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
@@ -120,8 +121,22 @@ fn arg(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
+/// `--only 5,6,13`: run only these cases of the draw (the others are
+/// drawn and skipped, so each keeps its number).
+fn only() -> Option<Vec<usize>> {
+    let args: Vec<String> = std::env::args().collect();
+    let i = args.iter().position(|a| a == "--only")?;
+    let list = args.get(i + 1)?;
+    Some(
+        list.split(',')
+            .filter_map(|k| k.trim().parse().ok())
+            .collect(),
+    )
+}
+
 fn main() {
     let (n, repeat) = (arg("--cases", 32), arg("--repeat", 3).max(1));
+    let only = only();
     let stocks = stocks();
     let mut rng = ChaCha8Rng::seed_from_u64(17);
     println!(
@@ -131,6 +146,9 @@ fn main() {
     let (mut worst, mut mismatches, mut times) = (0.0_f64, 0, Vec::new());
     for k in 0..n {
         let case = draw(&mut rng, k, &stocks);
+        if only.as_ref().is_some_and(|o| !o.contains(&k)) {
+            continue;
+        }
         let stock = &stocks[case.stock];
         let (full, ms_full) = run(stock, &case, Span::Full);
         let mut trimmed_ms = Vec::new();
@@ -187,8 +205,9 @@ fn main() {
         }
     }
     println!(
-        "\n{n} cases: max abs(ΔD_max) {worst:.2e} over the cases both spans simulated; {mismatches} \
+        "\n{} cases: max abs(ΔD_max) {worst:.2e} over the cases both spans simulated; {mismatches} \
          where only one did; trimmed wall time median {:.1} ms, max {:.1} ms",
+        times.len(),
         median(times.clone()),
         times.iter().copied().fold(0.0, f64::max)
     );

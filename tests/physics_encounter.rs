@@ -294,3 +294,42 @@ fn trimmed_span_agrees_with_the_full_run() {
     // the trimmed pass lies within the full window
     assert!(trimmed.pass_s[0] >= full.pass_s[0] && trimmed.pass_s[1] <= full.pass_s[1]);
 }
+
+/// A car that does not stand the steady wind has D_S = 1, not a failed
+/// run: case 32 of `benches/dynamic_case.rs` (commuter lead car on a
+/// bridge, Burgers–Rott R_c = 21 m, V_max = 36 m/s, c_t = 0.18, 36 km/h,
+/// ψ = 15°, y = 20 m) was a runaway at t = 6.353 s of the D_S run (a steady
+/// 36 m/s wind from the side, `physics.md` §6) at steps of 0.5, 0.25 and
+/// 0.125 ms alike, every windward wheel unloaded and the body rolled
+/// 0.52 rad (`docs/vehicle-model.md` "Trimmed span"), in both spans. The
+/// encounter itself, a vortex passing in seconds, keeps every wheel on the
+/// rail: its D_max is what it is, D_S = 1 and DAF = D_max.
+#[test]
+fn a_car_overturned_by_the_steady_wind_has_d_s_one() {
+    let encounter = Encounter {
+        model: VortexModel::BurgersRott,
+        core_radius_m: 21.0,
+        v_max_ms: 36.0,
+        c_t: Some(0.18),
+        v_m_ms: None,
+        train_speed_kmh: 36.0,
+        psi_deg: 15.0,
+        y_m: 20.0,
+        rotation: 1,
+        air_density_kg_m3: DEFAULT_AIR_DENSITY,
+    };
+    for span in [Span::Trimmed, Span::Full] {
+        let settings = EncounterSettings {
+            span,
+            ..EncounterSettings::default()
+        };
+        let r = simulate_encounter(&stock(), &encounter, Structure::Bridge, None, &settings)
+            .unwrap_or_else(|e| panic!("{span:?}: {e}"));
+        assert_eq!(r.d_s.method, SteadyMethod::Overturned, "{span:?}");
+        assert_eq!(r.d_s.d.wheel, 1.0);
+        let d = r.d_max.filtered.wheel;
+        assert!(d > 0.0 && d < 1.0, "{span:?}: D_max {d}");
+        let daf = r.daf.expect("D_S > 0").wheel;
+        assert!((daf - d).abs() < 1e-12);
+    }
+}

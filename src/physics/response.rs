@@ -98,6 +98,15 @@ impl DMetrics {
         a.max(b)
     }
 
+    /// Every metric `d`.
+    pub fn uniform(d: f64) -> Self {
+        Self {
+            wheel: d,
+            bogie: d,
+            side: d,
+        }
+    }
+
     /// The metrics of the worse side of the eight D values.
     pub fn worse_side(d: &[f64; 8]) -> Self {
         Self::worse(&Self::of_side(d, true), &Self::of_side(d, false))

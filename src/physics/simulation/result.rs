@@ -77,6 +77,11 @@ pub enum SteadyMethod {
     SettledRun,
     /// The car's equilibrium under the steady loads ([`super::Span::Trimmed`]).
     Equilibrium,
+    /// The car does not stand the steady wind: its steady state under the
+    /// steady loads has no solution and the settled run left the model's
+    /// range (a runaway). D_S = 1 (wheel lift); the encounter's own D_max,
+    /// a passing vortex being shorter than a steady wind, stands.
+    Overturned,
 }
 
 /// One lift-off of one wheel (unfiltered wheel load zero).

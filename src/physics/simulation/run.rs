@@ -170,20 +170,18 @@ pub(super) fn steady_reference(
     };
     let wind = UniformWind::from_direction(encounter.v_max_ms, beta.to_radians());
     let loads = car.loads(&wind, p.kin.train_speed, 0.0);
-    let (d, method) = match settings.span {
-        Span::Full => (
-            steady_d(h, &p.vehicle, &eq.state, &loads, settings)?,
-            SteadyMethod::SettledRun,
+    let settled = || steady_d(h, &p.vehicle, &eq.state, &loads, settings);
+    let (d, method) = match (settings.span, equilibrium::steady_state(&p.vehicle, &loads)) {
+        (Span::Trimmed, Ok(steady)) => (
+            equilibrium_d(&steady.wheel_loads(), &eq.wheel_loads()),
+            SteadyMethod::Equilibrium,
         ),
-        Span::Trimmed => match equilibrium::steady_state(&p.vehicle, &loads) {
-            Ok(steady) => (
-                equilibrium_d(&steady.wheel_loads(), &eq.wheel_loads()),
-                SteadyMethod::Equilibrium,
-            ),
-            Err(_) => (
-                steady_d(h, &p.vehicle, &eq.state, &loads, settings)?,
-                SteadyMethod::SettledRun,
-            ),
+        (_, solved) => match settled() {
+            Ok(d) => (d, SteadyMethod::SettledRun),
+            Err(VehicleError::Runaway { .. }) if solved.is_err() => {
+                (DMetrics::uniform(1.0), SteadyMethod::Overturned)
+            }
+            Err(e) => return Err(e),
         },
     };
     let reference = SteadyReference {
