@@ -93,8 +93,9 @@ pub enum Span {
 /// differ from their window-start (window-end) value for the run to start
 /// (end); before, the car follows slowly varying loads quasi-statically.
 /// Chosen by `benches/dynamic_case.rs` (`docs/vehicle-model.md` "Trimmed
-/// span"): with the following start, 0.1 kept |ΔD_max| ≤ 2e-4 of the full
-/// run over its cases, 0.2 let two reach 1.5e-3 and 2.4e-3.
+/// span"): with the following start, 0.1 kept |ΔD_max| ≤ 6.9e-4 of the
+/// full run over its 31 computed cases, 0.2 let two of 21 reach 1.5e-3 and
+/// 2.4e-3.
 pub const TRIM_LOAD_FRACTION: f64 = 0.1;
 /// [`Span::Trimmed`]: simulated after the loads last differ from their
 /// window-end value, s: the free motion after the pass, about two periods
