@@ -326,10 +326,45 @@ fn a_car_overturned_by_the_steady_wind_has_d_s_one() {
         let r = simulate_encounter(&stock(), &encounter, Structure::Bridge, None, &settings)
             .unwrap_or_else(|e| panic!("{span:?}: {e}"));
         assert_eq!(r.d_s.method, SteadyMethod::Overturned, "{span:?}");
+        assert_eq!(r.ended_s, None, "{span:?}: the encounter runs to its end");
         assert_eq!(r.d_s.d.wheel, 1.0);
         let d = r.d_max.filtered.wheel;
         assert!(d > 0.0 && d < 1.0, "{span:?}: D_max {d}");
         let daf = r.daf.expect("D_S > 0").wheel;
         assert!((daf - d).abs() < 1e-12);
     }
+}
+
+/// An encounter that overturns the car is the wheel lift it is, not a
+/// numerical failure: case 14 of `benches/dynamic_case.rs` (commuter lead
+/// car on a bridge, Burgers–Rott R_c = 67 m, V_max = 44 m/s, c_t = 0.47,
+/// 45 km/h, ψ = 31°, y = −4 m) left the model's range during the pass, a
+/// wheel off the rail, at 3.657 s in both spans. The run ends there: D = 1,
+/// the lift-off and its wording, `ended_s` before the pass's end.
+#[test]
+fn an_encounter_that_overturns_the_car_ends_as_a_wheel_lift() {
+    let encounter = Encounter {
+        model: VortexModel::BurgersRott,
+        core_radius_m: 67.0,
+        v_max_ms: 44.0,
+        c_t: Some(0.47),
+        v_m_ms: None,
+        train_speed_kmh: 45.0,
+        psi_deg: 31.0,
+        y_m: -4.0,
+        rotation: 1,
+        air_density_kg_m3: DEFAULT_AIR_DENSITY,
+    };
+    let settings = EncounterSettings {
+        span: Span::Trimmed,
+        ..EncounterSettings::default()
+    };
+    let r = simulate_encounter(&stock(), &encounter, Structure::Bridge, None, &settings).unwrap();
+    let ended = r.ended_s.expect("the run ends early");
+    assert!((ended - 3.657).abs() < 0.2, "ended at {ended} s");
+    assert!(ended < r.pass_s[1]);
+    assert!(r.lift_off.occurred);
+    assert_eq!(r.lift_off.wording, Some("wheel lift"));
+    assert_eq!(r.d_max.filtered.wheel, 1.0);
+    assert_eq!(serde_json::to_value(&r).unwrap()["ended_s"], ended);
 }

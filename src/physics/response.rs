@@ -244,6 +244,12 @@ impl ResponseTracker {
         }
     }
 
+    /// Whether a wheel is off the rail at the last sample (a lift-off
+    /// interval open).
+    pub fn lifted_now(&self) -> bool {
+        self.open_lift.iter().any(Option::is_some)
+    }
+
     pub fn push(&mut self, s: &Sample) {
         // the filter's undershoot after a lift-off cannot make a load negative: D ≤ 1
         let filtered: [f64; 8] =

@@ -18,6 +18,8 @@ use crate::physics::vehicle::stability::StepLimit;
 pub(super) struct Outcome {
     pub(super) response: Response,
     pub(super) series: Vec<SeriesPoint>,
+    /// The run ended early, overturning (`run::Pass::ended_s`).
+    pub(super) ended_s: Option<f64>,
     pub(super) d_s: SteadyReference,
     pub(super) d_s_metrics: DMetrics,
     /// P₀ per wheel, N.
@@ -37,6 +39,7 @@ pub(super) fn encounter_result(
     let Outcome {
         response,
         series,
+        ended_s,
         d_s,
         d_s_metrics,
         static_loads,
@@ -60,6 +63,7 @@ pub(super) fn encounter_result(
         window: plan.window,
         span: plan.span,
         pass_s: [plan.t_start, plan.t_start + plan.n_pass as f64 * plan.h],
+        ended_s,
         settle_s: plan.settle,
         simulated_s: plan.settle + plan.n_pass as f64 * plan.h,
         steps: plan.total_steps(),

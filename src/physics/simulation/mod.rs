@@ -93,12 +93,13 @@ pub fn simulate_encounter_with_progress(
     let car = StripCar::new(p.coefficients, encounter.air_density_kg_m3, p.strips);
     let plan = Plan::new(&p.kin, &car, h, &settings.limits, settings.span)?;
     let table = plan.load_table(&p.kin, &car);
-    let (response, series) = run_pass(&p.vehicle, &eq, &table, &plan, settings, progress)?;
+    let pass = run_pass(&p.vehicle, &eq, &table, &plan, settings, progress)?;
     let (d_s, d_s_metrics) = steady_reference(&p, &eq, &car, &table, encounter, h, settings)?;
     progress(1.0);
     let outcome = Outcome {
-        response,
-        series,
+        response: pass.response,
+        series: pass.series,
+        ended_s: pass.ended_s,
         d_s,
         d_s_metrics,
         static_loads: eq.wheel_loads(),

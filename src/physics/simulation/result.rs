@@ -223,6 +223,14 @@ pub struct EncounterResult {
     pub span: Span,
     /// The pass simulated: its first and last time, s (t = 0: closest approach).
     pub pass_s: [f64; 2],
+    /// The run ended here, s, before the end of the pass: the car left the
+    /// model's range (a runaway) while a wheel was off the rail, i.e. it was
+    /// overturning. Everything in the result holds up to then, the lift-off
+    /// with its wording "wheel lift" included. Absent: the pass ran to its
+    /// end. A runaway with every wheel on the rail is an error, never a
+    /// result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ended_s: Option<f64>,
     /// Settle before the pass: ramp + hold, s.
     pub settle_s: f64,
     /// Simulated time of the encounter run, settle + pass, s.

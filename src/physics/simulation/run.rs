@@ -98,7 +98,9 @@ const FOLLOW_DELTA_S: f64 = 0.01;
 /// `eq`, settle on the start loads, then the pass of `table`;
 /// [`Span::Trimmed`], the equilibrium under the table's first loads, then the
 /// pass. The response over the pass (D against P₀ of `eq`) and the
-/// decimated series (empty without `include_series`).
+/// decimated series (empty without `include_series`); a runaway during the
+/// pass with a wheel off the rail ends the run there ([`Pass::ended_s`]),
+/// any other failure is the error.
 pub(super) fn run_pass(
     vehicle: &Vehicle,
     eq: &Equilibrium,
@@ -106,7 +108,7 @@ pub(super) fn run_pass(
     plan: &Plan,
     settings: &EncounterSettings,
     progress: &mut dyn FnMut(f64) -> bool,
-) -> Result<(Response, Vec<SeriesPoint>), EncounterError> {
+) -> Result<Pass, EncounterError> {
     let input = RunLoads {
         table,
         settle: plan.settle,
@@ -141,8 +143,32 @@ pub(super) fn run_pass(
         static_loads: p0,
     };
     let loads = |tau: f64| input.at(tau);
-    integrate::integrate(vehicle, &start.state, &loads, &grid, &mut observer)?;
-    Ok((observer.tracker.finish(), observer.series))
+    let run = integrate::integrate(vehicle, &start.state, &loads, &grid, &mut observer);
+    let ended_s = match run {
+        Ok(_) => None,
+        // the runaway's t is the encounter time (`StepObserver::time`)
+        Err(EncounterError::Numerical(VehicleError::Runaway { t, .. }))
+            if t >= plan.t_start && observer.tracker.lifted_now() =>
+        {
+            Some(t)
+        }
+        Err(e) => return Err(e),
+    };
+    Ok(Pass {
+        response: observer.tracker.finish(),
+        series: observer.series,
+        ended_s,
+    })
+}
+
+/// What [`run_pass`] gives.
+pub(super) struct Pass {
+    pub(super) response: Response,
+    pub(super) series: Vec<SeriesPoint>,
+    /// The time the run ended before the end of the pass, s: the car left
+    /// the model's range (a runaway) with a wheel off the rail, i.e. while
+    /// overturning; the response holds up to then.
+    pub(super) ended_s: Option<f64>,
 }
 
 /// D_S and its wind (`physics.md` §6): a steady uniform wind of V_max at
