@@ -196,15 +196,19 @@ pub(super) fn steady_reference(
     };
     let wind = UniformWind::from_direction(encounter.v_max_ms, beta.to_radians());
     let loads = car.loads(&wind, p.kin.train_speed, 0.0);
-    let settled = || steady_d(h, &p.vehicle, &eq.state, &loads, settings);
-    let (d, method) = match (settings.span, equilibrium::steady_state(&p.vehicle, &loads)) {
-        (Span::Trimmed, Ok(steady)) => (
+    let solve = || equilibrium::steady_state(&p.vehicle, &loads);
+    // the full span solves the steady state only to tell an overturn
+    let trimmed = (settings.span == Span::Trimmed).then(solve);
+    let (d, method) = match trimmed {
+        Some(Ok(steady)) => (
             equilibrium_d(&steady.wheel_loads(), &eq.wheel_loads()),
             SteadyMethod::Equilibrium,
         ),
-        (_, solved) => match settled() {
+        unsolved => match steady_d(h, &p.vehicle, &eq.state, &loads, settings) {
             Ok(d) => (d, SteadyMethod::SettledRun),
-            Err(VehicleError::Runaway { .. }) if solved.is_err() => {
+            Err(VehicleError::Runaway { .. })
+                if unsolved.map_or_else(|| solve().is_err(), |r| r.is_err()) =>
+            {
                 (DMetrics::uniform(1.0), SteadyMethod::Overturned)
             }
             Err(e) => return Err(e),
